@@ -1,0 +1,1 @@
+"""Asyncio MAVLink transport: endpoints, per-peer codec, vehicle registry, commands."""

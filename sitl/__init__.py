@@ -1,0 +1,1 @@
+"""rv-sitl: simulated ArduPilot rover peers in a radio and obstacle world."""
