@@ -1,0 +1,265 @@
+"""The rendezvous controller: the core's one entry point for the station.
+
+    controller.add_report(...); controller.add_telemetry(...); ...
+    result = controller.step(now_s)     # -> commands, events, views, tree
+
+It joins the pure parts -- topology, shortest-path tree, hierarchy, encounters, faults, the
+control law and the goal drive -- and still does no I/O and reads no clock: the caller passes
+every input and the time. It never sees a position.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from gcs_rv.core.control import ControlConfig, correct_bearing, speed_toward, stop, velocity
+from gcs_rv.core.encounter import EncounterConfig, Encounters
+from gcs_rv.core.faults import FaultConfig, FaultMonitor, RoverInputs
+from gcs_rv.core.goal import GoalDrive
+from gcs_rv.core.hierarchy import Hierarchy
+from gcs_rv.core.model import (
+    Event,
+    EventKind,
+    Goal,
+    Neighbour,
+    NeighbourReport,
+    ObstacleScan,
+    RoverId,
+    RoverState,
+    RoverView,
+    Telemetry,
+    VelocityCommand,
+)
+from gcs_rv.core.topology import Topology, TopologyChange, TopologyConfig
+from gcs_rv.core.tree import Tree, shortest_path_tree
+
+DRIVEN = frozenset({RoverState.MOVING, RoverState.FOLLOWING})
+
+
+@dataclass(frozen=True, slots=True)
+class RendezvousConfig:
+    topology: TopologyConfig = field(default_factory=TopologyConfig)
+    control: ControlConfig = field(default_factory=ControlConfig)
+    encounter: EncounterConfig = field(default_factory=EncounterConfig)
+    faults: FaultConfig = field(default_factory=FaultConfig)
+    detect_faults: bool = True
+    goal_speed_fraction: float = 0.5  # the leader drives to a goal at this fraction of S_m
+
+
+@dataclass(frozen=True, slots=True)
+class StepResult:
+    t_s: float
+    commands: tuple[VelocityCommand, ...]
+    events: tuple[Event, ...]
+    views: tuple[RoverView, ...]
+    tree: Tree
+    rebuilt: bool
+    gathered: bool
+
+
+@dataclass(slots=True)
+class _Latest:
+    telemetry: dict[RoverId, Telemetry] = field(default_factory=dict)
+    obstacles: dict[RoverId, ObstacleScan] = field(default_factory=dict)
+    scan_yaw_rad: dict[tuple[RoverId, RoverId], float | None] = field(default_factory=dict)
+
+
+class RendezvousController:
+    """Algorithm 1 over the live topology; call `step(now_s)` at the control rate."""
+
+    def __init__(self, root: RoverId, config: RendezvousConfig | None = None) -> None:
+        self.config = config or RendezvousConfig()
+        self.topology = Topology(self.config.topology)
+        self.encounters = Encounters(self.config.encounter)
+        self.monitor = FaultMonitor(self.config.faults)
+        self.root = root
+        self.faulty: set[RoverId] = set()
+        self.tree = shortest_path_tree(self.topology.graph, root)
+        self.hierarchy: Hierarchy | None = None
+        self.goal: GoalDrive | None = None
+        self._latest = _Latest()
+        self._replan_due = False
+        self.tree_rebuilds = 0
+
+    # -- inputs -----------------------------------------------------------------------------
+
+    def add_report(self, report: NeighbourReport) -> None:
+        self.topology.add_report(report)
+        for n in report.neighbours:
+            self._latest.scan_yaw_rad[(report.rover_id, n.rover_id)] = report.yaw_rad
+
+    def add_telemetry(self, telemetry: Telemetry) -> None:
+        self._latest.telemetry[telemetry.rover_id] = telemetry
+        self.topology.note_alive(telemetry.rover_id, telemetry.t_s)
+
+    def add_obstacles(self, scan: ObstacleScan) -> None:
+        self._latest.obstacles[scan.rover_id] = scan
+
+    def note_alive(self, rover_id: RoverId, t_s: float) -> None:
+        self.topology.note_alive(rover_id, t_s)
+
+    # -- operator ---------------------------------------------------------------------------
+
+    @property
+    def started(self) -> bool:
+        return self.hierarchy is not None
+
+    def start(self) -> None:
+        if self.hierarchy is None:
+            self.hierarchy = Hierarchy(tree=Tree(self.root, {}, {}, frozenset()))
+            self._replan_due = True
+
+    def set_root(self, rover: RoverId) -> None:
+        if rover != self.root:
+            self.root, self.goal = rover, None
+            self._replan_due = True
+
+    def set_goal(self, heading_rad: float, distance_m: float) -> None:
+        speed = self.config.goal_speed_fraction * self.config.control.max_speed_m_s
+        self.goal = GoalDrive(Goal(heading_rad, distance_m, speed))
+
+    def clear_fault(self, rover: RoverId) -> None:
+        if rover in self.faulty:
+            self.faulty.discard(rover)
+            self._replan_due = True
+
+    # -- the tick ---------------------------------------------------------------------------
+
+    def step(self, now_s: float) -> StepResult:
+        change = self.topology.update(now_s)
+        events = _topology_events(change, now_s)
+        rebuilt = change.changed or self._replan_due
+        if rebuilt:
+            self._rebuild(now_s, events)
+        h = self.hierarchy
+        if h is None:
+            views = tuple(
+                RoverView(r, RoverState.IDLE, None, self.tree.parent.get(r), self.tree.children(r))
+                for r in sorted(self.topology.graph.nodes)
+            )
+            return StepResult(now_s, (), tuple(events), views, self.tree, rebuilt, False)
+        events += h.step(now_s, self._met, self._senses)
+        if self.config.detect_faults and self._check_faults(now_s, events):
+            rebuilt = True
+        events += self._drive_goal(now_s)
+        commands = tuple(self._command(v, now_s) for v in h.views() if _commanded(v.state))
+        return StepResult(
+            now_s, commands, tuple(events), tuple(h.views()), self.tree, rebuilt, h.gathered
+        )
+
+    def _rebuild(self, now_s: float, events: list[Event]) -> None:
+        self._replan_due = False
+        self.tree = shortest_path_tree(self.topology.graph, self.root, exclude=self.faulty)
+        h = self.hierarchy
+        if h is None:
+            return
+        self.tree_rebuilds += 1
+        for rover in list(h.roles):
+            if rover not in self.topology.graph and rover not in self.faulty:
+                self.encounters.forget(rover)
+                self.monitor.forget(rover)
+        h.mark(sorted(self.faulty), RoverState.FAULTY)
+        events += h.replan(self.tree, now_s, self._senses)
+        events.append(
+            Event(
+                now_s,
+                EventKind.TREE_REBUILT,
+                self.root,
+                detail=f"{len(self.tree.parent)} rovers in the tree, "
+                f"{len(self.tree.unreachable)} unreachable",
+            )
+        )
+
+    def _check_faults(self, now_s: float, events: list[Event]) -> bool:
+        h = self.hierarchy
+        assert h is not None
+        inputs = {}
+        for view in h.views():
+            if view.state in (RoverState.FAULTY, RoverState.LOST):
+                continue
+            tel = self._latest.telemetry.get(view.rover_id)
+            to_target = self._sensed(view.rover_id, view.target_id, now_s)
+            speed = tel.ground_speed_m_s if tel is not None else None
+            inputs[view.rover_id] = RoverInputs(view.state, view.target_id, speed, to_target)
+        faults = [f for f in self.monitor.check(inputs, now_s) if f.rover_id != self.root]
+        if not faults:
+            return False
+        for fault in faults:
+            self.faulty.add(fault.rover_id)
+            events.append(Event(now_s, EventKind.FAULT, fault.rover_id, detail=fault.reason))
+        self._rebuild(now_s, events)
+        events += h.step(now_s, self._met, self._senses)
+        return True
+
+    def _drive_goal(self, now_s: float) -> list[Event]:
+        h = self.hierarchy
+        if self.goal is None or h is None or (not h.gathered and self.goal.last_t_s is None):
+            return []
+        tel = self._latest.telemetry.get(self.root)
+        started = self.goal.last_t_s is None
+        self.goal.advance(now_s, tel.ground_speed_m_s if tel else None)
+        if started:
+            goal = self.goal.goal
+            detail = f"heading {math.degrees(goal.heading_rad):.0f} deg, {goal.distance_m:.1f} m"
+            started_event = Event(now_s, EventKind.GOAL_STARTED, self.root, detail=detail)
+            return [started_event, *h.follow_leader(True, now_s)]
+        if self.goal.reached:
+            self.goal = None
+            return [Event(now_s, EventKind.GOAL_REACHED, self.root), *h.follow_leader(False, now_s)]
+        return []
+
+    # -- commands ---------------------------------------------------------------------------
+
+    def _command(self, view: RoverView, now_s: float) -> VelocityCommand:
+        rover = view.rover_id
+        if view.state is RoverState.ROOT:
+            if self.goal is not None and self.goal.last_t_s is not None:
+                tel = self._latest.telemetry.get(rover)
+                return self.goal.command(rover, tel.yaw_rad if tel else None)
+            return stop(rover)
+        target = view.target_id
+        if view.state not in DRIVEN or target is None:
+            return stop(rover)
+        obs = self._sensed(rover, target, now_s)
+        if obs is None or (view.state is RoverState.FOLLOWING and self._met(rover, target)):
+            return stop(rover)
+        tel = self._latest.telemetry.get(rover)
+        bearing = correct_bearing(
+            obs.bearing_rad,
+            self._latest.scan_yaw_rad.get((rover, target)),
+            tel.yaw_rad if tel else None,
+        )
+        cfg = self.config.control
+        scan = self._latest.obstacles.get(rover)
+        fresh = scan is not None and now_s - scan.t_s <= self.config.topology.stale_s
+        sectors = scan.sectors if scan is not None and fresh else ()
+        speed = speed_toward(obs.range_m, obs.rssi_dbm, cfg)
+        return velocity(rover, bearing, speed, cfg, sectors, obs.range_m)
+
+    # -- predicates handed to the hierarchy ---------------------------------------------------
+
+    def _sensed(self, a: RoverId, b: RoverId | None, now_s: float) -> Neighbour | None:
+        return None if b is None else self.topology.sensed(a, b, now_s)
+
+    def _senses(self, a: RoverId, b: RoverId) -> bool:
+        return self.topology.sensed(a, b, self._now) is not None
+
+    def _met(self, a: RoverId, b: RoverId) -> bool:
+        return self.encounters.met(a, b, lambda x, y: self.topology.sensed(x, y, self._now))
+
+    @property
+    def _now(self) -> float:
+        return self.topology.now_s
+
+
+def _commanded(state: RoverState) -> bool:
+    return state not in (RoverState.FAULTY, RoverState.LOST, RoverState.IDLE)
+
+
+def _topology_events(change: TopologyChange, now_s: float) -> list[Event]:
+    events = [Event(now_s, EventKind.ROVER_JOINED, r) for r in change.joined]
+    events += [Event(now_s, EventKind.ROVER_LOST, r, detail="silent") for r in change.lost]
+    events += [Event(now_s, EventKind.EDGE_UP, a, b) for a, b in change.edges_up]
+    events += [Event(now_s, EventKind.EDGE_DOWN, a, b) for a, b in change.edges_down]
+    return events

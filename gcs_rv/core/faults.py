@@ -1,0 +1,170 @@
+"""Mobility-fault detection (the paper's Sec. 4.3.3 and Proposition 2).
+
+Algorithm 1 promises two things a healthy rover does, and a rover that breaks either is faulty:
+
+- *A waiting parent does not move.* A rover told to hold still (waiting, or merged beside its
+  target) whose own ground speed stays above `moving_speed_m_s` for `still_window_s` (after
+  `settle_s` to brake), or whose bearing as measured by a child that is itself holding still
+  drifts by more than `bearing_drift_rad` within `still_window_s`, is faulty.
+- *A moving rover closes on its target.* A rover driving toward a stationary target whose
+  filtered range (or RSSI, when no range is known) to it has not improved by
+  `min_range_gain_m` (or `min_rssi_gain_db`) within `progress_window_s` is faulty.
+
+The monitor only reads what the rovers sense and report of themselves (no positions).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+from gcs_rv.core.model import Neighbour, RoverId, RoverState, wrap_rad
+
+
+@dataclass(frozen=True, slots=True)
+class FaultConfig:
+    moving_speed_m_s: float = 0.1
+    settle_s: float = 5.0
+    still_window_s: float = 5.0
+    bearing_drift_rad: float = math.radians(60.0)
+    progress_window_s: float = 30.0
+    min_range_gain_m: float = 0.3
+    min_rssi_gain_db: float = 2.0
+    rssi_smoothing: float = 0.3  # weight of a new sample in the RSSI/range filter
+
+
+@dataclass(frozen=True, slots=True)
+class Fault:
+    rover_id: RoverId
+    reason: str
+
+
+@dataclass(slots=True)
+class _Progress:
+    target: RoverId
+    best: float
+    best_t_s: float
+    filtered: float
+
+
+@dataclass(slots=True)
+class _Still:
+    since_t_s: float
+    fast_since_t_s: float | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class RoverInputs:
+    """What the monitor needs of one rover at one tick."""
+
+    state: RoverState
+    target: RoverId | None
+    ground_speed_m_s: float | None
+    to_target: Neighbour | None  # its latest fresh observation of its target
+
+
+STILL = frozenset({RoverState.WAITING, RoverState.MERGED})
+
+
+@dataclass(slots=True)
+class FaultMonitor:
+    config: FaultConfig = field(default_factory=FaultConfig)
+    _progress: dict[RoverId, _Progress] = field(default_factory=dict)
+    _still: dict[RoverId, _Still] = field(default_factory=dict)
+    _bearings: dict[tuple[RoverId, RoverId], deque[tuple[float, float]]] = field(
+        default_factory=dict
+    )
+
+    def check(self, rovers: Mapping[RoverId, RoverInputs], now_s: float) -> list[Fault]:
+        """Faults found at `now_s`; a rover is reported once per entry into its state."""
+        faults: list[Fault] = []
+        stationary = {r for r, i in rovers.items() if i.state in STILL | {RoverState.ROOT}}
+        for rover, inputs in sorted(rovers.items()):
+            reason = self._check_still(rover, inputs, now_s)
+            reason = reason or self._check_progress(rover, inputs, stationary, now_s)
+            if reason:
+                faults.append(Fault(rover, reason))
+        for (child, parent), reason in self._check_bearings(rovers, now_s).items():
+            if parent not in {f.rover_id for f in faults}:
+                faults.append(Fault(parent, f"{reason} (seen by {child})"))
+        for fault in faults:
+            self.forget(fault.rover_id)
+        return faults
+
+    def forget(self, rover: RoverId) -> None:
+        self._progress.pop(rover, None)
+        self._still.pop(rover, None)
+        for key in [k for k in self._bearings if rover in k]:
+            del self._bearings[key]
+
+    def _check_still(self, rover: RoverId, inputs: RoverInputs, now_s: float) -> str | None:
+        cfg = self.config
+        if inputs.state not in STILL:
+            self._still.pop(rover, None)
+            return None
+        still = self._still.setdefault(rover, _Still(since_t_s=now_s))
+        speed = inputs.ground_speed_m_s
+        if now_s - still.since_t_s < cfg.settle_s or speed is None:
+            return None
+        if speed <= cfg.moving_speed_m_s:
+            still.fast_since_t_s = None
+            return None
+        if still.fast_since_t_s is None:
+            still.fast_since_t_s = now_s
+        if now_s - still.fast_since_t_s >= cfg.still_window_s:
+            return f"moves at {speed:.2f} m/s while it should hold still ({inputs.state})"
+        return None
+
+    def _check_progress(
+        self, rover: RoverId, inputs: RoverInputs, stationary: set[RoverId], now_s: float
+    ) -> str | None:
+        cfg = self.config
+        obs = inputs.to_target
+        target = inputs.target
+        if inputs.state is not RoverState.MOVING or target is None or target not in stationary:
+            self._progress.pop(rover, None)
+            return None
+        if obs is None:
+            return None
+        # Closeness grows as the rover closes in: minus the range, or the RSSI.
+        sample = -obs.range_m if obs.range_m is not None else obs.rssi_dbm
+        gain = cfg.min_range_gain_m if obs.range_m is not None else cfg.min_rssi_gain_db
+        prog = self._progress.get(rover)
+        if prog is None or prog.target != target:
+            self._progress[rover] = _Progress(target, sample, now_s, sample)
+            return None
+        prog.filtered += cfg.rssi_smoothing * (sample - prog.filtered)
+        if prog.filtered >= prog.best + gain:
+            prog.best, prog.best_t_s = prog.filtered, now_s
+        elif now_s - prog.best_t_s >= cfg.progress_window_s:
+            return f"no progress toward {target} for {now_s - prog.best_t_s:.0f} s"
+        return None
+
+    def _check_bearings(
+        self, rovers: Mapping[RoverId, RoverInputs], now_s: float
+    ) -> dict[tuple[RoverId, RoverId], str]:
+        """Children holding still (waiting) watch the bearing to a parent that holds still."""
+        cfg = self.config
+        found: dict[tuple[RoverId, RoverId], str] = {}
+        live: set[tuple[RoverId, RoverId]] = set()
+        for child, inputs in rovers.items():
+            parent, obs = inputs.target, inputs.to_target
+            if inputs.state is not RoverState.WAITING or parent is None or obs is None:
+                continue
+            if rovers.get(parent) is None or rovers[parent].state not in STILL:
+                continue
+            key = (child, parent)
+            live.add(key)
+            history = self._bearings.setdefault(key, deque())
+            history.append((now_s, obs.bearing_rad))
+            while history and now_s - history[0][0] > cfg.still_window_s:
+                history.popleft()
+            ref = history[0][1]
+            drift = max(abs(wrap_rad(b - ref)) for _, b in history)
+            if drift > cfg.bearing_drift_rad:
+                found[key] = f"bearing drifted {math.degrees(drift):.0f} deg while holding still"
+        for key in [k for k in self._bearings if k not in live]:
+            del self._bearings[key]
+        return found

@@ -1,0 +1,282 @@
+"""Algorithm 1 as an explicit state machine per rover.
+
+Each rover other than the leader D has a *target*: at first its parent p(u) in the tree T.
+
+- MOVING: drives toward its target. On encountering it, it is ARRIVED if the target is D, else
+  MERGED (it holds still beside the target: DESIGN decision 7).
+- WAITING: some rover that targets it has not met it yet (its children, in the paper's words):
+  it holds still (the paper's "a parent does not move until it encounters all its children",
+  which is what keeps every tree edge shrinking, Proposition 1).
+- When a waiting rover has met all its children it heads for its own target, and every rover
+  MERGED with it re-targets to that same rover -- the paper's "after encountering p(u), u
+  becomes the child of p(p(u))"; they go on together.
+- Done when every rover of T other than D is ARRIVED.
+
+A replan (new graph, new leader, a rover excluded) assigns each rover its new tree parent,
+except that a rover keeps what it had when that is still sound: a rover merged beside another
+stays merged with it (unless that would make a cycle), a rover heading for one of its new
+ancestors that it still senses keeps heading there, an arrived rover stays arrived. A rover that
+gains a child that has not met it stops and waits (the paper's Scenario 3) by the same rule as
+always.
+
+Pure: encounters and sensing come in as predicates; the caller owns the sensing.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+
+from gcs_rv.core.model import Event, EventKind, RoverId, RoverState, RoverView
+from gcs_rv.core.tree import Tree
+
+Pairwise = Callable[[RoverId, RoverId], bool]
+
+HOLDING = frozenset({RoverState.MERGED, RoverState.ARRIVED, RoverState.FOLLOWING})
+DONE = frozenset({RoverState.ARRIVED, RoverState.FOLLOWING})
+ACTIVE = frozenset({RoverState.MOVING, RoverState.WAITING, RoverState.MERGED})
+EXCLUDED = frozenset({RoverState.FAULTY, RoverState.LOST})
+
+
+@dataclass(slots=True)
+class _Role:
+    state: RoverState
+    target: RoverId | None = None
+
+
+@dataclass(slots=True)
+class Hierarchy:
+    """The rendezvous plan over the current tree; `replan` on change, `step` every tick."""
+
+    tree: Tree
+    roles: dict[RoverId, _Role] = field(default_factory=dict)
+    gathered: bool = False
+
+    @classmethod
+    def start(cls, tree: Tree, t_s: float) -> tuple[Hierarchy, list[Event]]:
+        h = cls(tree=Tree(tree.root, {}, {}, frozenset()))
+        return h, h.replan(tree, t_s, senses=lambda a, b: False)
+
+    @property
+    def root(self) -> RoverId:
+        return self.tree.root
+
+    def state(self, rover: RoverId) -> RoverState | None:
+        role = self.roles.get(rover)
+        return role.state if role else None
+
+    def target(self, rover: RoverId) -> RoverId | None:
+        role = self.roles.get(rover)
+        return role.target if role else None
+
+    def mark(self, rovers: Iterable[RoverId], state: RoverState) -> None:
+        """Record rovers excluded from the tree (faulty or lost); call `replan` after."""
+        for rover in rovers:
+            self.roles[rover] = _Role(state)
+
+    # -- replanning -------------------------------------------------------------------------
+
+    def replan(self, tree: Tree, t_s: float, senses: Pairwise) -> list[Event]:
+        events: list[Event] = []
+        if tree.root != self.tree.root:
+            events.append(Event(t_s, EventKind.ROOT_CHANGED, tree.root, self.tree.root))
+            self.gathered = False
+        self.tree = tree
+        for rover in tree.unreachable:
+            self._set(rover, RoverState.UNREACHABLE, None, t_s, events)
+        if tree.root in tree.members:
+            self._set(tree.root, RoverState.ROOT, None, t_s, events)
+        for rover in sorted(tree.parent):
+            state, target = self._carry_over(rover, tree, senses)
+            self._set(rover, state, target, t_s, events)
+        self._break_cycles(tree, t_s, events)
+        for rover, role in self.roles.items():
+            gone = rover not in tree.members and rover not in tree.unreachable
+            if gone and role.state not in EXCLUDED:
+                role.state, role.target = RoverState.LOST, None
+        return events
+
+    def _carry_over(
+        self, rover: RoverId, tree: Tree, senses: Pairwise
+    ) -> tuple[RoverState, RoverId]:
+        parent = tree.parent[rover]
+        role = self.roles.get(rover)
+        if role is None or role.target is None or role.target not in tree.members:
+            return RoverState.MOVING, parent
+        old, target = role.state, role.target
+        if old in (RoverState.ARRIVED, RoverState.FOLLOWING):
+            if target == tree.root:
+                return old, target
+            old = RoverState.MERGED  # beside the former leader, now an ordinary rover
+        if old in ACTIVE and target == parent:
+            return old, target
+        if not senses(rover, target):
+            return RoverState.MOVING, parent
+        if old is RoverState.MERGED and rover not in tree.path_to_root(target):
+            return old, target  # still beside it, and no loop
+        if old is not RoverState.MERGED and target in tree.path_to_root(rover):
+            return old, target  # heading for an ancestor it still senses
+        return RoverState.MOVING, parent
+
+    def _break_cycles(self, tree: Tree, t_s: float, events: list[Event]) -> None:
+        """Targets kept across a replan must still lead to the root; reset any that loop."""
+        for start in sorted(tree.parent):
+            seen: list[RoverId] = []
+            rover: RoverId | None = start
+            while rover is not None and rover != tree.root and rover not in seen:
+                seen.append(rover)
+                role = self.roles.get(rover)
+                rover = role.target if role else None
+            if rover is not None and rover in seen:
+                for member in seen[seen.index(rover) :]:
+                    if member in tree.parent:
+                        self._set(
+                            member,
+                            RoverState.MOVING,
+                            tree.parent[member],
+                            t_s,
+                            events,
+                            "replanned: targets formed a loop",
+                        )
+
+    # -- stepping ---------------------------------------------------------------------------
+
+    def step(self, t_s: float, met: Pairwise, senses: Pairwise) -> list[Event]:
+        events: list[Event] = []
+        self._encounters(t_s, met, events)
+        for _ in range(len(self.roles) + 1):
+            if not self._settle(t_s, senses, events):
+                break
+        members = [r for r in self.tree.parent if self.roles[r].state not in EXCLUDED]
+        done = bool(members) and all(self._done(r) for r in members)
+        if done and not self.gathered:
+            detail = f"{len(members)} rovers"
+            events.append(Event(t_s, EventKind.GATHERED, self.root, detail=detail))
+        self.gathered = done
+        return events
+
+    def _done(self, rover: RoverId) -> bool:
+        role = self.roles[rover]
+        return role.state is RoverState.ARRIVED or (
+            role.state is RoverState.FOLLOWING and role.target == self.root
+        )
+
+    def _encounters(self, t_s: float, met: Pairwise, events: list[Event]) -> None:
+        for rover, role in sorted(self.roles.items()):
+            if role.target is None:
+                continue
+            if role.state is RoverState.MOVING and met(rover, role.target):
+                arrived = role.target == self.root
+                new = RoverState.ARRIVED if arrived else RoverState.MERGED
+                events.append(Event(t_s, EventKind.ENCOUNTER, rover, role.target))
+                self._set(rover, new, role.target, t_s, events)
+            elif role.state in (RoverState.MERGED, RoverState.ARRIVED) and not met(
+                rover, role.target
+            ):
+                self._set(rover, RoverState.MOVING, role.target, t_s, events, "drifted apart")
+
+    def _unmet(self) -> dict[RoverId, int]:
+        """For each rover, how many rovers targeting it have not settled beside it yet.
+
+        A rover has settled when it has met its target and all of its own children have met
+        it; a merged rover still waiting for children keeps its own target waiting too.
+        """
+        unmet: dict[RoverId, int] = {}
+        for role in self.roles.values():
+            if role.target is not None and role.state in (RoverState.MOVING, RoverState.WAITING):
+                unmet[role.target] = unmet.get(role.target, 0) + 1
+        blocked: set[RoverId] = set()
+        grew = True
+        while grew:
+            grew = False
+            for rover, role in self.roles.items():
+                if role.state in HOLDING and rover not in blocked and unmet.get(rover, 0):
+                    blocked.add(rover)
+                    if role.target is not None:
+                        unmet[role.target] = unmet.get(role.target, 0) + 1
+                        grew = True
+        return unmet
+
+    def _settle(self, t_s: float, senses: Pairwise, events: list[Event]) -> bool:
+        """One pass of the waiting rule and the departure rule; True if anything changed."""
+        unmet = self._unmet()
+        changed = False
+        for rover, role in sorted(self.roles.items()):
+            if role.state is RoverState.MOVING and unmet.get(rover, 0):
+                self._set(rover, RoverState.WAITING, role.target, t_s, events)
+                changed = True
+            elif role.state is RoverState.WAITING and not unmet.get(rover, 0):
+                self._set(rover, RoverState.MOVING, role.target, t_s, events, "all children met")
+                changed = True
+        for rover, role in sorted(self.roles.items()):
+            if role.state not in (RoverState.MERGED, RoverState.FOLLOWING) or unmet.get(rover, 0):
+                continue
+            escort = self.roles.get(role.target) if role.target is not None else None
+            if escort is None or escort.target is None or role.target is None:
+                continue
+            escort_done = self._done(role.target)
+            escort_moving = escort.state in (RoverState.MOVING, RoverState.FOLLOWING)
+            if role.state is RoverState.MERGED and not (escort_moving or escort_done):
+                continue  # holds beside a target that still waits
+            # The paper: having met p(u), u becomes the child of p(p(u)). If it cannot sense
+            # p(p(u)) yet, it follows p(u) (without p(u) waiting for it) until it can.
+            onward = escort.target
+            if escort_done or (escort.state is RoverState.MOVING and senses(rover, onward)):
+                why = f"with {role.target}"
+                self._set(rover, RoverState.MOVING, onward, t_s, events, why)
+                changed = True
+            elif role.state is RoverState.MERGED:
+                why = f"cannot sense {onward} yet"
+                self._set(rover, RoverState.FOLLOWING, role.target, t_s, events, why)
+                changed = True
+        return changed
+
+    def _set(
+        self,
+        rover: RoverId,
+        state: RoverState,
+        target: RoverId | None,
+        t_s: float,
+        events: list[Event],
+        why: str = "",
+    ) -> None:
+        role = self.roles.get(rover)
+        if role is None:
+            role = self.roles[rover] = _Role(RoverState.IDLE)
+        if role.target != target and target is not None:
+            events.append(Event(t_s, EventKind.RETARGETED, rover, target, why))
+        if role.state is not state:
+            detail = f"{role.state} -> {state}" + (f" ({why})" if why else "")
+            events.append(Event(t_s, EventKind.STATE_CHANGED, rover, target, detail))
+        role.state, role.target = state, target
+
+    def follow_leader(self, following: bool, t_s: float) -> list[Event]:
+        """Arrived rovers track the leader while it drives to a goal, and hold after."""
+        events: list[Event] = []
+        old, new = (
+            (RoverState.ARRIVED, RoverState.FOLLOWING)
+            if following
+            else (RoverState.FOLLOWING, RoverState.ARRIVED)
+        )
+        for rover, role in sorted(self.roles.items()):
+            if role.state is old:
+                self._set(rover, new, role.target, t_s, events)
+        return events
+
+    # -- views ------------------------------------------------------------------------------
+
+    def views(self) -> list[RoverView]:
+        children: dict[RoverId, list[RoverId]] = {}
+        for rover, role in self.roles.items():
+            if role.target is not None and role.state not in EXCLUDED:
+                children.setdefault(role.target, []).append(rover)
+        return [
+            RoverView(
+                rover_id=rover,
+                state=role.state,
+                target_id=role.target,
+                parent_id=self.tree.parent.get(rover),
+                children=tuple(sorted(children.get(rover, []))),
+            )
+            for rover, role in sorted(self.roles.items())
+        ]

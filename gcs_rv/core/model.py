@@ -1,0 +1,155 @@
+"""Plain values that flow into and out of the rendezvous core.
+
+Everything is SI (m, s, rad, m/s, dBm) with the unit in the name. Bearings are relative to
+the rover's own forward axis, clockwise positive, in (-pi, pi] -- the sense of MAVLink's body
+frame (x forward, y right), so a body-frame velocity toward bearing b is (v cos b, v sin b).
+A rover is its MAVLink system id. Nothing here is a position: the core is coordinate-free.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+
+RoverId = int
+
+
+def wrap_rad(angle_rad: float) -> float:
+    """The same angle in (-pi, pi]."""
+    wrapped = math.remainder(angle_rad, math.tau)
+    return math.pi if wrapped == -math.pi else wrapped
+
+
+@dataclass(frozen=True, slots=True)
+class Neighbour:
+    """What one rover senses of another in one scan."""
+
+    rover_id: RoverId
+    bearing_rad: float
+    rssi_dbm: float
+    range_m: float | None = None
+    quality: float = 1.0
+
+
+@dataclass(frozen=True, slots=True)
+class NeighbourReport:
+    """One rover's whole neighbour list, as measured at `t_s`.
+
+    `yaw_rad` is the rover's own heading when the scan was taken (orientation, from its own
+    ATTITUDE, not a position); with the current yaw it corrects a stale bearing for the turn
+    the rover made since (the paper's R(theta_i) in eq. 1).
+    """
+
+    rover_id: RoverId
+    t_s: float
+    neighbours: tuple[Neighbour, ...]
+    yaw_rad: float | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Telemetry:
+    """A rover's own state as its autopilot reports it (no position)."""
+
+    rover_id: RoverId
+    t_s: float
+    ground_speed_m_s: float
+    yaw_rad: float | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class ObstacleScan:
+    """Per-sector obstacle distances over the rover's front, as the sonar ring sees them.
+
+    `sectors` holds (bearing_rad, distance_m) pairs, bearings in the body frame.
+    """
+
+    rover_id: RoverId
+    t_s: float
+    sectors: tuple[tuple[float, float], ...]
+
+
+@dataclass(frozen=True, slots=True)
+class VelocityCommand:
+    """A body-frame velocity setpoint (x forward, y right)."""
+
+    rover_id: RoverId
+    vx_m_s: float
+    vy_m_s: float
+    avoiding_obstacle: bool = False
+
+    @property
+    def speed_m_s(self) -> float:
+        return math.hypot(self.vx_m_s, self.vy_m_s)
+
+    @property
+    def heading_rad(self) -> float:
+        return math.atan2(self.vy_m_s, self.vx_m_s)
+
+
+class RoverState(enum.StrEnum):
+    """A rover's role in the hierarchy (Algorithm 1)."""
+
+    IDLE = "idle"  # before the rendezvous starts
+    ROOT = "root"  # the leader D: holds still (or drives to the goal after gathering)
+    MOVING = "moving"  # driving toward its current target
+    WAITING = "waiting"  # has children that have not met it yet: holds still
+    MERGED = "merged"  # has met its target, which still waits: holds still beside it
+    ARRIVED = "arrived"  # has met D
+    FOLLOWING = "following"  # tracks a rover that drives on without waiting for it: D on its
+    # way to a goal, or the rover it merged with while it cannot sense that one's target yet
+    UNREACHABLE = "unreachable"  # not connected to D in G: held, never driven
+    FAULTY = "faulty"  # excluded after a mobility fault
+    LOST = "lost"  # silent: left G
+
+
+class EventKind(enum.StrEnum):
+    EDGE_UP = "edge_up"
+    EDGE_DOWN = "edge_down"
+    ROVER_JOINED = "rover_joined"
+    ROVER_LOST = "rover_lost"
+    TREE_REBUILT = "tree_rebuilt"
+    RETARGETED = "retargeted"
+    STATE_CHANGED = "state_changed"
+    ENCOUNTER = "encounter"
+    FAULT = "fault"
+    ROOT_CHANGED = "root_changed"
+    GATHERED = "gathered"
+    GOAL_STARTED = "goal_started"
+    GOAL_REACHED = "goal_reached"
+
+
+@dataclass(frozen=True, slots=True)
+class Event:
+    """Something the operator and the log should know, with the reason in words."""
+
+    t_s: float
+    kind: EventKind
+    rover_id: RoverId | None = None
+    other_id: RoverId | None = None
+    detail: str = ""
+
+
+@dataclass(frozen=True, slots=True)
+class Goal:
+    """Where the leader drives the gathered group: a heading and a distance.
+
+    `heading_rad` is in the leader's own yaw frame (the frame of ATTITUDE.yaw) when its yaw is
+    known, else relative to its forward axis when the goal starts. Distance is measured by
+    integrating the leader's own ground speed: no position is used.
+    """
+
+    heading_rad: float
+    distance_m: float
+    speed_m_s: float
+
+
+@dataclass(frozen=True, slots=True)
+class RoverView:
+    """One rover's place in the plan after a step (what a display or log shows)."""
+
+    rover_id: RoverId
+    state: RoverState
+    target_id: RoverId | None
+    parent_id: RoverId | None
+    children: tuple[RoverId, ...] = field(default=())

@@ -1,0 +1,88 @@
+"""The shortest-path tree: spans D's component, paths are shortest, ties are deterministic."""
+
+from __future__ import annotations
+
+import math
+import random
+
+import networkx as nx
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from gcs_rv.core.tree import shortest_path_tree
+
+
+def geometric_graph(n: int, seed: int, weighted: bool) -> nx.Graph[int]:
+    """A random geometric graph on system ids 1..n, weights = distance or 1."""
+    rng = random.Random(seed)
+    radius = 1.6 / math.sqrt(n)
+    pos = {i: (rng.random(), rng.random()) for i in range(1, n + 1)}
+    g: nx.Graph[int] = nx.Graph()
+    g.add_nodes_from(pos)
+    for a in pos:
+        for b in pos:
+            d = math.dist(pos[a], pos[b])
+            if a < b and d <= radius:
+                g.add_edge(a, b, weight=d if weighted else 1.0)
+    return g
+
+
+graphs = st.builds(
+    geometric_graph,
+    n=st.integers(min_value=2, max_value=200),
+    seed=st.integers(min_value=0, max_value=2**32),
+    weighted=st.booleans(),
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(g=graphs, data=st.data())
+def test_tree_spans_the_component_of_the_root_with_shortest_paths(
+    g: nx.Graph[int], data: st.DataObject
+) -> None:
+    root = data.draw(st.sampled_from(sorted(g.nodes)))
+    tree = shortest_path_tree(g, root)
+    component = nx.node_connected_component(g, root)
+    assert tree.members == component
+    assert tree.unreachable == set(g.nodes) - component
+    assert len(tree.parent) == len(component) - 1
+    lengths = nx.single_source_dijkstra_path_length(g, root, weight="weight")
+    for rover in component - {root}:
+        path = tree.path_to_root(rover)
+        assert g.has_edge(rover, tree.parent[rover])
+        length = sum(g.edges[a, b]["weight"] for a, b in zip(path, path[1:], strict=False))
+        assert length == pytest.approx(lengths[rover], rel=1e-9, abs=1e-12)
+        assert tree.distance[rover] == pytest.approx(lengths[rover], rel=1e-9, abs=1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(g=graphs, shuffle_seed=st.integers(min_value=0, max_value=2**32))
+def test_tree_does_not_depend_on_insertion_order(g: nx.Graph[int], shuffle_seed: int) -> None:
+    rng = random.Random(shuffle_seed)
+    nodes, edges = list(g.nodes), list(g.edges(data=True))
+    rng.shuffle(nodes)
+    rng.shuffle(edges)
+    relabelled: nx.Graph[int] = nx.Graph()
+    relabelled.add_nodes_from(nodes)
+    relabelled.add_edges_from((b, a, d) if rng.random() < 0.5 else (a, b, d) for a, b, d in edges)
+    root = min(g.nodes)
+    assert shortest_path_tree(relabelled, root) == shortest_path_tree(g, root)
+
+
+def test_equal_weights_give_the_bfs_tree_with_lowest_id_parents() -> None:
+    # The paper's field graph: R0-R1, R0-R3, R1-R2, R2-R3 (ids 1..4); R2 is two hops from R0
+    # through R1 or R3, and the tie goes to R1 (id 2).
+    g: nx.Graph[int] = nx.Graph([(1, 2), (1, 4), (2, 3), (3, 4)])
+    tree = shortest_path_tree(g, 1)
+    assert dict(tree.parent) == {2: 1, 4: 1, 3: 2}
+    assert tree.children(1) == (2, 4)
+    assert tree.depth(3) == 2
+
+
+def test_excluded_and_disconnected_rovers_are_unreachable() -> None:
+    g: nx.Graph[int] = nx.Graph([(1, 2), (2, 3), (4, 5)])
+    tree = shortest_path_tree(g, 1, exclude={2})
+    assert dict(tree.parent) == {}
+    assert tree.unreachable == {3, 4, 5}
+    assert shortest_path_tree(g, 9).unreachable == {1, 2, 3, 4, 5}
