@@ -1,0 +1,196 @@
+"""One peer's MAVLink codec: bytes in -> checked messages out, messages in -> bytes out.
+
+Why this exists: pymavlink's `parse_buffer` trusts the length byte of whatever starts with a
+magic byte, so one corrupted header swallows the valid frames behind it, and it raises on
+noise. This codec frames the stream itself and resynchronises byte by byte: a candidate frame
+whose id is unknown (no CRC extra to check it by), whose CRC fails or whose header is
+impossible costs one byte, never the frames after it. Every frame that passes is decoded by
+pymavlink (CRC and unpacking), then checked for signing and for absurd dialect fields.
+Nothing raises: what is dropped is counted in `PeerCounters`. Sans-IO: no sockets, no clock
+but the injected wall clock used for signing timestamps.
+
+Sequence numbers and the partial-frame buffer are per codec, and there is one codec per
+remote peer. `datagram=True` (UDP) treats each feed as whole frames: a partial frame at the
+end of a datagram is dropped instead of waiting for bytes that belong to no frame.
+"""
+
+from __future__ import annotations
+
+import re
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, replace
+from types import ModuleType
+from typing import Any
+
+from gcs_rv.link.signing import SignatureChecker, SigningConfig, Verdict, timestamp_from_unix
+from gcs_rv.protocol import FieldValueError
+from gcs_rv.protocol.validate import VALIDATORS
+
+_MAGIC = re.compile(b"[\xfd\xfe]")
+_V2, _V1 = 0xFD, 0xFE
+MAX_FRAME_LEN = 10 + 255 + 2 + 13
+
+
+@dataclass(slots=True)
+class PeerCounters:
+    """What one peer sent us and what became of it (counters only ever grow)."""
+
+    bytes_in: int = 0
+    frames_ok: int = 0
+    junk_bytes: int = 0  # bytes skipped before a magic byte
+    bad_header: int = 0  # impossible incompat flags
+    unknown_id: int = 0  # candidate frames with an id not in our dialect
+    bad_crc: int = 0  # candidate frames that failed pymavlink's decode (CRC, unpacking)
+    truncated: int = 0  # partial frames at the end of a datagram
+    bad_signature: int = 0  # signed with another key, replayed, or too old
+    unsigned_rejected: int = 0
+    unsigned_accepted: int = 0  # by the allow-lists
+    bad_value: int = 0  # dialect messages with absurd fields
+    frames_out: int = 0
+    bytes_out: int = 0
+    dropped_out: int = 0  # not sent: the peer's transport was congested
+
+    @property
+    def rejected(self) -> int:
+        return (self.bad_header + self.unknown_id + self.bad_crc + self.truncated
+                + self.bad_signature + self.unsigned_rejected + self.bad_value)
+
+    def snapshot(self) -> PeerCounters:
+        return replace(self)
+
+
+class PeerCodec:
+    """Codec state for one remote peer (its own MAVLink objects, buffer and counters)."""
+
+    def __init__(
+        self,
+        dialect: ModuleType,
+        src_system: int,
+        src_component: int,
+        *,
+        datagram: bool,
+        signing: SigningConfig | None = None,
+        wall_clock: Callable[[], float] = time.time,
+        validators: Mapping[int, Callable[[Any], object]] = VALIDATORS,
+    ) -> None:
+        self._rx = dialect.MAVLink(None)
+        self._tx = dialect.MAVLink(None, src_system, src_component)
+        self._decode = self._rx.decode
+        self._known = dialect.mavlink_map
+        self._datagram = datagram
+        self._validators = validators
+        self._wall_clock = wall_clock
+        self._signing = signing
+        self._checker: SignatureChecker | None = None
+        if signing is not None:
+            self._checker = SignatureChecker(signing.key)
+            if signing.sign_outgoing:
+                self._tx.signing.secret_key = signing.key
+                self._tx.signing.link_id = signing.link_id
+                self._tx.signing.sign_outgoing = True
+        self._buf = bytearray()
+        self.counters = PeerCounters()
+
+    @property
+    def pending_bytes(self) -> int:
+        return len(self._buf)
+
+    def pack(self, msg: Any) -> bytes:
+        """Frame a message with our sequence number (and signature, if signing)."""
+        tx = self._tx
+        if self._checker is not None and tx.signing.sign_outgoing:
+            tx.signing.timestamp = max(
+                tx.signing.timestamp, timestamp_from_unix(self._wall_clock())
+            )
+        data: bytes = msg.pack(tx)
+        tx.seq = (tx.seq + 1) & 0xFF
+        self.counters.frames_out += 1
+        self.counters.bytes_out += len(data)
+        return data
+
+    def feed(self, data: bytes | bytearray) -> list[Any]:
+        """Add received bytes; return the messages they complete, in order."""
+        c = self.counters
+        c.bytes_in += len(data)
+        buf = self._buf
+        if buf:
+            buf += data
+        else:
+            buf = bytearray(data)
+        out: list[Any] = []
+        i, n = 0, len(buf)
+        known, decode, validators = self._known, self._decode, self._validators
+        while i < n:
+            magic = buf[i]
+            if magic == _V2:
+                if n - i >= 10:
+                    flags = buf[i + 2]
+                    if flags > 1:
+                        c.bad_header += 1
+                        i += 1
+                        continue
+                    end = i + buf[i + 1] + (25 if flags else 12)
+                    msg_id = buf[i + 7] | buf[i + 8] << 8 | buf[i + 9] << 16
+                else:
+                    end = n + 1
+            elif magic == _V1:
+                end = i + buf[i + 1] + 8 if n - i >= 6 else n + 1
+                msg_id = buf[i + 5] if end <= n else -1
+            else:
+                found = _MAGIC.search(buf, i + 1)
+                j = found.start() if found else n
+                c.junk_bytes += j - i
+                i = j
+                continue
+            if end > n:
+                if not self._datagram:
+                    break  # wait for the rest of the frame
+                c.truncated += 1
+                i += 1
+                continue
+            if msg_id not in known:
+                c.unknown_id += 1
+                i += 1
+                continue
+            frame = buf[i:end]
+            try:
+                msg = decode(frame)
+            except Exception:  # any decoder failure means "not a frame here"
+                c.bad_crc += 1
+                i += 1
+                continue
+            i = end
+            if self._checker is not None and not self._accept_signing(frame, magic, msg):
+                continue
+            check = validators.get(msg_id)
+            if check is not None:
+                try:
+                    check(msg)
+                except FieldValueError:
+                    c.bad_value += 1
+                    continue
+            out.append(msg)
+        c.frames_ok += len(out)
+        self._buf = buf[i:] if i < n else bytearray()
+        return out
+
+    def _accept_signing(self, frame: bytearray, magic: int, msg: Any) -> bool:
+        assert self._checker is not None
+        assert self._signing is not None
+        c = self.counters
+        header = msg._header
+        if magic == _V2 and frame[2] & 1:
+            self._checker.advance(timestamp_from_unix(self._wall_clock()))
+            verdict = self._checker.check(frame, header.srcSystem, header.srcComponent)
+            if verdict is Verdict.OK:
+                return True
+            c.bad_signature += 1
+            return False
+        policy = self._signing
+        if (not policy.require_signed or header.srcSystem in policy.allow_unsigned_systems
+                or header.msgId in policy.allow_unsigned_msg_ids):
+            c.unsigned_accepted += 1
+            return True
+        c.unsigned_rejected += 1
+        return False

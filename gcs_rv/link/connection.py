@@ -1,0 +1,335 @@
+"""The link: one endpoint, its peers, and everything MAVLink over it, on one asyncio loop.
+
+Why this exists: the ground station, the companion and the simulator all need the same
+thing: open an endpoint, keep one codec per remote peer, feed the vehicle registry, route
+inbound messages by type to handlers and bounded subscriptions, send our HEARTBEAT at 1 Hz,
+and run commands with ack, timeout and retry. `Link.open` owns its three background tasks in
+a TaskGroup (heartbeat, command timers, loss checks); nothing is fire-and-forget. Decoding
+happens in the transport callback and never raises: bad input is counted per peer (see
+codec.py), a failing handler is counted too, and a new peer beyond `max_peers` is ignored.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+import time
+from collections.abc import AsyncIterator, Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from gcs_rv.link import outbound
+from gcs_rv.link.codec import PeerCodec, PeerCounters
+from gcs_rv.link.commands import (
+    CommandAck,
+    CommandRejectedError,
+    CommandRequest,
+    CommandTracker,
+    Expired,
+    MavResult,
+)
+from gcs_rv.link.endpoint import parse_endpoint
+from gcs_rv.link.outbound import Identity, VelocityFrame
+from gcs_rv.link.registry import RegistryEvent, VehicleRegistry
+from gcs_rv.link.signing import SigningConfig
+from gcs_rv.link.subscription import Subscription
+from gcs_rv.link.transport import PeerId, Transport, open_transport
+from gcs_rv.protocol import load_dialect
+
+log = logging.getLogger(__name__)
+Handler = Callable[["Received"], None]
+
+
+@dataclass(frozen=True, slots=True)
+class LinkConfig:
+    endpoint: str
+    identity: Identity = field(default_factory=Identity.ground_station)
+    signing: SigningConfig | None = None
+    lost_after_s: float = 5.0
+    heartbeat_period_s: float | None = 1.0  # None: send no heartbeat
+    command_timeout_s: float = 1.0
+    command_retries: int = 3
+    write_limit_bytes: int = 64 * 1024
+    max_peers: int = 64
+
+
+@dataclass(frozen=True, slots=True)
+class Received:
+    """A decoded, checked message, the peer it came from and our clock when it arrived."""
+
+    peer: PeerId
+    t_s: float
+    msg: Any
+
+
+def _log_crash(task: asyncio.Task[None]) -> None:
+    if not task.cancelled() and task.exception() is not None:
+        log.error("link task %s crashed", task.get_name(), exc_info=task.exception())
+
+
+class _Peer:
+    __slots__ = ("codec", "systems")
+
+    def __init__(self, codec: PeerCodec) -> None:
+        self.codec = codec
+        self.systems: set[int] = set()
+
+
+class Link:
+    """Use `async with Link.open(config) as link:`; see the module docstring."""
+
+    def __init__(self, config: LinkConfig, clock: Callable[[], float],
+                 wall_clock: Callable[[], float]) -> None:
+        self.config = config
+        self.endpoint = parse_endpoint(config.endpoint)
+        self._clock, self._wall_clock = clock, wall_clock
+        self._dialect = load_dialect()
+        self.registry = VehicleRegistry(config.lost_after_s)
+        self._commands = CommandTracker(config.command_timeout_s, config.command_retries)
+        self._waiting: dict[int, asyncio.Future[CommandAck]] = {}
+        self._wake = asyncio.Event()
+        self._peers: dict[PeerId, _Peer] = {}
+        self._routes: dict[int, PeerId] = {}
+        self._handlers: dict[str, list[Handler]] = {}
+        self._subs: list[tuple[frozenset[str] | None, Subscription[Received]]] = []
+        self._event_subs: list[Subscription[RegistryEvent]] = []
+        self._transport: Transport | None = None
+        self.refused_peers = 0
+        self.handler_errors = 0
+
+    @classmethod
+    @contextlib.asynccontextmanager
+    async def open(cls, config: LinkConfig, *, clock: Callable[[], float] = time.monotonic,
+                   wall_clock: Callable[[], float] = time.time) -> AsyncIterator[Link]:
+        link = cls(config, clock, wall_clock)
+        link._transport = await open_transport(link.endpoint, link, config.write_limit_bytes)
+        for peer in link._transport.fixed_peers:
+            link._peer(peer)
+        loops = [link._command_timers(), link._loss_checks()]
+        if config.heartbeat_period_s is not None:
+            loops.append(link._heartbeats(config.heartbeat_period_s))
+        tasks = [asyncio.create_task(loop) for loop in loops]
+        for task in tasks:
+            task.add_done_callback(_log_crash)
+        try:
+            yield link
+        finally:
+            for task in tasks:
+                task.cancel()
+            outcomes = await asyncio.gather(*tasks, return_exceptions=True)
+            for fut in link._waiting.values():
+                fut.cancel()
+            await link._transport.close()
+        crashed = [o for o in outcomes if isinstance(o, Exception)]
+        if crashed:
+            raise crashed[0]
+
+    # ---- inbound -------------------------------------------------------------------------
+
+    def _peer(self, peer: PeerId) -> _Peer | None:
+        p = self._peers.get(peer)
+        if p is None:
+            if len(self._peers) >= self.config.max_peers:
+                self.refused_peers += 1
+                return None
+            ident, transport = self.config.identity, self._transport
+            assert transport is not None
+            codec = PeerCodec(self._dialect, ident.system_id, ident.component_id,
+                              datagram=transport.datagram, signing=self.config.signing,
+                              wall_clock=self._wall_clock)
+            p = self._peers[peer] = _Peer(codec)
+        return p
+
+    def on_peer_new(self, peer: PeerId) -> None:
+        """Transport callback: a stream peer connected (datagram peers appear by speaking)."""
+        if self._transport is not None:
+            self._peer(peer)
+
+    def on_data(self, peer: PeerId, data: bytes) -> None:
+        """Transport callback: decode, account, dispatch. Never raises."""
+        p = self._peer(peer)
+        if p is None:
+            return
+        msgs = p.codec.feed(data)
+        if not msgs:
+            return
+        now_s = self._clock()
+        for msg in msgs:
+            src = msg._header.srcSystem
+            if src not in p.systems:
+                p.systems.add(src)
+                self._routes[src] = peer
+            event = self.registry.observe(msg, now_s)
+            if event is not None:
+                self._publish_event(event)
+            if msg._type == "COMMAND_ACK":
+                self._on_command_ack(msg, now_s)
+            self._dispatch(Received(peer, now_s, msg))
+
+    def on_peer_gone(self, peer: PeerId) -> None:
+        gone = self._peers.pop(peer, None)
+        if gone is not None:
+            for system in gone.systems:
+                if self._routes.get(system) == peer:
+                    del self._routes[system]
+
+    def _dispatch(self, item: Received) -> None:
+        name = item.msg._type
+        for handler in self._handlers.get(name, ()):
+            try:
+                handler(item)
+            except Exception:
+                self.handler_errors += 1
+                log.exception("handler for %s failed", name)
+        for names, sub in self._subs:
+            if names is None or name in names:
+                sub.put(item)
+
+    def _publish_event(self, event: RegistryEvent) -> None:
+        for sub in self._event_subs:
+            sub.put(event)
+
+    def on(self, msg_type: str, handler: Handler) -> Callable[[], None]:
+        """Call `handler` inline for every message of a type; returns the remover."""
+        self._handlers.setdefault(msg_type, []).append(handler)
+        return lambda: self._handlers[msg_type].remove(handler)
+
+    def subscribe(self, *msg_types: str, maxsize: int = 1024) -> Subscription[Received]:
+        """A bounded queue of received messages of these types (all types if none given)."""
+        entry: tuple[frozenset[str] | None, Subscription[Received]]
+        sub: Subscription[Received] = Subscription(maxsize, lambda s: self._subs.remove(entry))
+        entry = (frozenset(msg_types) or None, sub)
+        self._subs.append(entry)
+        return sub
+
+    def events(self, maxsize: int = 256) -> Subscription[RegistryEvent]:
+        """A bounded queue of registry events: appeared, lost, back."""
+        sub: Subscription[RegistryEvent] = Subscription(maxsize, self._event_subs.remove)
+        self._event_subs.append(sub)
+        return sub
+
+    @property
+    def local_address(self) -> tuple[str, int] | None:
+        return None if self._transport is None else self._transport.local_address
+
+    def peers(self) -> list[PeerId]:
+        return list(self._peers)
+
+    def peer_counters(self) -> dict[PeerId, PeerCounters]:
+        return {peer: p.codec.counters.snapshot() for peer, p in self._peers.items()}
+
+    # ---- outbound ------------------------------------------------------------------------
+
+    def send(self, msg: Any, system_id: int | None = None) -> int:
+        """Send to the peer that `system_id` talks through, else to every peer.
+
+        Returns how many peers took it; a congested peer drops it and counts it.
+        """
+        assert self._transport is not None
+        route = self._routes.get(system_id) if system_id is not None else None
+        peers = [route] if route is not None else list(self._peers)
+        sent = 0
+        for peer in peers:
+            p = self._peers[peer]
+            if self._transport.write(peer, p.codec.pack(msg)):
+                sent += 1
+            else:
+                p.codec.counters.dropped_out += 1
+        return sent
+
+    def send_velocity(self, system_id: int, vx_m_s: float, vy_m_s: float,
+                      frame: VelocityFrame = VelocityFrame.BODY_NED) -> int:
+        """A velocity-only setpoint to one rover (target_system is never 0)."""
+        t_ms = int(self._clock() * 1000)
+        return self.send(outbound.velocity_setpoint(system_id, vx_m_s, vy_m_s, frame=frame,
+                                                    time_boot_ms=t_ms), system_id)
+
+    async def command(self, request: CommandRequest) -> CommandAck:
+        """COMMAND_LONG, awaiting its ack; raises CommandTimeoutError / CommandRejectedError."""
+        ticket = self._commands.begin(request, self._clock())
+        fut: asyncio.Future[CommandAck] = asyncio.get_running_loop().create_future()
+        self._waiting[ticket] = fut
+        try:
+            self.send(outbound.command_long(request, 0), request.target_system)
+            self._wake.set()
+            ack = await fut
+        finally:
+            self._waiting.pop(ticket, None)
+            self._commands.cancel(ticket)
+        if ack.result is not MavResult.ACCEPTED:
+            raise CommandRejectedError(ack)
+        return ack
+
+    async def set_mode(self, system_id: int, mode: str) -> CommandAck:
+        return await self.command(outbound.set_mode_request(system_id, mode))
+
+    async def arm(self, system_id: int, arm: bool = True, *, force: bool = False) -> CommandAck:
+        return await self.command(outbound.arm_request(system_id, arm, force=force))
+
+    async def set_message_interval(self, system_id: int, message: str | int,
+                                   rate_hz: float | None) -> CommandAck:
+        msg_id = message if isinstance(message, int) else getattr(
+            self._dialect, f"MAVLINK_MSG_ID_{message.upper()}")
+        return await self.command(outbound.message_interval_request(system_id, msg_id, rate_hz))
+
+    async def set_ekf_origin(self, system_id: int, lat_deg: float, lon_deg: float,
+                             alt_m: float, *, timeout_s: float = 1.0, attempts: int = 3) -> bool:
+        """SET_GPS_GLOBAL_ORIGIN, resent until the rover echoes GPS_GLOBAL_ORIGIN."""
+        msg = outbound.set_gps_global_origin(system_id, lat_deg, lon_deg, alt_m,
+                                             int(self._wall_clock() * 1e6))
+        with self.subscribe("GPS_GLOBAL_ORIGIN") as echoes:
+            for _ in range(attempts):
+                self.send(msg, system_id)
+                deadline = self._clock() + timeout_s
+                while (left := deadline - self._clock()) > 0:
+                    try:
+                        got = await echoes.get(left)
+                    except TimeoutError:
+                        break
+                    if got.msg._header.srcSystem == system_id:
+                        return True
+        return False
+
+    def _on_command_ack(self, msg: Any, now_s: float) -> None:
+        if msg.target_system not in (0, self.config.identity.system_id):
+            return  # an ack for another ground station
+        h = msg._header
+        done = self._commands.on_ack(h.srcSystem, h.srcComponent, msg.command, msg.result,
+                                     msg.progress, msg.result_param2, now_s)
+        if done is not None:
+            fut = self._waiting.get(done[0])
+            if fut is not None and not fut.done():
+                fut.set_result(done[1])
+        self._wake.set()
+
+    # ---- background tasks (owned by the TaskGroup of `open`) ------------------------------
+
+    async def _heartbeats(self, period_s: float) -> None:
+        beat = outbound.heartbeat(self.config.identity)
+        while True:
+            self.send(beat)
+            await asyncio.sleep(period_s)
+
+    async def _command_timers(self) -> None:
+        while True:
+            self._wake.clear()
+            deadline = self._commands.next_deadline_s()
+            timeout = None if deadline is None else max(0.0, deadline - self._clock())
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(self._wake.wait(), timeout)
+            for action in self._commands.due(self._clock()):
+                if isinstance(action, Expired):
+                    fut = self._waiting.get(action.ticket)
+                    if fut is not None and not fut.done():
+                        fut.set_exception(action.error)
+                else:
+                    msg = outbound.command_long(action.request, action.confirmation)
+                    self.send(msg, action.request.target_system)
+
+    async def _loss_checks(self) -> None:
+        period_s = min(0.5, self.config.lost_after_s / 5)
+        while True:
+            await asyncio.sleep(period_s)
+            for event in self.registry.check(self._clock()):
+                self._publish_event(event)

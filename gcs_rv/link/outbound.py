@@ -1,0 +1,119 @@
+"""Builders of the messages we send: heartbeat, commands, velocity setpoints, EKF origin.
+
+Why this exists: each outbound message has rules that are easy to get wrong at the call site
+(units on the wire, a type_mask that ignores everything but velocity, a target system that
+must never be 0 for motion); building them here, from SI values, checks the rules once.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from gcs_rv.link.commands import CommandRequest
+from gcs_rv.link.modes import rover_mode_number
+from gcs_rv.protocol import load_dialect
+
+MAV_CMD_DO_SET_MODE = 176
+MAV_CMD_COMPONENT_ARM_DISARM = 400
+MAV_CMD_SET_MESSAGE_INTERVAL = 511
+MAV_MODE_FLAG_CUSTOM_MODE_ENABLED = 1
+FORCE_ARM_MAGIC = 21196.0
+# Velocity only: position, vz, acceleration, yaw and yaw rate ignored (DESIGN §4.3).
+VELOCITY_TYPE_MASK = 3559
+
+
+class TargetError(ValueError):
+    """A motion or command target that is not one vehicle (system id must be 1-250)."""
+
+
+class VelocityFrame(enum.IntEnum):
+    LOCAL_NED = 1
+    BODY_NED = 8
+    BODY_OFFSET_NED = 9
+
+
+@dataclass(frozen=True, slots=True)
+class Identity:
+    """Who we are on the link: our system and component id, and the MAV_TYPE we announce."""
+
+    system_id: int
+    component_id: int
+    mav_type: int
+
+    @staticmethod
+    def ground_station() -> Identity:
+        return Identity(255, 190, 6)  # MAV_COMP_ID_MISSIONPLANNER, MAV_TYPE_GCS
+
+    @staticmethod
+    def companion(rover_id: int) -> Identity:
+        return Identity(check_target(rover_id), 191, 18)  # ONBOARD_COMPUTER, ONBOARD_CONTROLLER
+
+
+def check_target(system_id: int) -> int:
+    if not 1 <= system_id <= 250:
+        raise TargetError(f"target system must be 1-250, got {system_id}")
+    return system_id
+
+
+def heartbeat(identity: Identity) -> Any:
+    # MAV_AUTOPILOT_INVALID (8), MAV_STATE_ACTIVE (4)
+    return load_dialect().MAVLink_heartbeat_message(identity.mav_type, 8, 0, 0, 4, 3)
+
+
+def command_long(req: CommandRequest, confirmation: int) -> Any:
+    return load_dialect().MAVLink_command_long_message(
+        check_target(req.target_system), req.target_component, req.command,
+        min(confirmation, 255), *req.params,
+    )
+
+
+def _params(*values: float) -> tuple[float, float, float, float, float, float, float]:
+    p = (*values, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    return (p[0], p[1], p[2], p[3], p[4], p[5], p[6])
+
+
+def set_mode_request(system_id: int, mode: str, component_id: int = 1) -> CommandRequest:
+    return CommandRequest(check_target(system_id), component_id, MAV_CMD_DO_SET_MODE,
+                          _params(MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, rover_mode_number(mode)))
+
+
+def arm_request(system_id: int, arm: bool, *, force: bool = False,
+                component_id: int = 1) -> CommandRequest:
+    return CommandRequest(check_target(system_id), component_id, MAV_CMD_COMPONENT_ARM_DISARM,
+                          _params(1.0 if arm else 0.0, FORCE_ARM_MAGIC if force else 0.0))
+
+
+def message_interval_request(system_id: int, message_id: int, rate_hz: float | None,
+                             component_id: int = 1) -> CommandRequest:
+    """Stream `message_id` at rate_hz; None stops it (interval -1), as the spec says."""
+    if rate_hz is not None and not (math.isfinite(rate_hz) and rate_hz > 0):
+        raise ValueError(f"rate must be a positive number of Hz, got {rate_hz}")
+    interval_us = -1.0 if rate_hz is None else 1e6 / rate_hz
+    return CommandRequest(check_target(system_id), component_id, MAV_CMD_SET_MESSAGE_INTERVAL,
+                          _params(float(message_id), interval_us))
+
+
+def velocity_setpoint(system_id: int, vx_m_s: float, vy_m_s: float, *,
+                      frame: VelocityFrame = VelocityFrame.BODY_NED, time_boot_ms: int = 0,
+                      component_id: int = 1) -> Any:
+    """SET_POSITION_TARGET_LOCAL_NED, velocity only (x forward, y right in body frames)."""
+    if not (math.isfinite(vx_m_s) and math.isfinite(vy_m_s)):
+        raise ValueError(f"velocity must be finite, got ({vx_m_s}, {vy_m_s})")
+    return load_dialect().MAVLink_set_position_target_local_ned_message(
+        time_boot_ms & 0xFFFFFFFF, check_target(system_id), component_id, int(frame),
+        VELOCITY_TYPE_MASK, 0.0, 0.0, 0.0, vx_m_s, vy_m_s, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    )
+
+
+def set_gps_global_origin(system_id: int, lat_deg: float, lon_deg: float, alt_m: float,
+                          time_usec: int = 0) -> Any:
+    """SET_GPS_GLOBAL_ORIGIN (degE7, mm): gives a GPS-less rover the EKF origin it needs."""
+    if not (-90.0 <= lat_deg <= 90.0 and -180.0 <= lon_deg <= 180.0 and math.isfinite(alt_m)):
+        raise ValueError(f"not a position: {lat_deg}, {lon_deg}, {alt_m}")
+    return load_dialect().MAVLink_set_gps_global_origin_message(
+        check_target(system_id), round(lat_deg * 1e7), round(lon_deg * 1e7), round(alt_m * 1000),
+        time_usec,
+    )
