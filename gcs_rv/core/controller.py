@@ -45,6 +45,8 @@ class RendezvousConfig:
     faults: FaultConfig = field(default_factory=FaultConfig)
     detect_faults: bool = True
     goal_speed_fraction: float = 0.5  # the leader drives to a goal at this fraction of S_m
+    # A rebuilt tree keeps a rover's parent unless a path this much shorter exists (relative).
+    tree_keep_tolerance: float = 0.2
 
 
 @dataclass(frozen=True, slots=True)
@@ -150,8 +152,15 @@ class RendezvousController:
 
     def _rebuild(self, now_s: float, events: list[Event]) -> None:
         self._replan_due = False
-        self.tree = shortest_path_tree(self.topology.graph, self.root, exclude=self.faulty)
         h = self.hierarchy
+        keep = self.tree.parent if h is not None and self.tree.root == self.root else None
+        self.tree = shortest_path_tree(
+            self.topology.graph,
+            self.root,
+            exclude=self.faulty,
+            keep=keep,
+            keep_tolerance=self.config.tree_keep_tolerance,
+        )
         if h is None:
             return
         self.tree_rebuilds += 1

@@ -4,6 +4,13 @@ Dijkstra on the edge weights (so BFS when they are all equal), with ties between
 paths broken by the lowest system id of the parent: the tree depends only on the graph, never on
 the order in which nodes or edges were inserted. Rovers that G does not connect to D are
 reported as unreachable; the hierarchy never drives them.
+
+Rebuilt while the rovers move, a tree of exact shortest paths flips between near-equal parents
+as the ranges change, and every flip releases a parent that was waiting: it drives off, away
+from the child that depended on it. So a rebuild may be told the previous parents (`keep`): a
+rover keeps its previous parent while that is still a neighbour whose path is within
+`keep_tolerance` (relative) of the shortest, and strictly nearer the root (so no loop can form).
+Without `keep` the tree is the exact shortest-path tree.
 """
 
 from __future__ import annotations
@@ -47,7 +54,11 @@ class Tree:
 
 
 def shortest_path_tree(
-    graph: nx.Graph[RoverId], root: RoverId, exclude: Iterable[RoverId] = ()
+    graph: nx.Graph[RoverId],
+    root: RoverId,
+    exclude: Iterable[RoverId] = (),
+    keep: Mapping[RoverId, RoverId] | None = None,
+    keep_tolerance: float = 0.0,
 ) -> Tree:
     """T rooted at `root` over `graph` without the rovers in `exclude`.
 
@@ -57,6 +68,25 @@ def shortest_path_tree(
     nodes = {n for n in graph.nodes if n not in excluded}
     if root not in nodes:
         return Tree(root=root, parent={}, distance={}, unreachable=frozenset(nodes))
+    dist, parent = _dijkstra(graph, root, excluded)
+    if keep:
+        for v, u in keep.items():
+            if v == root or u not in dist or v not in dist or not graph.has_edge(u, v):
+                continue
+            via = dist[u] + _weight(graph, u, v)
+            if dist[u] < dist[v] and via <= dist[v] * (1.0 + keep_tolerance) + _TIE_REL:
+                parent[v] = u
+        dist = _path_lengths(graph, root, parent)
+    return Tree(root=root, parent=parent, distance=dist, unreachable=frozenset(nodes - set(dist)))
+
+
+def _weight(graph: nx.Graph[RoverId], u: RoverId, v: RoverId) -> float:
+    return max(float(graph.adj[u][v].get("weight", 1.0)), MIN_WEIGHT)
+
+
+def _dijkstra(
+    graph: nx.Graph[RoverId], root: RoverId, excluded: set[RoverId]
+) -> tuple[dict[RoverId, float], dict[RoverId, RoverId]]:
     dist: dict[RoverId, float] = {root: 0.0}
     parent: dict[RoverId, RoverId] = {}
     done: set[RoverId] = set()
@@ -66,14 +96,34 @@ def shortest_path_tree(
         if u in done:
             continue
         done.add(u)
-        for v, attrs in graph.adj[u].items():
+        for v in graph.adj[u]:
             if v in excluded or v in done:
                 continue
-            d_v = d_u + max(float(attrs.get("weight", 1.0)), MIN_WEIGHT)
+            d_v = d_u + _weight(graph, u, v)
             best = dist.get(v)
             if best is None or d_v < best - _TIE_REL * best:
                 dist[v], parent[v] = d_v, u
                 heapq.heappush(heap, (d_v, v))
             elif d_v <= best + _TIE_REL * best and u < parent[v]:
                 parent[v] = u
-    return Tree(root=root, parent=parent, distance=dist, unreachable=frozenset(nodes - set(dist)))
+    return dist, parent
+
+
+def _path_lengths(
+    graph: nx.Graph[RoverId], root: RoverId, parent: Mapping[RoverId, RoverId]
+) -> dict[RoverId, float]:
+    """Length of each rover's path to the root along `parent` (parents are nearer the root)."""
+    dist: dict[RoverId, float] = {root: 0.0}
+
+    def length(v: RoverId) -> float:
+        chain = []
+        while v not in dist:
+            chain.append(v)
+            v = parent[v]
+        for w in reversed(chain):
+            dist[w] = dist[parent[w]] + _weight(graph, parent[w], w)
+        return dist[chain[0]] if chain else dist[v]
+
+    for v in parent:
+        length(v)
+    return dist

@@ -39,7 +39,10 @@ class Radio:
         return self.near_dbm - self._slope_db * math.log10(max(d_m, 1e-3) / self.near_m)
 
     def rssi_array_dbm(self, d_m: np.ndarray) -> np.ndarray:
-        return self.near_dbm - self._slope_db * np.log10(np.maximum(d_m, 1e-3) / self.near_m)
+        rssi: np.ndarray = self.near_dbm - self._slope_db * np.log10(
+            np.maximum(d_m, 1e-3) / self.near_m
+        )
+        return rssi
 
 
 def _cross(o: Vec, a: Vec, b: Vec) -> float:
@@ -128,7 +131,10 @@ class PointWorld:
                 continue
             vx, vy = body.get(rover, (0.0, 0.0))
             psi = self.yaw_rad[rover]
-            world: Vec = (vx * math.cos(psi) - vy * math.sin(psi), vx * math.sin(psi) + vy * math.cos(psi))
+            world: Vec = (
+                vx * math.cos(psi) - vy * math.sin(psi),
+                vx * math.sin(psi) + vy * math.cos(psi),
+            )
             fault = self.misbehave.get(rover)
             if fault is not None:
                 world = fault(rover, result.t_s, (vx, vy), self.rng) or world
@@ -159,6 +165,8 @@ class Trace:
     max_speed_m_s: float = 0.0
     disconnected_at_s: list[float] = field(default_factory=list)
     distance_increases: list[str] = field(default_factory=list)
+    following_steps: int = 0  # steps some rover spent following a rover that drives on
+    escorts_lost: list[str] = field(default_factory=list)  # a follower out of its escort's range
     gathered_at_s: float | None = None
 
     def record(self, result: StepResult) -> None:
@@ -230,6 +238,14 @@ def _check_invariants(
             last_dist.pop(v.rover_id, None)
             continue
         d = world.distance(v.rover_id, v.target_id)
+        if v.state is RoverState.FOLLOWING:
+            # Not the paper's case: the target drives on without waiting. What must hold
+            # instead is that the follower keeps sensing it.
+            trace.following_steps += 1
+            if not world.senses(v.rover_id, v.target_id):
+                trace.escorts_lost.append(f"t={t_s:.1f} rover {v.rover_id} lost {v.target_id}")
+            last_dist.pop(v.rover_id, None)
+            continue
         prev = last_dist.get(v.rover_id)
         if prev is not None and prev[0] == v.target_id and d > prev[1] + 1e-9:
             trace.distance_increases.append(

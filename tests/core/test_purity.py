@@ -38,9 +38,7 @@ def test_importing_the_core_loads_no_io_or_ui_module() -> None:
     ).stdout
     loaded = set(json.loads(out))
     assert "gcs_rv.core.controller" in loaded  # the probe really imported the core
-    leaked = sorted(
-        m for m in loaded if any(m == f or m.startswith(f + ".") for f in FORBIDDEN)
-    )
+    leaked = sorted(m for m in loaded if any(m == f or m.startswith(f + ".") for f in FORBIDDEN))
     assert leaked == []
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 import random
 
@@ -51,7 +52,7 @@ def test_tree_spans_the_component_of_the_root_with_shortest_paths(
     for rover in component - {root}:
         path = tree.path_to_root(rover)
         assert g.has_edge(rover, tree.parent[rover])
-        length = sum(g.edges[a, b]["weight"] for a, b in zip(path, path[1:], strict=False))
+        length = sum(g.edges[a, b]["weight"] for a, b in itertools.pairwise(path))
         assert length == pytest.approx(lengths[rover], rel=1e-9, abs=1e-12)
         assert tree.distance[rover] == pytest.approx(lengths[rover], rel=1e-9, abs=1e-12)
 
@@ -86,3 +87,30 @@ def test_excluded_and_disconnected_rovers_are_unreachable() -> None:
     assert dict(tree.parent) == {}
     assert tree.unreachable == {3, 4, 5}
     assert shortest_path_tree(g, 9).unreachable == {1, 2, 3, 4, 5}
+
+
+def test_a_rebuilt_tree_keeps_a_near_equal_parent_but_takes_a_much_shorter_path() -> None:
+    g: nx.Graph[int] = nx.Graph()
+    g.add_weighted_edges_from([(1, 2, 3.0), (1, 3, 3.1), (2, 4, 3.0), (3, 4, 3.0)])
+    assert shortest_path_tree(g, 1).parent[4] == 2
+    kept = shortest_path_tree(g, 1, keep={4: 3}, keep_tolerance=0.2)
+    assert kept.parent[4] == 3
+    assert kept.distance[4] == pytest.approx(6.1)
+    g.edges[1, 3]["weight"] = 5.0  # via 3 is now 8 against 6: more than 20 % longer
+    assert shortest_path_tree(g, 1, keep={4: 3}, keep_tolerance=0.2).parent[4] == 2
+
+
+@settings(max_examples=40, deadline=None)
+@given(g=graphs, seed=st.integers(min_value=0, max_value=2**32))
+def test_kept_parents_never_make_a_loop(g: nx.Graph[int], seed: int) -> None:
+    rng = random.Random(seed)
+    root = min(g.nodes)
+    keep = {v: rng.choice(sorted(g.adj[v])) for v in g.nodes if g.adj[v]}
+    tree = shortest_path_tree(g, root, keep=keep, keep_tolerance=0.5)
+    assert tree.members == nx.node_connected_component(g, root)
+    for rover in tree.parent:
+        r, steps = rover, 0
+        while r != root and steps <= len(g):
+            r, steps = tree.parent[r], steps + 1
+        assert r == root, f"no way from {rover} to the root: a loop"
+        assert g.has_edge(rover, tree.parent[rover])

@@ -1,0 +1,110 @@
+"""Mobility faults: a waiting parent that moves, a moving rover that makes no progress."""
+
+from __future__ import annotations
+
+import math
+
+from gcs_rv.core.faults import FaultConfig, FaultMonitor, RoverInputs
+from gcs_rv.core.model import Neighbour
+from gcs_rv.core.model import RoverState as S
+
+CFG = FaultConfig(
+    moving_speed_m_s=0.1,
+    settle_s=2.0,
+    still_window_s=3.0,
+    bearing_drift_rad=math.radians(45),
+    progress_window_s=10.0,
+    min_range_gain_m=0.5,
+    min_rssi_gain_db=2.0,
+    rssi_smoothing=1.0,
+)
+
+
+def seen(
+    rover: int, bearing_rad: float = 0.0, rssi: float = -60.0, range_m: float | None = None
+) -> Neighbour:
+    return Neighbour(rover, bearing_rad, rssi, range_m)
+
+
+def test_a_waiting_parent_that_keeps_moving_is_faulty_after_settle_and_window() -> None:
+    mon = FaultMonitor(CFG)
+    found = []
+    for t in range(12):
+        inputs = {2: RoverInputs(S.WAITING, 1, 0.3, None), 1: RoverInputs(S.ROOT, None, 0.0, None)}
+        found.append((t, mon.check(inputs, float(t))))
+    faulty_at = [t for t, f in found if f]
+    assert faulty_at[0] == 5  # settles until t=2, then 3 s above the threshold
+    fault = found[5][1][0]
+    assert fault.rover_id == 2 and "should hold still" in fault.reason
+
+
+def test_braking_and_brief_pushes_are_not_faults() -> None:
+    mon = FaultMonitor(CFG)
+    speeds = [0.5, 0.4, 0.3, 0.05, 0.2, 0.2, 0.05, 0.2, 0.2, 0.0, 0.0]
+    for t, v in enumerate(speeds):
+        assert mon.check({2: RoverInputs(S.MERGED, 3, v, None)}, float(t)) == []
+
+
+def test_a_moving_rover_that_does_not_close_on_a_stationary_target_is_faulty() -> None:
+    mon = FaultMonitor(CFG)
+    results = []
+    for t in range(25):
+        # Closes in for 5 s, then circles at 15 m.
+        r = 20.0 - t if t < 5 else 15.0 + 0.2 * math.sin(t)
+        inputs = {
+            3: RoverInputs(S.MOVING, 2, 0.2, seen(2, range_m=r)),
+            2: RoverInputs(S.WAITING, 1, 0.0, None),
+        }
+        results.append(mon.check(inputs, float(t)))
+    faulty_at = [t for t, f in enumerate(results) if f]
+    assert faulty_at == [15]  # last gain at t=5 (16 m -> 14.8 m), then 10 s without one
+    assert "no progress toward 2" in results[15][0].reason
+
+
+def test_progress_by_rssi_when_there_is_no_range() -> None:
+    mon = FaultMonitor(CFG)
+    for t in range(30):
+        rssi = -80.0 + 1.0 * t  # 1 dB/s: steady progress
+        inputs = {
+            3: RoverInputs(S.MOVING, 2, 0.2, seen(2, rssi=rssi)),
+            2: RoverInputs(S.WAITING, 1, 0.0, None),
+        }
+        assert mon.check(inputs, float(t)) == []
+
+
+def test_no_progress_is_not_judged_toward_a_target_that_moves() -> None:
+    mon = FaultMonitor(CFG)
+    for t in range(30):
+        inputs = {
+            3: RoverInputs(S.MOVING, 2, 0.2, seen(2, range_m=10.0)),
+            2: RoverInputs(S.MOVING, 1, 0.2, None),
+        }
+        assert mon.check(inputs, float(t)) == []
+
+
+def test_a_child_holding_still_sees_its_waiting_parent_drift() -> None:
+    mon = FaultMonitor(CFG)
+    faults = []
+    for t in range(8):
+        bearing = math.radians(20.0 * t)  # the parent swings round the child
+        inputs = {
+            4: RoverInputs(S.WAITING, 3, 0.0, seen(3, bearing_rad=bearing)),
+            3: RoverInputs(S.WAITING, 1, 0.0, None),
+            5: RoverInputs(S.MOVING, 4, 0.2, seen(4, range_m=10.0 - t)),
+        }
+        faults.append(mon.check(inputs, float(t)))
+    flagged = [(t, f[0].rover_id) for t, f in enumerate(faults) if f]
+    assert flagged[0] == (3, 3)  # 60 deg within the 3 s window
+    assert "seen by 4" in faults[3][0].reason
+
+
+def test_bearing_noise_below_the_threshold_is_no_fault() -> None:
+    mon = FaultMonitor(CFG)
+    for t in range(20):
+        bearing = math.radians(20.0 * (-1) ** t)
+        inputs = {
+            4: RoverInputs(S.WAITING, 3, 0.0, seen(3, bearing_rad=bearing)),
+            3: RoverInputs(S.MERGED, 1, 0.0, None),
+            5: RoverInputs(S.MOVING, 4, 0.2, seen(4, range_m=30.0 - t)),
+        }
+        assert mon.check(inputs, float(t)) == []

@@ -1,0 +1,209 @@
+"""Algorithm 1's state machine on hand-made trees, with encounters given as predicates."""
+
+from __future__ import annotations
+
+import networkx as nx
+
+from gcs_rv.core.hierarchy import Hierarchy
+from gcs_rv.core.model import EventKind, RoverId
+from gcs_rv.core.model import RoverState as S
+from gcs_rv.core.tree import Tree, shortest_path_tree
+
+Pair = tuple[RoverId, RoverId]
+
+
+def tree_of(edges: list[Pair], root: RoverId = 1) -> Tree:
+    return shortest_path_tree(nx.Graph(edges), root)
+
+
+class Sensing:
+    """Who has met whom and who senses whom, set by the test."""
+
+    def __init__(self, senses_all: bool = True) -> None:
+        self.met_pairs: set[Pair] = set()
+        self.blind: set[Pair] = set()
+        self.senses_all = senses_all
+
+    def met(self, a: RoverId, b: RoverId) -> bool:
+        return (a, b) in self.met_pairs
+
+    def senses(self, a: RoverId, b: RoverId) -> bool:
+        return self.senses_all and (a, b) not in self.blind
+
+
+def started(edges: list[Pair], sensing: Sensing, root: RoverId = 1) -> Hierarchy:
+    h, _ = Hierarchy.start(tree_of(edges, root), 0.0)
+    h.step(0.0, sensing.met, sensing.senses)
+    return h
+
+
+def gathered(h: Hierarchy) -> bool:
+    return h.gathered
+
+
+def states(h: Hierarchy) -> dict[RoverId, S]:
+    return {v.rover_id: v.state for v in h.views()}
+
+
+# 1 - 2 - 3, 1 - 4: the field experiment's tree without the R2-R3 edge.
+CHAIN = [(1, 2), (2, 3), (1, 4)]
+
+
+def test_leaves_move_and_parents_wait() -> None:
+    h = started(CHAIN, Sensing())
+    assert states(h) == {1: S.ROOT, 2: S.WAITING, 3: S.MOVING, 4: S.MOVING}
+    assert (h.target(2), h.target(3), h.target(4)) == (1, 2, 1)
+
+
+def test_after_meeting_its_parent_a_rover_goes_on_with_it_to_the_grandparent() -> None:
+    sensing = Sensing()
+    h = started(CHAIN, sensing)
+    sensing.met_pairs.add((3, 2))
+    events = h.step(1.0, sensing.met, sensing.senses)
+    assert states(h)[2] is S.MOVING and states(h)[3] is S.MOVING
+    assert h.target(3) == 1 and h.target(2) == 1  # 3 became the child of p(p(3))
+    kinds = [(e.kind, e.rover_id, e.other_id) for e in events]
+    assert (EventKind.ENCOUNTER, 3, 2) in kinds
+    assert (EventKind.RETARGETED, 3, 1) in kinds
+    sensing.met_pairs |= {(2, 1), (4, 1)}
+    h.step(2.0, sensing.met, sensing.senses)
+    assert not gathered(h) and states(h)[3] is S.MOVING
+    sensing.met_pairs.add((3, 1))
+    events = h.step(3.0, sensing.met, sensing.senses)
+    assert gathered(h) and [e.kind for e in events].count(EventKind.GATHERED) == 1
+    assert {r: s for r, s in states(h).items() if r != 1} == {
+        2: S.ARRIVED,
+        3: S.ARRIVED,
+        4: S.ARRIVED,
+    }
+
+
+def test_a_parent_waits_for_every_child_and_merged_ones_hold_still() -> None:
+    # 2 has children 3 and 5.
+    sensing = Sensing()
+    h = started([(1, 2), (2, 3), (2, 5)], sensing)
+    sensing.met_pairs.add((3, 2))
+    h.step(1.0, sensing.met, sensing.senses)
+    assert states(h) == {1: S.ROOT, 2: S.WAITING, 3: S.MERGED, 5: S.MOVING}
+    sensing.met_pairs.add((5, 2))
+    h.step(2.0, sensing.met, sensing.senses)
+    assert states(h) == {1: S.ROOT, 2: S.MOVING, 3: S.MOVING, 5: S.MOVING}
+    assert {h.target(r) for r in (2, 3, 5)} == {1}
+
+
+def test_a_merged_rover_still_waiting_for_its_own_children_holds_its_target_too() -> None:
+    sensing = Sensing()
+    h = started([(1, 2), (2, 3), (2, 5)], sensing)
+    sensing.met_pairs.add((3, 2))
+    h.step(1.0, sensing.met, sensing.senses)
+    assert states(h)[3] is S.MERGED and states(h)[2] is S.WAITING
+    # A replan gives 3 (kept merged beside 2) a child 6 that has not met it; then 5 meets 2.
+    h.replan(tree_of([(1, 2), (2, 3), (2, 5), (3, 6)]), 2.0, sensing.senses)
+    sensing.met_pairs.add((5, 2))
+    h.step(2.0, sensing.met, sensing.senses)
+    assert states(h)[6] is S.MOVING and h.target(6) == 3
+    assert states(h)[3] is S.MERGED and states(h)[5] is S.MERGED
+    assert states(h)[2] is S.WAITING, "2 must not leave while 3 still waits for 6"
+    sensing.met_pairs.add((6, 3))
+    h.step(3.0, sensing.met, sensing.senses)
+    assert states(h)[2] is S.MOVING
+    assert {h.target(r) for r in (3, 5)} == {1}
+    assert states(h)[6] is S.MOVING and h.target(6) == 1  # the whole group goes on to 1
+
+
+def test_replan_a_rover_that_gains_an_unmet_child_stops_and_waits() -> None:
+    """The paper's Scenario 3: R1 vanishes; R2's parent becomes R3, which stops for it."""
+    sensing = Sensing()
+    field = [(1, 2), (1, 4), (2, 3), (3, 4)]
+    h = started(field, sensing)
+    assert states(h) == {1: S.ROOT, 2: S.WAITING, 3: S.MOVING, 4: S.MOVING}
+    events = h.replan(tree_of([(1, 4), (3, 4), (1, 3 + 10)]), 5.0, sensing.senses)
+    h.step(5.0, sensing.met, sensing.senses)
+    assert h.state(2) is S.LOST
+    assert h.target(3) == 4
+    assert states(h)[4] is S.WAITING
+    assert any(e.kind is EventKind.RETARGETED and e.rover_id == 3 for e in events)
+
+
+def test_replan_keeps_a_merged_rover_beside_its_target() -> None:
+    sensing = Sensing()
+    h = started([(1, 2), (2, 3), (2, 5)], sensing)
+    sensing.met_pairs.add((3, 2))
+    h.step(1.0, sensing.met, sensing.senses)
+    # A new edge 3-1 makes 1 the tree parent of 3; it stays merged beside 2 all the same.
+    h.replan(tree_of([(1, 2), (2, 3), (2, 5), (1, 3)]), 2.0, sensing.senses)
+    h.step(2.0, sensing.met, sensing.senses)
+    assert states(h)[3] is S.MERGED and h.target(3) == 2
+    assert states(h)[2] is S.WAITING
+
+
+def test_replan_never_leaves_targets_in_a_loop() -> None:
+    # Targets kept from before (2 merged beside 3, 3 beside 4, 4 heading for 2) that form a
+    # loop under the new tree 1-2-4, 1-3 are reset to tree parents.
+    h, _ = Hierarchy.start(tree_of([(1, 2), (2, 4), (1, 3)]), 0.0)
+    h.roles[2].state, h.roles[2].target = S.MERGED, 3
+    h.roles[3].state, h.roles[3].target = S.MERGED, 4
+    h.roles[4].state, h.roles[4].target = S.MOVING, 2
+    events = h.replan(tree_of([(1, 2), (2, 4), (1, 3)]), 2.0, Sensing().senses)
+    for rover in (2, 3, 4):
+        seen, r = set(), rover
+        while r != 1:
+            assert r not in seen, f"loop through {r}"
+            seen.add(r)
+            t = h.target(r)
+            assert t is not None
+            r = t
+    assert any("loop" in e.detail for e in events)
+
+
+def test_a_moving_rover_keeps_heading_for_an_ancestor_it_senses() -> None:
+    sensing = Sensing()
+    h = started([(1, 2), (2, 3)], sensing)
+    sensing.met_pairs.add((3, 2))
+    h.step(1.0, sensing.met, sensing.senses)
+    assert h.target(3) == 1 and h.target(2) == 1
+    h.replan(tree_of([(1, 2), (2, 3), (3, 5)]), 2.0, sensing.senses)
+    assert h.target(3) == 1  # 1 is still on its path to the root
+    sensing.blind.add((3, 1))
+    h.replan(tree_of([(1, 2), (2, 3), (3, 6)]), 3.0, sensing.senses)
+    assert h.target(3) == 2  # it no longer senses 1: back to its tree parent
+
+
+def test_unreachable_rovers_have_no_target() -> None:
+    h = started([(1, 2), (3, 4)], Sensing())
+    assert states(h) == {1: S.ROOT, 2: S.MOVING, 3: S.UNREACHABLE, 4: S.UNREACHABLE}
+    assert h.target(3) is None and h.target(4) is None
+
+
+def test_a_merged_rover_that_cannot_sense_the_next_target_follows_without_being_waited_for() -> (
+    None
+):
+    sensing = Sensing()
+    h = started(CHAIN, sensing)
+    sensing.blind.add((3, 1))
+    sensing.met_pairs.add((3, 2))
+    h.step(1.0, sensing.met, sensing.senses)
+    assert states(h)[3] is S.FOLLOWING and h.target(3) == 2
+    assert states(h)[2] is S.MOVING  # 2 does not wait for its follower
+    sensing.blind.clear()
+    h.step(2.0, sensing.met, sensing.senses)
+    assert states(h)[3] is S.MOVING and h.target(3) == 1
+
+
+def test_a_new_leader_turns_arrived_rovers_into_followers_of_the_old_one() -> None:
+    sensing = Sensing()
+    h = started([(1, 2), (1, 3), (3, 4)], sensing)
+    sensing.met_pairs |= {(2, 1), (4, 3)}
+    h.step(1.0, sensing.met, sensing.senses)
+    sensing.met_pairs |= {(3, 1), (4, 1)}
+    h.step(2.0, sensing.met, sensing.senses)
+    assert gathered(h)
+    # Re-rooted at 4: everyone is beside 1; 1 now heads for 4, the others go with it.
+    sensing.met_pairs = {(2, 1), (3, 1)}
+    events = h.replan(tree_of([(1, 2), (1, 3), (3, 4)], root=4), 3.0, sensing.senses)
+    h.step(3.0, sensing.met, sensing.senses)
+    assert any(e.kind is EventKind.ROOT_CHANGED for e in events)
+    assert not gathered(h)
+    assert states(h)[4] is S.ROOT
+    assert h.target(1) == 3 and h.target(3) == 4
+    assert states(h)[3] is S.WAITING
