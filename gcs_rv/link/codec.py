@@ -184,6 +184,7 @@ class PeerCodec:
             self._checker.advance(timestamp_from_unix(self._wall_clock()))
             verdict = self._checker.check(frame, header.srcSystem, header.srcComponent)
             if verdict is Verdict.OK:
+                msg._signed, msg._link_id = True, frame[-13]  # as pymavlink's own check does
                 return True
             c.bad_signature += 1
             return False

@@ -95,6 +95,7 @@ class Link:
         self._subs: list[tuple[frozenset[str] | None, Subscription[Received]]] = []
         self._event_subs: list[Subscription[RegistryEvent]] = []
         self._transport: Transport | None = None
+        self._closing = False
         self.refused_peers = 0
         self.handler_errors = 0
 
@@ -115,6 +116,7 @@ class Link:
         try:
             yield link
         finally:
+            link._closing = True
             for task in tasks:
                 task.cancel()
             outcomes = await asyncio.gather(*tasks, return_exceptions=True)
@@ -307,17 +309,20 @@ class Link:
 
     async def _heartbeats(self, period_s: float) -> None:
         beat = outbound.heartbeat(self.config.identity)
-        while True:
+        while not self._closing:
             self.send(beat)
             await asyncio.sleep(period_s)
 
     async def _command_timers(self) -> None:
-        while True:
+        while not self._closing:
             self._wake.clear()
             deadline = self._commands.next_deadline_s()
             timeout = None if deadline is None else max(0.0, deadline - self._clock())
+            # asyncio.timeout, not wait_for: in 3.11 wait_for can swallow a cancellation
+            # that races with the event being set, and this task would never end.
             with contextlib.suppress(TimeoutError):
-                await asyncio.wait_for(self._wake.wait(), timeout)
+                async with asyncio.timeout(timeout):
+                    await self._wake.wait()
             for action in self._commands.due(self._clock()):
                 if isinstance(action, Expired):
                     fut = self._waiting.get(action.ticket)
@@ -329,7 +334,7 @@ class Link:
 
     async def _loss_checks(self) -> None:
         period_s = min(0.5, self.config.lost_after_s / 5)
-        while True:
+        while not self._closing:
             await asyncio.sleep(period_s)
             for event in self.registry.check(self._clock()):
                 self._publish_event(event)

@@ -41,11 +41,15 @@ class Endpoint:
         return f"{self.kind.value}:{self.host}:{self.port}"
 
 
-def _port(text: str, spec: str) -> int:
+def _number(text: str, spec: str) -> int:
     try:
-        port = int(text)
+        return int(text)
     except ValueError:
         raise EndpointError(f"{spec!r}: {text!r} is not a number") from None
+
+
+def _port(text: str, spec: str) -> int:
+    port = _number(text, spec)
     if not 0 <= port <= 65535:
         raise EndpointError(f"{spec!r}: port {port} out of range")
     return port
@@ -56,7 +60,7 @@ def parse_endpoint(spec: str) -> Endpoint:
     text = spec.strip()
     if text.startswith("/"):
         device, _, baud = text.partition(":")
-        rate = _port(baud, spec) if baud else 57600
+        rate = _number(baud, spec) if baud else 57600
         if rate <= 0:
             raise EndpointError(f"{spec!r}: baud rate must be positive")
         return Endpoint(EndpointKind.SERIAL, device, rate)

@@ -76,8 +76,9 @@ def _params(*values: float) -> tuple[float, float, float, float, float, float, f
 
 
 def set_mode_request(system_id: int, mode: str, component_id: int = 1) -> CommandRequest:
+    custom_mode = float(rover_mode_number(mode))
     return CommandRequest(check_target(system_id), component_id, MAV_CMD_DO_SET_MODE,
-                          _params(MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, rover_mode_number(mode)))
+                          _params(float(MAV_MODE_FLAG_CUSTOM_MODE_ENABLED), custom_mode))
 
 
 def arm_request(system_id: int, arm: bool, *, force: bool = False,

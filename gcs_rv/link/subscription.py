@@ -31,7 +31,8 @@ class Subscription(Generic[T]):
 
     async def get(self, timeout_s: float | None = None) -> T:
         """The next item; raises TimeoutError after timeout_s."""
-        return await asyncio.wait_for(self._queue.get(), timeout_s)
+        async with asyncio.timeout(timeout_s):
+            return await self._queue.get()
 
     def get_nowait(self) -> T | None:
         return None if self._queue.empty() else self._queue.get_nowait()
