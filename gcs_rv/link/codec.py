@@ -153,7 +153,9 @@ class PeerCodec:
                 c.unknown_id += 1
                 i += 1
                 continue
-            frame = buf[i:end]
+            # a datagram that is exactly one frame (the usual case) is decoded without a copy;
+            # the buffer is then replaced, never appended to, so the message may keep it
+            frame = buf if i == 0 and end == n else buf[i:end]
             try:
                 msg = decode(frame)
             except Exception:  # any decoder failure means "not a frame here"

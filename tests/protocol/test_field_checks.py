@@ -6,6 +6,8 @@ import math
 from typing import Any
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from gcs_rv import protocol as p
 from gcs_rv.protocol import units
@@ -80,3 +82,31 @@ def test_absurd_link_state_and_status_raise() -> None:
     obstacle.safe = 2
     with pytest.raises(p.FieldValueError):
         p.validate(obstacle)
+
+
+page_changes = st.fixed_dictionaries({}, optional={
+    "count": st.integers(0, 255), "page": st.integers(0, 255), "page_count": st.integers(0, 255),
+    "rover_id": st.integers(0, 255), "neighbour_id": st.lists(st.integers(0, 255), min_size=30,
+                                                              max_size=30),
+    "bearing": st.lists(st.integers(-32768, 32767), min_size=30, max_size=30),
+    "quality": st.lists(st.integers(0, 255), min_size=30, max_size=30),
+})
+
+
+@settings(max_examples=200, deadline=None)
+@given(page_changes)
+def test_the_fast_page_check_agrees_with_the_decoder(changes: dict[str, Any]) -> None:
+    msg = _received(**changes)
+    try:
+        p.decode_neighbour_page(msg)
+    except p.FieldValueError:
+        decodes = False
+    else:
+        decodes = True
+    try:
+        p.validate(msg)
+    except p.FieldValueError:
+        valid = False
+    else:
+        valid = True
+    assert valid == decodes
