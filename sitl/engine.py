@@ -1,0 +1,336 @@
+"""The simulation engine: the world, the radio and every rover, stepped by an explicit dt.
+
+No sockets and no clock: `step(dt_s)` advances the world; what each rover's autopilot, antenna
+and sonar produce is queued in its outboxes for whoever carries it (the socket service, or an
+in-process run). Ground truth (positions, links, collisions) is read from `truth()`; nothing
+in the controller ever sees it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from gcs_rv.core.model import wrap_rad
+from sitl.autopilot import GUIDED, Autopilot, AutopilotConfig
+from sitl.kinematics import RoverBody
+from sitl.radio import Radio, RadioConfig
+from sitl.scenario import FaultSpec, Scenario
+from sitl.sensors import ScanStep, Sweep, noisy_ranges, pan_order
+from sitl.world import Circle, World
+
+
+@dataclass(slots=True)
+class _Mobility:
+    """A mobility fault: once active, the rover wanders around `home` (or stands still)."""
+
+    spec: FaultSpec
+    active: bool = False
+    home: tuple[float, float] = (0.0, 0.0)
+    heading_rad: float = 0.0
+    next_turn_s: float = 0.0
+
+
+@dataclass(slots=True)
+class SimRover:
+    system_id: int
+    name: str
+    body: RoverBody
+    autopilot: Autopilot
+    powered: bool = True
+    collisions: int = 0
+    in_contact: bool = False
+    path_m: float = 0.0
+    mobility: _Mobility | None = None
+    to_gcs: deque[Any] = field(default_factory=deque)  # MAVLink messages for the ground station
+    to_companion: deque[Any] = field(default_factory=deque)  # MAVLink for its companion
+    sweeps: deque[Sweep] = field(default_factory=deque)  # antenna sweeps for its companion
+    _sweep_steps: list[ScanStep] = field(default_factory=list)
+    _sweep_index: int = 0
+    _sweep_start: tuple[float, float] = (0.0, 0.0)  # (t_s, yaw_rad)
+    _next_scan_s: float = 0.0
+    _next_sonar_s: float = 0.0
+    _next_heartbeat_s: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class LinkTruth:
+    a: int
+    b: int
+    distance_m: float
+    rssi_dbm: float  # boresight mean, no fast noise
+    los: bool
+    up: bool
+
+
+class Simulation:
+    """Every rover of a scenario in one world; `step(dt_s)` moves everything on."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        dialect: ModuleType,
+        seed: int = 0,
+        autopilot: AutopilotConfig | None = None,
+    ) -> None:
+        self.scenario = scenario
+        self.world = World(scenario.obstacles)
+        self.now_s = 0.0
+        root = np.random.SeedSequence(seed)
+        radio_seed, noise_seed, fault_seed = root.spawn(3)
+        rs = scenario.radio
+        self.radio = Radio(
+            RadioConfig(rs.path_loss, rs.shadowing_db, rs.noise_db, rs.los_loss_db),
+            np.random.default_rng(radio_seed),
+        )
+        self._noise = np.random.default_rng(noise_seed)
+        self._fault_rng = np.random.default_rng(fault_seed)
+        ap_cfg = autopilot or AutopilotConfig(wp_speed_m_s=scenario.kinematics.max_speed_m_s)
+        self.rovers: dict[int, SimRover] = {}
+        for spec in scenario.rovers:
+            body = RoverBody(spec.x_m, spec.y_m, math.radians(spec.yaw_deg))
+            ap = Autopilot(spec.system_id, dialect, ap_cfg)
+            self.rovers[spec.system_id] = SimRover(spec.system_id, spec.name, body, ap)
+        self.cut_links: set[tuple[int, int]] = set()
+        self._pending = sorted(
+            (f for f in scenario.faults if f.at_s is not None), key=lambda f: float(f.at_s or 0)
+        )
+        for f in scenario.faults:
+            if f.kind == "mobility" and f.rover in self.rovers:
+                self.rovers[f.rover].mobility = _Mobility(f)
+        self.sense_dbm = rs.far_dbm  # RSSI at R_m: the sensing threshold
+        self.links: dict[tuple[int, int], LinkTruth] = {}
+        self._update_links()
+
+    # -- the world's step ---------------------------------------------------------------------
+
+    def step(self, dt_s: float) -> None:
+        self.now_s = round(self.now_s + dt_s, 9)
+        self._apply_timed_faults()
+        for rover in self.rovers.values():
+            if rover.powered:
+                self._move(rover, dt_s)
+        self._update_links()
+        for rover in self.rovers.values():
+            if rover.powered:
+                self._sense(rover)
+
+    def deliver(self, system_id: int, msg: Any) -> list[Any]:
+        """A message from the ground station (or the companion) to a rover's autopilot."""
+        rover = self.rovers.get(system_id)
+        if rover is None or not rover.powered:
+            return []
+        ap = rover.autopilot
+        ap.yaw_rad, ap.position_m = rover.body.yaw_rad, rover.body.position
+        return ap.handle(msg, self.now_s)
+
+    def power_off(self, system_id: int) -> None:
+        rover = self.rovers[system_id]
+        rover.powered = False
+        rover.body.stop()
+        rover.to_gcs.clear()
+        rover.to_companion.clear()
+        rover.sweeps.clear()
+
+    def _apply_timed_faults(self) -> None:
+        while self._pending and float(self._pending[0].at_s or 0.0) <= self.now_s:
+            f = self._pending.pop(0)
+            if f.kind == "power_off":
+                self.power_off(f.rover)
+            elif f.kind == "link_cut":
+                self.cut_links.add((min(f.rover, f.other), max(f.rover, f.other)))
+            elif f.kind == "mobility":
+                self._start_wander(self.rovers[f.rover])
+
+    def _start_wander(self, rover: SimRover) -> None:
+        mob = rover.mobility
+        if mob is not None and not mob.active:
+            mob.active, mob.home, mob.next_turn_s = True, rover.body.position, self.now_s
+
+    # -- motion -------------------------------------------------------------------------------
+
+    def _move(self, rover: SimRover, dt_s: float) -> None:
+        ap, body = rover.autopilot, rover.body
+        ap.yaw_rad, ap.position_m = body.yaw_rad, body.position
+        heading, speed, texts = ap.guidance(self.now_s)
+        rover.to_gcs.extend(texts)
+        mob = rover.mobility
+        if mob is not None:
+            driven = heading is not None and speed > 0.05 and ap.mode == GUIDED
+            if mob.spec.on_driven and driven:
+                self._start_wander(rover)
+            if mob.active:
+                heading, speed = self._wander(rover, mob)
+        cfg = self.scenario.kinematics
+        x, y, yaw, v, turn = body.next_pose(cfg, dt_s, heading, speed)
+        if self.world.collides((x, y), cfg.radius_m):
+            if not rover.in_contact:
+                rover.collisions += 1
+            rover.in_contact = True
+            body.stop()
+            body.yaw_rad = yaw
+            return
+        rover.in_contact = False
+        rover.path_m += math.hypot(x - body.x_m, y - body.y_m)
+        body.x_m, body.y_m, body.yaw_rad, body.speed_m_s, body.turn_rate_rad_s = x, y, yaw, v, turn
+
+    def _wander(self, rover: SimRover, mob: _Mobility) -> tuple[float | None, float]:
+        if mob.spec.ignore:
+            return None, 0.0
+        if self.now_s >= mob.next_turn_s:
+            hx, hy = mob.home
+            x, y = rover.body.position
+            if math.hypot(x - hx, y - hy) > 3.0:
+                mob.heading_rad = math.atan2(hy - y, hx - x)
+            else:
+                mob.heading_rad = float(self._fault_rng.uniform(-math.pi, math.pi))
+            mob.next_turn_s = self.now_s + float(self._fault_rng.uniform(1.0, 4.0))
+        return mob.heading_rad, self.scenario.max_speed_m_s
+
+    # -- radio --------------------------------------------------------------------------------
+
+    def _update_links(self) -> None:
+        ids = [r for r, rv in self.rovers.items() if rv.powered]
+        pos = {r: self.rovers[r].body.position for r in ids}
+        reach = self.scenario.radio.path_loss.distance_m(self.scan_floor_dbm - 15.0)
+        links: dict[tuple[int, int], LinkTruth] = {}
+        for i, a in enumerate(ids):
+            for b in ids[i + 1 :]:
+                d = math.dist(pos[a], pos[b])
+                if d > reach:
+                    continue
+                los = self.world.line_of_sight(pos[a], pos[b])
+                rssi = self.radio.mean_rssi_dbm(a, b, d, los)
+                up = rssi >= self.sense_dbm and (a, b) not in self.cut_links
+                links[(a, b)] = LinkTruth(a, b, d, rssi, los, up)
+        self.links = links
+
+    @property
+    def scan_floor_dbm(self) -> float:
+        return self.scenario.scan.floor_dbm
+
+    def link(self, a: int, b: int) -> LinkTruth | None:
+        return self.links.get((min(a, b), max(a, b)))
+
+    def link_up(self, a: int, b: int) -> bool:
+        lk = self.link(a, b)
+        return lk is not None and lk.up
+
+    # -- sensors ------------------------------------------------------------------------------
+
+    def _sense(self, rover: SimRover) -> None:
+        scan = self.scenario.scan
+        while rover._next_scan_s <= self.now_s:
+            self._scan_step(rover, rover._next_scan_s)
+            rover._next_scan_s = round(rover._next_scan_s + scan.step_s, 9)
+        if rover._next_sonar_s <= self.now_s:
+            sonar = self.scenario.sonar
+            rover._next_sonar_s = round(rover._next_sonar_s + 1.0 / sonar.rate_hz, 9)
+            sectors = self.sonar(rover)
+            rover.to_companion.append(
+                rover.autopilot.obstacle_distance(self.now_s, sectors, sonar.max_m)
+            )
+        if rover._next_heartbeat_s <= self.now_s:
+            rover._next_heartbeat_s = round(rover._next_heartbeat_s + 1.0, 9)
+            hb = rover.autopilot.heartbeat()
+            rover.to_gcs.append(hb)
+            rover.to_companion.append(hb)
+        telemetry = rover.autopilot.telemetry(self.now_s, rover.body)
+        rover.to_gcs.extend(telemetry)
+        rover.to_companion.extend(m for m in telemetry if m.get_type() == "ATTITUDE")
+
+    def _scan_step(self, rover: SimRover, t_s: float) -> None:
+        scan = self.scenario.scan
+        pans = pan_order(scan, rover._sweep_index)
+        k = len(rover._sweep_steps)
+        if k == 0:
+            rover._sweep_start = (t_s, rover.body.yaw_rad)
+        pan = pans[k]
+        readings: dict[int, float] = {}
+        me = rover.system_id
+        x, y = rover.body.position
+        for (a, b), lk in self.links.items():
+            if me not in (a, b) or (a, b) in self.cut_links:
+                continue
+            other = b if a == me else a
+            ox, oy = self.rovers[other].body.position
+            bearing = wrap_rad(math.atan2(oy - y, ox - x) - rover.body.yaw_rad)
+            rssi = self.radio.sample_dbm(lk.rssi_dbm, pan - bearing)
+            if rssi >= scan.floor_dbm:
+                readings[other] = rssi
+        rover._sweep_steps.append(ScanStep(t_s, pan, readings))
+        if len(rover._sweep_steps) == len(pans):
+            t0, yaw0 = rover._sweep_start
+            heard = set().union(*(s.rssi_dbm for s in rover._sweep_steps))
+            ranges = (
+                {o: self._ranged(me, o) for o in sorted(heard)} if self.scenario.with_range else {}
+            )
+            rover.sweeps.append(
+                Sweep(me, t0, t_s, yaw0, rover.body.yaw_rad, tuple(rover._sweep_steps), ranges)
+            )
+            rover._sweep_steps = []
+            rover._sweep_index += 1
+
+    def sonar(self, rover: SimRover) -> list[tuple[float, float]]:
+        """(bearing_rad, distance_m) every 10 deg over the front 180 deg, noisy."""
+        cfg = self.scenario.sonar
+        here = rover.body.position
+        radius = self.scenario.kinematics.radius_m
+        others = [
+            Circle(r.body.position, radius, blocks_los=False)
+            for r in self.rovers.values()
+            if r is not rover and r.powered and math.dist(r.body.position, here) < cfg.max_m + 1
+        ]
+        bearings = cfg.bearings_rad
+        true = [
+            max(self.world.ray(here, rover.body.yaw_rad + b, cfg.max_m, others) - radius, 0.0)
+            for b in bearings
+        ]
+        return list(zip(bearings, noisy_ranges(true, cfg, self._noise), strict=True))
+
+    def _ranged(self, a: int, b: int) -> float:
+        """A range sensor's reading: the true distance with 2 cm of noise."""
+        return max(self.true_range_m(a, b) + float(self._noise.normal(0.0, 0.02)), 0.0)
+
+    def true_range_m(self, a: int, b: int) -> float:
+        return math.dist(self.rovers[a].body.position, self.rovers[b].body.position)
+
+    # -- ground truth -------------------------------------------------------------------------
+
+    def truth(self) -> dict[str, Any]:
+        """Everything the world knows at this instant, as plain JSON-able values."""
+        return {
+            "t_s": self.now_s,
+            "rovers": [
+                {
+                    "id": r.system_id,
+                    "name": r.name,
+                    "x_m": round(r.body.x_m, 4),
+                    "y_m": round(r.body.y_m, 4),
+                    "yaw_rad": round(r.body.yaw_rad, 4),
+                    "speed_m_s": round(r.body.speed_m_s, 4),
+                    "powered": r.powered,
+                    "mode": r.autopilot.mode,
+                    "armed": r.autopilot.armed,
+                    "collisions": r.collisions,
+                    "path_m": round(r.path_m, 3),
+                }
+                for r in self.rovers.values()
+            ],
+            "links": [
+                {
+                    "a": lk.a,
+                    "b": lk.b,
+                    "distance_m": round(lk.distance_m, 3),
+                    "rssi_dbm": round(lk.rssi_dbm, 2),
+                    "los": lk.los,
+                }
+                for lk in self.links.values()
+                if lk.up
+            ],
+        }

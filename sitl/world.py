@@ -1,0 +1,134 @@
+"""The 2-D world: obstacles, line of sight, ray casting and collisions.
+
+Coordinates are NED on a flat plane: x north, y east, metres. Obstacles are circles or convex or
+concave polygons. A *large* obstacle blocks line of sight (a link through it loses the radio's
+`los_loss_db`, enough to cut it); a *small* one leaves the link up but blocks motion, so a rover
+must steer round it with its sonar (the paper's Sec. 5.2.2).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+
+Vec = tuple[float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class Circle:
+    centre: Vec
+    radius_m: float
+    blocks_los: bool = True
+
+    def contains(self, p: Vec, margin_m: float = 0.0) -> bool:
+        return math.dist(p, self.centre) < self.radius_m + margin_m
+
+    def segment_hits(self, a: Vec, b: Vec) -> bool:
+        return _segment_point_distance(a, b, self.centre) < self.radius_m
+
+    def ray_distance(self, origin: Vec, angle_rad: float) -> float:
+        dx, dy = math.cos(angle_rad), math.sin(angle_rad)
+        ox, oy = origin[0] - self.centre[0], origin[1] - self.centre[1]
+        b = ox * dx + oy * dy
+        c = ox * ox + oy * oy - self.radius_m**2
+        disc = b * b - c
+        if disc < 0:
+            return math.inf
+        root = math.sqrt(disc)
+        for t in (-b - root, -b + root):
+            if t >= 0:
+                return t
+        return math.inf
+
+
+@dataclass(frozen=True, slots=True)
+class Polygon:
+    vertices: tuple[Vec, ...]
+    blocks_los: bool = True
+
+    def __post_init__(self) -> None:
+        if len(self.vertices) < 3:
+            raise ValueError("a polygon needs at least 3 vertices")
+
+    @property
+    def edges(self) -> Iterable[tuple[Vec, Vec]]:
+        v = self.vertices
+        return ((v[i], v[(i + 1) % len(v)]) for i in range(len(v)))
+
+    def contains(self, p: Vec, margin_m: float = 0.0) -> bool:
+        inside = False
+        x, y = p
+        for (x1, y1), (x2, y2) in self.edges:
+            if (y1 > y) != (y2 > y) and x < (x2 - x1) * (y - y1) / (y2 - y1) + x1:
+                inside = not inside
+        if inside or margin_m <= 0:
+            return inside
+        return any(_segment_point_distance(a, b, p) < margin_m for a, b in self.edges)
+
+    def segment_hits(self, a: Vec, b: Vec) -> bool:
+        return self.contains(a) or any(segments_cross(a, b, c, d) for c, d in self.edges)
+
+    def ray_distance(self, origin: Vec, angle_rad: float) -> float:
+        far = (origin[0] + 1e6 * math.cos(angle_rad), origin[1] + 1e6 * math.sin(angle_rad))
+        best = math.inf
+        for c, d in self.edges:
+            t = _segment_intersection_t(origin, far, c, d)
+            if t is not None:
+                best = min(best, t * 1e6)
+        return best
+
+
+Obstacle = Circle | Polygon
+
+
+def _cross(o: Vec, a: Vec, b: Vec) -> float:
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+
+def segments_cross(a: Vec, b: Vec, c: Vec, d: Vec) -> bool:
+    """Do segments ab and cd properly intersect?"""
+    d1, d2 = _cross(c, d, a), _cross(c, d, b)
+    d3, d4 = _cross(a, b, c), _cross(a, b, d)
+    return d1 * d2 < 0 and d3 * d4 < 0
+
+
+def _segment_intersection_t(a: Vec, b: Vec, c: Vec, d: Vec) -> float | None:
+    """Parameter t in [0, 1] along ab where it meets cd, if it does."""
+    rx, ry = b[0] - a[0], b[1] - a[1]
+    sx, sy = d[0] - c[0], d[1] - c[1]
+    denom = rx * sy - ry * sx
+    if abs(denom) < 1e-15:
+        return None
+    qx, qy = c[0] - a[0], c[1] - a[1]
+    t = (qx * sy - qy * sx) / denom
+    u = (qx * ry - qy * rx) / denom
+    return t if 0.0 <= t <= 1.0 and 0.0 <= u <= 1.0 else None
+
+
+def _segment_point_distance(a: Vec, b: Vec, p: Vec) -> float:
+    ax, ay = a
+    dx, dy = b[0] - ax, b[1] - ay
+    length2 = dx * dx + dy * dy
+    t = 0.0 if length2 == 0 else max(0.0, min(1.0, ((p[0] - ax) * dx + (p[1] - ay) * dy) / length2))
+    return math.hypot(p[0] - (ax + t * dx), p[1] - (ay + t * dy))
+
+
+@dataclass(frozen=True, slots=True)
+class World:
+    obstacles: tuple[Obstacle, ...] = field(default=())
+
+    def line_of_sight(self, a: Vec, b: Vec) -> bool:
+        return not any(o.blocks_los and o.segment_hits(a, b) for o in self.obstacles)
+
+    def collides(self, p: Vec, radius_m: float) -> bool:
+        return any(o.contains(p, radius_m) for o in self.obstacles)
+
+    def ray(
+        self, origin: Vec, angle_rad: float, max_m: float, others: Sequence[Circle] = ()
+    ) -> float:
+        """Distance to the first obstacle (or other rover's disc) along a ray, capped at max_m."""
+        best = max_m
+        for o in (*self.obstacles, *others):
+            best = min(best, o.ray_distance(origin, angle_rad))
+        return best
