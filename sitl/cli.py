@@ -1,0 +1,145 @@
+"""rv-sitl: simulated ArduPilot rovers in a radio and obstacle world, on real MAVLink.
+
+rv-sitl --scenario paper-3 --speedup 10
+rv-sitl --scenario random --rovers 20 --seed 4 --gcs udpout:127.0.0.1:14550
+rv-sitl --list-scenarios
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import sys
+from pathlib import Path
+
+from gcs_rv.link.endpoint import EndpointError, parse_endpoint
+from gcs_rv.link.transport import LinkOpenError
+from sitl.autopilot import AutopilotConfig
+from sitl.ports import DEFAULT_BASE_PORT, SimPorts
+from sitl.scenario import BUILT_IN, Scenario, ScenarioError, built_in, load_toml
+from sitl.service import SitlConfig, run
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="rv-sitl",
+        description="Simulated ArduPilot rovers (GUIDED velocity control, HEARTBEAT, "
+        "telemetry) in a world with radio links and obstacles, for gcs-rv and any other "
+        "ground station. Each rover is its own MAVLink system id on its own socket.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    p.add_argument(
+        "--scenario", default="paper-1", help=f"built-in scenario: {', '.join(BUILT_IN)}"
+    )
+    p.add_argument("--scenario-file", type=Path, help="a scenario in TOML (overrides --scenario)")
+    p.add_argument(
+        "--list-scenarios", action="store_true", help="list the built-in scenarios and exit"
+    )
+    p.add_argument("--rovers", type=int, default=None, help="fleet size for --scenario random")
+    p.add_argument(
+        "--seed", type=int, default=0, help="seed of every random choice: a run is reproducible"
+    )
+    p.add_argument(
+        "--speedup",
+        type=float,
+        default=1.0,
+        help="run the world this many times faster than real time",
+    )
+    p.add_argument(
+        "--gcs", default="udpout:127.0.0.1:14550", help="where every rover's autopilot link goes"
+    )
+    p.add_argument(
+        "--truth", default=None, help="send ground truth as JSON datagrams here (udpout:HOST:PORT)"
+    )
+    p.add_argument(
+        "--base-port",
+        type=int,
+        default=DEFAULT_BASE_PORT,
+        help="first of the ports for companions (autopilot links, sensor feeds, the air relay)",
+    )
+    p.add_argument(
+        "--no-position",
+        action="store_true",
+        help="withhold GLOBAL_POSITION_INT and LOCAL_POSITION_NED",
+    )
+    p.add_argument(
+        "--gps-less", action="store_true", help="rovers need SET_GPS_GLOBAL_ORIGIN before GUIDED"
+    )
+    p.add_argument("--no-companions", action="store_true", help="open no companion-side sockets")
+    p.add_argument(
+        "--duration", type=float, default=None, help="stop after this many simulated seconds"
+    )
+    return p
+
+
+def _scenario(args: argparse.Namespace) -> Scenario:
+    if args.scenario_file is not None:
+        return load_toml(args.scenario_file)
+    return built_in(
+        args.scenario, rovers=args.rovers, seed=args.seed if args.scenario == "random" else None
+    )
+
+
+def config_from_args(args: argparse.Namespace) -> SitlConfig:
+    if args.speedup <= 0:
+        raise ValueError("--speedup must be positive")
+    if args.rovers is not None and not 1 <= args.rovers <= 250:
+        raise ValueError("--rovers must be 1-250")
+    parse_endpoint(args.gcs)
+    if args.truth:
+        parse_endpoint(args.truth)
+    scenario = _scenario(args)
+    autopilot = AutopilotConfig(
+        wp_speed_m_s=scenario.kinematics.max_speed_m_s,
+        has_gps=not args.gps_less,
+        send_position=not args.no_position,
+    )
+    return SitlConfig(
+        scenario=scenario,
+        gcs=args.gcs,
+        seed=args.seed,
+        speedup=args.speedup,
+        ports=SimPorts(args.base_port),
+        truth=args.truth,
+        duration_s=args.duration,
+        autopilot=autopilot,
+        companions=not args.no_companions,
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    if args.list_scenarios:
+        for name in BUILT_IN:
+            s = built_in(name)
+            print(f"{name:8s}  {len(s.rovers):3d} rovers  {s.description}")
+        return 0
+    try:
+        cfg = config_from_args(args)
+    except (ScenarioError, EndpointError, ValueError) as exc:
+        print(f"rv-sitl: {exc}", file=sys.stderr)
+        return 2
+    s = cfg.scenario
+    print(
+        f"rv-sitl: {s.name}: {len(s.rovers)} rovers (ids {min(r.system_id for r in s.rovers)}-"
+        f"{max(r.system_id for r in s.rovers)}), leader {s.leader}, to {cfg.gcs}, "
+        f"speedup {cfg.speedup:g}, seed {cfg.seed}",
+        flush=True,
+    )
+    try:
+        sim = asyncio.run(run(cfg))
+    except LinkOpenError as exc:
+        print(
+            f"rv-sitl: {exc} (is another simulator using these ports? try --base-port)",
+            file=sys.stderr,
+        )
+        return 2
+    except KeyboardInterrupt:
+        return 130
+    hits = sum(r.collisions for r in sim.rovers.values())
+    print(f"rv-sitl: stopped at t={sim.now_s:.1f} s simulated, {hits} collisions", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
