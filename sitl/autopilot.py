@@ -284,8 +284,19 @@ class Autopilot:
         if name == "SYS_STATUS":
             volts = cfg.battery_full_v - cfg.battery_drain_v_per_h * (now_s - self.boot_s) / 3600
             pct = max(0, min(100, int(100 * (volts - 10.5) / (cfg.battery_full_v - 10.5))))
+            sensors = (
+                d.MAV_SYS_STATUS_SENSOR_3D_GYRO
+                | d.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+                | d.MAV_SYS_STATUS_SENSOR_3D_MAG
+                | d.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+                | d.MAV_SYS_STATUS_AHRS
+                | d.MAV_SYS_STATUS_SENSOR_BATTERY
+                | (d.MAV_SYS_STATUS_SENSOR_GPS if cfg.has_gps else 0)
+            )
+            # ArduPilot reports the geofence healthy whenever it is not breached.
+            health = sensors | d.MAV_SYS_STATUS_GEOFENCE
             return d.MAVLink_sys_status_message(
-                0, 0, 0, 100, int(volts * 1000), -1, pct, 0, 0, 0, 0, 0, 0
+                sensors, sensors, health, 100, int(volts * 1000), -1, pct, 0, 0, 0, 0, 0, 0
             )
         if name == "VFR_HUD":
             return d.MAVLink_vfr_hud_message(
