@@ -17,45 +17,21 @@ import numpy as np
 
 from gcs_rv.core.controller import RendezvousConfig, RendezvousController, StepResult
 from gcs_rv.core.model import Neighbour, NeighbourReport, RoverId, RoverState, Telemetry
+from sitl.radio import PathLoss
+from sitl.world import segments_cross
 
 Vec = tuple[float, float]
 Wall = tuple[Vec, Vec]
 
 
-@dataclass(frozen=True, slots=True)
-class Radio:
-    """RSSI(d) = a - b log10(d), through two calibration points (the DESIGN's defaults)."""
-
-    near_m: float
-    near_dbm: float
-    far_m: float
-    far_dbm: float
-
-    @property
-    def _slope_db(self) -> float:
-        return (self.near_dbm - self.far_dbm) / math.log10(self.far_m / self.near_m)
-
-    def rssi_dbm(self, d_m: float) -> float:
-        return self.near_dbm - self._slope_db * math.log10(max(d_m, 1e-3) / self.near_m)
-
-    def rssi_array_dbm(self, d_m: np.ndarray) -> np.ndarray:
-        rssi: np.ndarray = self.near_dbm - self._slope_db * np.log10(
-            np.maximum(d_m, 1e-3) / self.near_m
-        )
-        return rssi
-
-
-def _cross(o: Vec, a: Vec, b: Vec) -> float:
-    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+def rssi_array_dbm(radio: PathLoss, d_m: np.ndarray) -> np.ndarray:
+    """The simulator's path loss (sitl.radio), over an array of distances."""
+    rssi: np.ndarray = radio.ref_dbm - 10.0 * radio.exponent * np.log10(np.maximum(d_m, 0.01))
+    return rssi
 
 
 def blocked(p: Vec, q: Vec, walls: list[Wall]) -> bool:
-    for a, b in walls:
-        d1, d2 = _cross(a, b, p), _cross(a, b, q)
-        d3, d4 = _cross(p, q, a), _cross(p, q, b)
-        if d1 * d2 < 0 and d3 * d4 < 0:
-            return True
-    return False
+    return any(segments_cross(p, q, a, b) for a, b in walls)
 
 
 # A mobility fault: (rover, t_s, commanded body velocity, rng) -> world velocity (north, east),
@@ -68,7 +44,7 @@ class PointWorld:
     positions: dict[RoverId, Vec]
     yaw_rad: dict[RoverId, float]
     sensing_range_m: float
-    radio: Radio
+    radio: PathLoss
     with_range: bool
     walls: list[Wall] = field(default_factory=list)
     bearing_noise_rad: float = 0.0
@@ -107,7 +83,7 @@ class PointWorld:
         if self.bearing_noise_rad:
             bearing += self.rng.normal(0.0, self.bearing_noise_rad, bearing.shape)
         bearing = np.remainder(bearing + math.pi, math.tau) - math.pi
-        rssi = self.radio.rssi_array_dbm(dist)
+        rssi = rssi_array_dbm(self.radio, dist)
         out = []
         for i, a in enumerate(live):
             neighbours = tuple(
@@ -278,8 +254,8 @@ def field_config(**overrides: object) -> RendezvousConfig:
     )
 
 
-FIELD_RADIO = Radio(near_m=2.0, near_dbm=-22.0, far_m=40.0, far_dbm=-80.0)
-SIM_RADIO = Radio(near_m=0.1, near_dbm=-22.0, far_m=5.0, far_dbm=-80.0)
+FIELD_RADIO = PathLoss.calibrated(near_m=2.0, near_dbm=-22.0, far_m=40.0, far_dbm=-80.0)
+SIM_RADIO = PathLoss.calibrated(near_m=0.1, near_dbm=-22.0, far_m=5.0, far_dbm=-80.0)
 
 
 def sim_config() -> RendezvousConfig:
