@@ -44,6 +44,15 @@
       <entry value="6" name="GCSRV_RENDEZVOUS_STATE_LOST">
         <description>No heartbeat or neighbour list for the loss timeout: left the graph.</description>
       </entry>
+      <entry value="7" name="GCSRV_RENDEZVOUS_STATE_ARRIVED">
+        <description>Has met the leader: holds still beside it.</description>
+      </entry>
+      <entry value="8" name="GCSRV_RENDEZVOUS_STATE_FOLLOWING">
+        <description>Tracks a rover that drives on without waiting for it (the leader on its way to a goal, or the rover it met while it cannot sense that one's target yet).</description>
+      </entry>
+      <entry value="9" name="GCSRV_RENDEZVOUS_STATE_UNREACHABLE">
+        <description>Not connected to the leader in the graph: held, never driven.</description>
+      </entry>
     </enum>
   </enums>
   <messages>
@@ -60,6 +69,8 @@
       <field type="int16_t[30]" name="rssi" units="dBm" multiplier="1E-2">Received signal strength of each neighbour, in 0.01 dBm (-8000 is -80 dBm).</field>
       <field type="uint16_t[30]" name="distance" units="cm" invalid="UINT16_MAX">Range to each neighbour in cm (0-65534); UINT16_MAX when the range is unknown (bearing and RSSI only).</field>
       <field type="uint8_t[30]" name="quality" units="%">Confidence in each entry, 0 (none) to 100 (certain): sharpness of the direction-of-arrival peak and how stable the neighbour is.</field>
+      <extensions/>
+      <field type="int16_t" name="yaw" units="cdeg" invalid="INT16_MAX">The reporting rover's own heading (ATTITUDE yaw, clockwise from north) when the scan was taken, in (-18000, 18000], so that a receiver can correct the bearings for the turn the rover made since (the paper's R(theta_i) in eq. 1); INT16_MAX when unknown. Orientation, not position.</field>
     </message>
     <message id="45001" name="GCSRV_OBSTACLE_STATE">
       <description>The rover's obstacle sensing (eqs. 8-9): whether the way ahead is free and, if not, the nearest safe direction to drive.</description>

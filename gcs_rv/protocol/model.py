@@ -28,12 +28,17 @@ class NeighbourEntry:
 
 @dataclass(frozen=True, slots=True)
 class NeighbourList:
-    """A rover's complete neighbour list; t_s is the sender's monotonic clock at the scan."""
+    """A rover's complete neighbour list; t_s is the sender's monotonic clock at the scan.
+
+    yaw_rad is the rover's own heading (clockwise from north) when the scan was taken, None
+    when unknown: with its current heading it corrects the bearings for its turn since.
+    """
 
     rover_id: int
     t_s: float
     list_seq: int
     neighbours: tuple[NeighbourEntry, ...]
+    yaw_rad: float | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -80,6 +85,9 @@ class RendezvousState(enum.IntEnum):
     MET = 4
     FAULTY = 5
     LOST = 6
+    ARRIVED = 7
+    FOLLOWING = 8
+    UNREACHABLE = 9
 
 
 @dataclass(frozen=True, slots=True)

@@ -34,6 +34,10 @@ class NeighbourListPage:
     page: int
     page_count: int
     neighbours: tuple[NeighbourEntry, ...]
+    yaw_rad: float | None = None
+
+
+YAW_UNKNOWN = 0x7FFF  # INT16_MAX
 
 
 def _pad(values: list[int]) -> list[int]:
@@ -41,10 +45,16 @@ def _pad(values: list[int]) -> list[int]:
 
 
 def encode_neighbour_list(
-    rover_id: int, t_s: float, neighbours: Sequence[NeighbourEntry], *, list_seq: int
+    rover_id: int,
+    t_s: float,
+    neighbours: Sequence[NeighbourEntry],
+    *,
+    list_seq: int,
+    yaw_rad: float | None = None,
 ) -> list[Any]:
     """The pages (pymavlink messages, not yet packed) of one neighbour list."""
     units.check_system_id("rover_id", rover_id)
+    yaw = YAW_UNKNOWN if yaw_rad is None else units.bearing_to_cdeg(yaw_rad)
     time_ms = units.time_to_ms(t_s)
     seq = list_seq % SEQ_MODULUS
     chunks = [
@@ -68,6 +78,7 @@ def encode_neighbour_list(
                 rssi=_pad([units.rssi_to_cdbm(n.rssi_dbm) for n in chunk]),
                 distance=_pad([units.distance_to_cm(n.range_m) for n in chunk]),
                 quality=_pad([units.quality_to_percent(n.quality) for n in chunk]),
+                yaw=yaw,
             )
         )
     return pages
@@ -97,6 +108,7 @@ def decode_neighbour_page(msg: Any) -> NeighbourListPage:
         page=msg.page,
         page_count=msg.page_count,
         neighbours=entries,
+        yaw_rad=None if msg.yaw == YAW_UNKNOWN else units.bearing_from_cdeg(msg.yaw),
     )
 
 
@@ -126,6 +138,7 @@ class NeighbourListAssembler:
             t_s=page.time_boot_ms / 1000.0,
             list_seq=page.list_seq,
             neighbours=tuple(entry for p in done for entry in p.neighbours),
+            yaw_rad=done[0].yaw_rad,
         )
 
     def forget(self, rover_id: int) -> None:

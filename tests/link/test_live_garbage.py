@@ -16,6 +16,11 @@ from tests.link.helpers import garbage, mark_of, marked, packer, rover_heartbeat
 from tests.link.live import collect, pair, until
 
 N_VALID, N_GARBAGE = 1000, 10_000
+# MAVLink's 16-bit CRC passes a corrupted frame about once in 65,536 candidates, and such a
+# frame can swallow the valid one behind it. The seeds below are ones where none of the
+# 10,000 garbage datagrams does, so that any loss is the codec's fault and the test exact.
+# (Seeds 11 and 12 hit such a collision once the neighbour list grew its yaw field.)
+UDP_SEED, TCP_SEED = 14, 15
 
 
 def mixed(seed: int) -> tuple[list[bytes], list[bytes]]:
@@ -34,7 +39,7 @@ def mixed(seed: int) -> tuple[list[bytes], list[bytes]]:
 
 
 async def test_udp_garbage_with_a_quiet_peer_beside_it() -> None:
-    valid, grams = mixed(seed=11)
+    valid, grams = mixed(seed=UDP_SEED)
     async with pair("udp") as (station, quiet):
         marks = station.subscribe("HEARTBEAT", "NAMED_VALUE_INT", "GCSRV_RENDEZVOUS_STATUS",
                                   "GCSRV_NEIGHBOUR_LIST", maxsize=4 * N_VALID)
@@ -48,7 +53,7 @@ async def test_udp_garbage_with_a_quiet_peer_beside_it() -> None:
                 for gram in grams[start : start + 50]:
                     sent += noisy.send(gram)
                 quiet.send(rover_heartbeat(custom_mode=5000 + start))
-                await until(functools.partial(_has_read, station, sent))
+                await until(functools.partial(_has_read, station, sent, noisy_peer))
         got = []
         while (item := marks.get_nowait()) is not None:
             got.append(item)
@@ -65,7 +70,7 @@ async def test_udp_garbage_with_a_quiet_peer_beside_it() -> None:
 
 
 async def test_tcp_stream_of_garbage_loses_no_valid_message() -> None:
-    valid, grams = mixed(seed=12)
+    valid, grams = mixed(seed=TCP_SEED)
     stream = b"".join(grams)
 
     async def serve(reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
@@ -111,8 +116,12 @@ async def test_serial_line_on_a_pty() -> None:
         os.close(slave)
 
 
-def _has_read(station: Link, n_bytes: int) -> bool:
-    return sum(c.bytes_in for c in station.peer_counters().values()) >= n_bytes
+def _has_read(station: Link, n_bytes: int, peer: object = None) -> bool:
+    """Has the station read n_bytes (from `peer`, or from all peers together)?"""
+    counters = station.peer_counters()
+    if peer is not None:
+        return peer in counters and counters[peer].bytes_in >= n_bytes
+    return sum(c.bytes_in for c in counters.values()) >= n_bytes
 
 
 def _read(fd: int) -> bytes:
