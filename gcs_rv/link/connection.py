@@ -91,6 +91,7 @@ class Link:
         self._wake = asyncio.Event()
         self._peers: dict[PeerId, _Peer] = {}
         self._routes: dict[int, PeerId] = {}
+        self._component_routes: dict[tuple[int, int], PeerId] = {}
         self._handlers: dict[str, list[Handler]] = {}
         self._subs: list[tuple[frozenset[str] | None, Subscription[Received]]] = []
         self._event_subs: list[Subscription[RegistryEvent]] = []
@@ -162,6 +163,9 @@ class Link:
             if src not in p.systems:
                 p.systems.add(src)
                 self._routes[src] = peer
+            comp_key = (src, msg._header.srcComponent)
+            if self._component_routes.get(comp_key) != peer:
+                self._component_routes[comp_key] = peer
             event = self.registry.observe(msg, now_s)
             if event is not None:
                 self._publish_event(event)
@@ -175,6 +179,8 @@ class Link:
             for system in gone.systems:
                 if self._routes.get(system) == peer:
                     del self._routes[system]
+            for key in [k for k, v in self._component_routes.items() if v == peer]:
+                del self._component_routes[key]
 
     def _dispatch(self, item: Received) -> None:
         name = item.msg._type
@@ -223,13 +229,19 @@ class Link:
 
     # ---- outbound ------------------------------------------------------------------------
 
-    def send(self, msg: Any, system_id: int | None = None) -> int:
-        """Send to the peer that `system_id` talks through, else to every peer.
+    def send(self, msg: Any, system_id: int | None = None,
+             component_id: int | None = None) -> int:
+        """Send to the peer that `system_id` (and `component_id`) talks through, else to all.
 
-        Returns how many peers took it; a congested peer drops it and counts it.
+        A rover's autopilot and its companion share a system id but not a socket, so a
+        message for one of them names its component. Returns how many peers took it; a
+        congested peer drops it and counts it.
         """
         assert self._transport is not None
-        route = self._routes.get(system_id) if system_id is not None else None
+        route = None
+        if system_id is not None:
+            route = (self._component_routes.get((system_id, component_id))
+                     if component_id is not None else None) or self._routes.get(system_id)
         peers = [route] if route is not None else list(self._peers)
         sent = 0
         for peer in peers:
@@ -245,7 +257,7 @@ class Link:
         """A velocity-only setpoint to one rover (target_system is never 0)."""
         t_ms = int(self._clock() * 1000)
         return self.send(outbound.velocity_setpoint(system_id, vx_m_s, vy_m_s, frame=frame,
-                                                    time_boot_ms=t_ms), system_id)
+                                                    time_boot_ms=t_ms), system_id, 1)
 
     async def command(self, request: CommandRequest) -> CommandAck:
         """COMMAND_LONG, awaiting its ack; raises CommandTimeoutError / CommandRejectedError."""
@@ -253,7 +265,8 @@ class Link:
         fut: asyncio.Future[CommandAck] = asyncio.get_running_loop().create_future()
         self._waiting[ticket] = fut
         try:
-            self.send(outbound.command_long(request, 0), request.target_system)
+            self.send(outbound.command_long(request, 0), request.target_system,
+                      request.target_component)
             self._wake.set()
             ack = await fut
         finally:
@@ -282,7 +295,7 @@ class Link:
                                              int(self._wall_clock() * 1e6))
         with self.subscribe("GPS_GLOBAL_ORIGIN") as echoes:
             for _ in range(attempts):
-                self.send(msg, system_id)
+                self.send(msg, system_id, 1)
                 deadline = self._clock() + timeout_s
                 while (left := deadline - self._clock()) > 0:
                     try:
@@ -330,7 +343,8 @@ class Link:
                         fut.set_exception(action.error)
                 else:
                     msg = outbound.command_long(action.request, action.confirmation)
-                    self.send(msg, action.request.target_system)
+                    self.send(msg, action.request.target_system,
+                              action.request.target_component)
 
     async def _loss_checks(self) -> None:
         period_s = min(0.5, self.config.lost_after_s / 5)
