@@ -24,6 +24,7 @@ from gcs_rv.core.model import (
     Goal,
     Neighbour,
     NeighbourReport,
+    ObstacleAdvice,
     ObstacleScan,
     RoverId,
     RoverState,
@@ -64,6 +65,7 @@ class StepResult:
 class _Latest:
     telemetry: dict[RoverId, Telemetry] = field(default_factory=dict)
     obstacles: dict[RoverId, ObstacleScan] = field(default_factory=dict)
+    advice: dict[RoverId, ObstacleAdvice] = field(default_factory=dict)
     scan_yaw_rad: dict[tuple[RoverId, RoverId], float | None] = field(default_factory=dict)
 
 
@@ -98,8 +100,15 @@ class RendezvousController:
     def add_obstacles(self, scan: ObstacleScan) -> None:
         self._latest.obstacles[scan.rover_id] = scan
 
+    def add_obstacle_advice(self, advice: ObstacleAdvice) -> None:
+        self._latest.advice[advice.rover_id] = advice
+
     def note_alive(self, rover_id: RoverId, t_s: float) -> None:
         self.topology.note_alive(rover_id, t_s)
+
+    def set_forwarded_edges(self, edges: dict[tuple[RoverId, RoverId], float]) -> None:
+        """Edges the companions flooded among themselves (Algorithm 2), a < b -> weight."""
+        self.topology.set_forwarded(edges)
 
     # -- operator ---------------------------------------------------------------------------
 
@@ -244,7 +253,18 @@ class RendezvousController:
         fresh = scan is not None and now_s - scan.t_s <= self.config.topology.stale_s
         sectors = scan.sectors if scan is not None and fresh else ()
         speed = speed_toward(obs.range_m, obs.rssi_dbm, cfg)
+        detour = None if sectors else self._advised_detour(rover, now_s)
+        if detour is not None:
+            cmd = velocity(rover, detour, speed, cfg)
+            return VelocityCommand(rover, cmd.vx_m_s, cmd.vy_m_s, avoiding_obstacle=True)
         return velocity(rover, bearing, speed, cfg, sectors, obs.range_m)
+
+    def _advised_detour(self, rover: RoverId, now_s: float) -> float | None:
+        """The companion's safe bearing, while its fresh advice says the way is blocked."""
+        advice = self._latest.advice.get(rover)
+        if advice is None or advice.safe or now_s - advice.t_s > self.config.topology.stale_s:
+            return None
+        return advice.safe_bearing_rad
 
     # -- predicates handed to the hierarchy ---------------------------------------------------
 

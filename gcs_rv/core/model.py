@@ -70,6 +70,20 @@ class ObstacleScan:
 
 
 @dataclass(frozen=True, slots=True)
+class ObstacleAdvice:
+    """The companion's own reading of eqs. (8)-(10) for its current target.
+
+    `safe` is False when an obstacle is in the way toward the target; then the rover drives
+    toward `safe_bearing_rad` (body frame) instead.
+    """
+
+    rover_id: RoverId
+    t_s: float
+    safe: bool
+    safe_bearing_rad: float
+
+
+@dataclass(frozen=True, slots=True)
 class VelocityCommand:
     """A body-frame velocity setpoint (x forward, y right)."""
 

@@ -11,6 +11,11 @@ not flap (DESIGN decision 6):
 The weight of an edge is the mean of both ends' ranges where both report one, else 1, so
 without range sensors the shortest-path tree is the BFS tree of the field experiment. A rover
 silent (no neighbour list, no heartbeat) for `lost_s` leaves G.
+
+Edges the rovers flooded among themselves (Algorithm 2, `set_forwarded`) fill in where the
+station hears no neighbour list of its own from an end: between two rovers it hears, the
+direct lists (and their hysteresis) decide; an edge with an end it does not hear comes from
+the forwarded graph, which the companions' own hysteresis already filtered.
 """
 
 from __future__ import annotations
@@ -87,14 +92,22 @@ class Topology:
     _links: dict[tuple[RoverId, RoverId], _Directed] = field(default_factory=dict)
     _alive_t_s: dict[RoverId, float] = field(default_factory=dict)
     now_s: float = -math.inf  # the time of the last update
+    _forwarded: dict[tuple[RoverId, RoverId], float] = field(default_factory=dict)
+    _reported_t_s: dict[RoverId, float] = field(default_factory=dict)
 
     def note_alive(self, rover_id: RoverId, t_s: float) -> None:
         """A sign of life that is not a neighbour list (a heartbeat)."""
         if t_s > self._alive_t_s.get(rover_id, -math.inf):
             self._alive_t_s[rover_id] = t_s
 
+    def set_forwarded(self, edges: dict[tuple[RoverId, RoverId], float]) -> None:
+        """The graph flooded by Algorithm 2, as (a, b) with a < b -> weight."""
+        self._forwarded = edges
+
     def add_report(self, report: NeighbourReport) -> None:
         self.note_alive(report.rover_id, report.t_s)
+        if report.t_s > self._reported_t_s.get(report.rover_id, -math.inf):
+            self._reported_t_s[report.rover_id] = report.t_s
         for n in report.neighbours:
             if _valid(n, report.rover_id):
                 self._sample(report.rover_id, n, report.t_s)
@@ -134,6 +147,7 @@ class Topology:
         alive = {r for r, t in self._alive_t_s.items() if now_s - t <= self.config.lost_s}
         for rover in [r for r in self._alive_t_s if r not in alive]:
             del self._alive_t_s[rover]
+            self._reported_t_s.pop(rover, None)
         edges: dict[tuple[RoverId, RoverId], float] = {}
         for (a, b), link in list(self._links.items()):
             if a not in alive:
@@ -145,6 +159,10 @@ class Topology:
                     edges[(a, b)] = _weight(link.last, back.last)
             elif a > b and (b, a) not in self._links:
                 self._direction_up(link, now_s)  # keep its state current for `sensed`
+        heard = {r for r, t in self._reported_t_s.items() if now_s - t <= self.config.stale_s}
+        for (a, b), weight in self._forwarded.items():
+            if a in alive and b in alive and not (a in heard and b in heard):
+                edges.setdefault((a, b), weight)
         return self._apply(alive, edges)
 
     def _apply(

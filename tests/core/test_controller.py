@@ -8,7 +8,14 @@ import numpy as np
 import pytest
 
 from gcs_rv.core.controller import RendezvousController
-from gcs_rv.core.model import EventKind, Neighbour, NeighbourReport, RoverState, Telemetry
+from gcs_rv.core.model import (
+    EventKind,
+    Neighbour,
+    NeighbourReport,
+    ObstacleAdvice,
+    RoverState,
+    Telemetry,
+)
 from tests.core.pointworld import SIM_RADIO, PointWorld, Trace, Vec, run, sim_config
 
 LINE: dict[int, Vec] = {1: (0.0, 0.0), 2: (4.0, 0.0), 3: (8.0, 0.0), 4: (8.0, 4.0), 5: (0.0, 4.0)}
@@ -105,3 +112,22 @@ def test_bearings_are_corrected_for_the_turn_since_the_scan() -> None:
     c.add_telemetry(Telemetry(2, 0.4, 0.0, yaw_rad=math.radians(50)))
     (cmd,) = [x for x in c.step(0.4).commands if x.rover_id == 2]
     assert math.degrees(cmd.heading_rad) == pytest.approx(-20.0)
+
+
+def test_the_companions_obstacle_advice_turns_the_rover_while_it_lasts() -> None:
+    c = RendezvousController(1, sim_config())
+    for t in (0.0, 0.1, 0.2, 0.3):
+        c.add_report(NeighbourReport(2, t, (Neighbour(1, 0.0, -40.0, 2.0),)))
+        c.add_report(NeighbourReport(1, t, (Neighbour(2, 0.0, -40.0, 2.0),)))
+        c.step(t)
+    c.start()
+    c.add_obstacle_advice(ObstacleAdvice(2, 0.4, safe=False, safe_bearing_rad=math.radians(-70)))
+    (cmd,) = [x for x in c.step(0.4).commands if x.rover_id == 2]
+    assert cmd.avoiding_obstacle
+    assert math.degrees(cmd.heading_rad) == pytest.approx(-70.0)
+    c.add_report(NeighbourReport(2, 1.2, (Neighbour(1, math.radians(10), -40.0, 2.0),)))
+    c.add_report(NeighbourReport(1, 1.2, (Neighbour(2, 0.0, -40.0, 2.0),)))
+    (later,) = [x for x in c.step(1.2).commands if x.rover_id == 2]  # advice now stale
+    assert not later.avoiding_obstacle
+    assert later.speed_m_s > 0
+    assert math.degrees(later.heading_rad) == pytest.approx(10.0)

@@ -127,3 +127,15 @@ def test_a_late_older_report_changes_nothing() -> None:
 def test_bad_thresholds_are_refused() -> None:
     with pytest.raises(ValueError, match="sense_down_dbm"):
         TopologyConfig(sense_up_dbm=-90.0, sense_down_dbm=-80.0)
+
+
+def test_forwarded_edges_fill_in_only_where_an_end_is_not_heard_directly() -> None:
+    topo = Topology(TopologyConfig(debounce_s=0.0, stale_s=3.0, lost_s=5.0))
+    topo.note_alive(3, 0.0)  # 3 is alive (a heartbeat) but the station gets no list from it
+    both(topo, 0.0, -90.0)  # 1 and 2 report each other, too weak for an edge
+    topo.set_forwarded({(1, 2): 7.0, (2, 3): 4.0})
+    topo.update(0.0)
+    assert sorted(topo.graph.edges) == [(2, 3)]  # 1-2: the direct lists decide
+    assert topo.graph.edges[2, 3]["weight"] == 4.0
+    topo.set_forwarded({})
+    assert topo.update(1.0).edges_down == ((2, 3),)
