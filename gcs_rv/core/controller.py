@@ -94,8 +94,9 @@ class RendezvousController:
             self._latest.scan_yaw_rad[(report.rover_id, n.rover_id)] = report.yaw_rad
 
     def add_telemetry(self, telemetry: Telemetry) -> None:
+        """The autopilot's own state; it does not keep a rover in G (its neighbour lists do:
+        a rover whose companion is silent senses nothing and cannot take part)."""
         self._latest.telemetry[telemetry.rover_id] = telemetry
-        self.topology.note_alive(telemetry.rover_id, telemetry.t_s)
 
     def add_obstacles(self, scan: ObstacleScan) -> None:
         self._latest.obstacles[scan.rover_id] = scan

@@ -61,6 +61,11 @@ def seq_newer(a: int, b: int) -> bool:
     return 0 < diff < _SEQ_HALF
 
 
+# The ground station keeps a database too, to learn what the rovers flooded; it only listens
+# (it originates nothing), under its own MAVLink system id.
+LISTENER_ID = 255
+
+
 def _check_rover_id(rover_id: int) -> None:
     if not MIN_ROVER_ID <= rover_id <= MAX_ROVER_ID:
         raise ValueError(f"rover id {rover_id} is not a MAVLink system id 1..250")
@@ -131,7 +136,8 @@ class LinkStateDb:
         weight_rel_tol: float = 0.05,
         weight_abs_tol: float = 0.0,
     ) -> None:
-        _check_rover_id(rover_id)
+        if rover_id != LISTENER_ID:
+            _check_rover_id(rover_id)
         if not 0.0 < refresh_s < max_age_s:
             raise ValueError("need 0 < refresh_s < max_age_s, or live rovers would expire")
         self.rover_id = rover_id

@@ -1,0 +1,171 @@
+"""gcs-rv: the ground station (run), the one-command demo (demo).
+
+    gcs-rv run --connect udpin:0.0.0.0:14550 --root 1            # the TUI
+    gcs-rv run --connect udpin:0.0.0.0:14550 --headless --start   # no TUI, summary at the end
+    gcs-rv demo --scenario paper-3                                # simulator + companions + TUI
+
+Exit codes: 0 gathered, 1 not gathered (timeout, aborted, too many faults), 2 bad usage.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import contextlib
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from gcs_rv.link import Link, LinkConfig
+from gcs_rv.link.endpoint import EndpointError, parse_endpoint
+from gcs_rv.link.transport import LinkOpenError
+from gcs_rv.station.headless import HeadlessConfig, run_headless
+from gcs_rv.station.profiles import PROFILES
+from gcs_rv.station.station import Station, StationConfig
+from gcs_rv.station.summary import summary
+from gcs_rv.station.truth import TruthState, listen
+
+
+class UsageError(ValueError):
+    """Bad command-line input: one line on stderr, exit code 2."""
+
+
+def add_station_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--root", type=int, default=1, help="system id of the leader (the rendezvous point)"
+    )
+    p.add_argument(
+        "--profile",
+        choices=sorted(PROFILES),
+        default="field",
+        help="thresholds and speeds: the paper's field experiment or its 60-robot simulation",
+    )
+    p.add_argument("--headless", action="store_true", help="no TUI: progress lines and a summary")
+    p.add_argument(
+        "--start",
+        action="store_true",
+        help="start the rendezvous by itself once the fleet is ready (headless)",
+    )
+    p.add_argument("--expect", type=int, default=None, help="start once this many rovers are ready")
+    p.add_argument(
+        "--timeout", type=float, default=1800.0, help="give up after this many (simulated) seconds"
+    )
+    p.add_argument(
+        "--speedup",
+        type=float,
+        default=1.0,
+        help="time scale of a simulator run (rv-sitl --speedup)",
+    )
+    p.add_argument(
+        "--truth",
+        default=None,
+        help="listen for rv-sitl ground truth here (udpin:HOST:PORT), display and summary only",
+    )
+    p.add_argument("--summary-json", type=Path, default=None, help="write the run's summary here")
+    p.add_argument(
+        "--no-faults",
+        action="store_true",
+        help="do not mark rovers faulty (mobility-fault detection off)",
+    )
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="gcs-rv",
+        description="Ground station for coordinate-free rendezvous of ArduPilot rovers by "
+        "hierarchical tracking of the network topology.",
+    )
+    sub = p.add_subparsers(dest="command", required=True)
+    run = sub.add_parser(
+        "run",
+        help="run the ground station on a live link",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    run.add_argument(
+        "--connect",
+        default="udpin:0.0.0.0:14550",
+        help="where rovers and companions talk to us (udpin:, udpout:, tcp:, /dev/tty...:baud)",
+    )
+    add_station_options(run)
+    return p
+
+
+def station_config(args: argparse.Namespace) -> StationConfig:
+    if args.speedup <= 0:
+        raise UsageError("--speedup must be positive")
+    if not 1 <= args.root <= 250:
+        raise UsageError("--root must be a system id 1-250")
+    if args.timeout <= 0:
+        raise UsageError("--timeout must be positive")
+    return StationConfig(
+        root=args.root,
+        profile=PROFILES[args.profile],
+        speedup=args.speedup,
+        detect_faults=not args.no_faults,
+    )
+
+
+async def serve(
+    args: argparse.Namespace, scenario: str | None = None, seed: int | None = None
+) -> tuple[str, dict[str, Any]]:
+    """Run the station on args.connect until done; returns (outcome, summary)."""
+    cfg = station_config(args)
+    link_cfg = LinkConfig(args.connect, max_peers=1024)
+    async with Link.open(link_cfg) as link, Station(link, cfg) as station:
+        truth = TruthState() if args.truth else None
+        transport = None
+        if truth is not None:
+            transport = await listen(
+                args.truth,
+                truth,
+                lambda: set(station.controller.faulty),
+                lambda: station.controller.started,
+            )
+        try:
+            if args.headless:
+                hcfg = HeadlessConfig(start=args.start, expect=args.expect, timeout_s=args.timeout)
+                outcome = await run_headless(station, hcfg)
+            else:
+                from gcs_rv.tui.app import run_tui
+
+                outcome = await run_tui(station, truth, start=args.start, expect=args.expect)
+        finally:
+            if transport is not None:
+                transport.close()
+        return outcome, summary(station, outcome, truth, scenario, seed)
+
+
+def finish(outcome: str, result: dict[str, Any], path: Path | None, headless: bool) -> int:
+    text = json.dumps(result, indent=2)
+    if path is not None:
+        path.write_text(text + "\n")
+    if headless:
+        print(text)
+    return 0 if outcome == "gathered" else 1
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        if args.command == "run":
+            parse_endpoint(args.connect)
+            if args.truth:
+                parse_endpoint(args.truth)
+            station_config(args)
+            outcome, result = asyncio.run(serve(args))
+            return finish(outcome, result, args.summary_json, args.headless)
+    except (UsageError, EndpointError) as exc:
+        print(f"gcs-rv: {exc}", file=sys.stderr)
+        return 2
+    except LinkOpenError as exc:
+        print(f"gcs-rv: {exc} (is another ground station listening there?)", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 1
+    return 2
+
+
+if __name__ == "__main__":
+    with contextlib.suppress(KeyboardInterrupt):
+        raise SystemExit(main())

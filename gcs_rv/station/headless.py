@@ -1,0 +1,90 @@
+"""Headless runs: wait for the fleet, start, print one progress line a second, finish.
+
+The outcome is `gathered` (every reachable, non-faulty rover met the leader), `timeout` or
+`aborted`; every rover is put in HOLD at the end either way.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import time
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from gcs_rv.station.station import Phase, Station
+
+
+@dataclass(frozen=True, slots=True)
+class HeadlessConfig:
+    start: bool = True
+    expect: int | None = None  # start once this many rovers are ready (else: when it settles)
+    settle_s: float = 3.0  # simulated seconds without a new rover before starting
+    fleet_timeout_s: float = 60.0  # simulated seconds to wait for the fleet
+    timeout_s: float = 1800.0  # simulated seconds for the whole run
+    progress_period_s: float = 1.0  # wall seconds between progress lines
+
+
+def progress_line(station: Station) -> str:
+    result = station.result
+    views = result.views if result else ()
+    counts = Counter(v.state.value for v in views)
+    arrived = counts.get("arrived", 0) + counts.get("following", 0)
+    others = len([v for v in views if v.state.value not in ("root", "faulty", "lost")])
+    parts = [f"t={station.now_s():7.1f}s", f"{station.phase.value}", f"gathered {arrived}/{others}"]
+    parts += [f"{k} {n}" for k, n in sorted(counts.items()) if k not in ("arrived", "root")]
+    g = station.controller.topology.graph
+    parts.append(f"edges {g.number_of_edges()}")
+    parts.append(f"rebuilds {station.controller.tree_rebuilds}")
+    return "  ".join(parts)
+
+
+async def wait_for_fleet(station: Station, cfg: HeadlessConfig) -> list[int]:
+    deadline = station.now_s() + cfg.fleet_timeout_s
+    seen: list[int] = []
+    changed_at = station.now_s()
+    while station.now_s() < deadline:
+        ready = station.ready_rovers()
+        if ready != seen:
+            seen, changed_at = ready, station.now_s()
+        if cfg.expect is not None and len(ready) >= cfg.expect:
+            return ready
+        if cfg.expect is None and ready and station.now_s() - changed_at >= cfg.settle_s:
+            return ready
+        await station.sim_sleep(0.2)
+    return seen
+
+
+async def run_headless(
+    station: Station,
+    cfg: HeadlessConfig,
+    say: Callable[[str], None] = print,
+) -> str:
+    """Returns the outcome; the caller builds the summary from the station."""
+    say(f"waiting for the fleet (expect {cfg.expect or 'any'}) ...")
+    fleet = await wait_for_fleet(station, cfg)
+    station.phase = Phase.READY if fleet else Phase.WAITING
+    say(f"fleet: {len(fleet)} rovers ready {fleet}")
+    if not fleet:
+        return "timeout"
+    if not cfg.start:
+        say("not started (--start not given): watching only")
+    else:
+        started = await station.start()
+        say(f"started {len(started)} rovers in GUIDED, leader R{station.controller.root}")
+    t_end = station.now_s() + cfg.timeout_s
+    next_line = time.monotonic()
+    while station.now_s() < t_end:
+        if station.phase in (Phase.DONE, Phase.ABORTED):
+            break
+        if time.monotonic() >= next_line:
+            say(progress_line(station))
+            next_line += cfg.progress_period_s
+        await asyncio.sleep(0.05)
+    say(progress_line(station))
+    if station.phase is Phase.DONE:
+        return "gathered"
+    if station.phase is Phase.ABORTED:
+        return "aborted"
+    await station.finish(Phase.DONE)
+    return "gathered" if station.record.gathered_s is not None else "timeout"

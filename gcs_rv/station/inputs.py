@@ -1,0 +1,117 @@
+"""What the station hears, turned into the core's inputs (one handler per message type).
+
+Neighbour lists (reassembled from pages), obstacle advice and link-state adverts come from the
+companions (component 191); heartbeats, ATTITUDE (yaw: orientation, not position) and VFR_HUD
+(ground speed) from the autopilots. Times are the station's clock at receipt: the rovers'
+own clocks are not ours. Position messages are never read here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from gcs_rv.core.controller import RendezvousController
+from gcs_rv.core.linkstate import LISTENER_ID, LinkStateAdvert, LinkStateDb
+from gcs_rv.core.model import Neighbour, NeighbourReport, ObstacleAdvice, Telemetry
+from gcs_rv.protocol import (
+    FieldValueError,
+    LinkStateAssembler,
+    NeighbourListAssembler,
+    decode_obstacle_state,
+)
+
+COMPANION = 191
+AUTOPILOT = 1
+
+
+@dataclass(slots=True)
+class RoverInputs:
+    """The latest of what one rover's autopilot and companion said of themselves."""
+
+    yaw_rad: float | None = None
+    ground_speed_m_s: float | None = None
+    lists: int = 0
+    last_list_s: float | None = None
+    neighbours: dict[int, Neighbour] = field(default_factory=dict)
+
+
+class Inbound:
+    """Feeds the controller; `handle(msg, now_s)` never raises on bad input."""
+
+    def __init__(self, controller: RendezvousController, max_age_s: float = 30.0) -> None:
+        self.controller = controller
+        self.lists = NeighbourListAssembler()
+        self.adverts = LinkStateAssembler()
+        self.flooded = LinkStateDb(LISTENER_ID, max_age_s=max_age_s, refresh_s=max_age_s / 3)
+        self.rovers: dict[int, RoverInputs] = {}
+        self.dropped = 0
+        self._handlers: dict[str, Callable[[Any, float], None]] = {
+            "GCSRV_NEIGHBOUR_LIST": self._neighbour_page,
+            "GCSRV_OBSTACLE_STATE": self._obstacle,
+            "GCSRV_LINK_STATE": self._link_state,
+            "ATTITUDE": self._attitude,
+            "VFR_HUD": self._vfr_hud,
+        }
+
+    def handle(self, msg: Any, now_s: float) -> None:
+        handler = self._handlers.get(msg.get_type())
+        if handler is None:
+            return
+        try:
+            handler(msg, now_s)
+        except (FieldValueError, ValueError):
+            self.dropped += 1
+
+    def rover(self, system_id: int) -> RoverInputs:
+        return self.rovers.setdefault(system_id, RoverInputs())
+
+    def _neighbour_page(self, msg: Any, now_s: float) -> None:
+        done = self.lists.add(msg, now_s)
+        if done is None:
+            return
+        neighbours = tuple(
+            Neighbour(e.system_id, e.bearing_rad, e.rssi_dbm, e.range_m, e.quality)
+            for e in done.neighbours
+        )
+        inputs = self.rover(done.rover_id)
+        inputs.lists += 1
+        inputs.last_list_s = now_s
+        inputs.neighbours = {n.rover_id: n for n in neighbours}
+        self.controller.add_report(NeighbourReport(done.rover_id, now_s, neighbours, done.yaw_rad))
+
+    def _obstacle(self, msg: Any, now_s: float) -> None:
+        state = decode_obstacle_state(msg)
+        self.controller.add_obstacle_advice(
+            ObstacleAdvice(state.rover_id, now_s, state.safe, state.safe_bearing_rad)
+        )
+
+    def _link_state(self, msg: Any, now_s: float) -> None:
+        advert = self.adverts.add(msg, now_s)
+        if advert is None:
+            return
+        edges = tuple((e.neighbour_id, e.weight) for e in advert.edges)
+        self.flooded.receive(LinkStateAdvert(advert.origin, advert.seq, advert.age_s, edges), now_s)
+
+    def expire(self, now_s: float) -> None:
+        """Drop expired adverts and hand the flooded graph to the topology."""
+        self.flooded.expire(now_s)
+        self.controller.set_forwarded_edges(self.flooded.edge_weights())
+
+    def _attitude(self, msg: Any, now_s: float) -> None:
+        if msg.get_srcComponent() == AUTOPILOT:
+            inputs = self.rover(msg.get_srcSystem())
+            inputs.yaw_rad = float(msg.yaw)
+            self._telemetry(msg.get_srcSystem(), inputs, now_s)
+
+    def _vfr_hud(self, msg: Any, now_s: float) -> None:
+        if msg.get_srcComponent() == AUTOPILOT:
+            inputs = self.rover(msg.get_srcSystem())
+            inputs.ground_speed_m_s = float(msg.groundspeed)
+            self._telemetry(msg.get_srcSystem(), inputs, now_s)
+
+    def _telemetry(self, system_id: int, inputs: RoverInputs, now_s: float) -> None:
+        self.controller.add_telemetry(
+            Telemetry(system_id, now_s, inputs.ground_speed_m_s or 0.0, inputs.yaw_rad)
+        )

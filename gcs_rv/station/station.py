@@ -1,0 +1,379 @@
+"""The ground-station loop: what the TUI and headless mode both run.
+
+It owns the rendezvous controller (the pure core) and one `Link`; handlers feed the core what
+the rovers say, and a tick task steps the core at `control_rate_hz` and sends each rover in the
+plan its body-frame velocity (zero for those that hold), and each companion its role. The
+operator's actions (start, pause, resume, abort, leader, goal, mode, arm) are coroutines here.
+The station never reads a position for control.
+
+Time: `now_s()` is the station's clock in the simulated time scale (monotonic x speedup), so
+every rate and timeout of the core matches a simulator run `speedup` times faster.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import enum
+import math
+import time
+from collections import deque
+from collections.abc import Callable, Coroutine
+from dataclasses import dataclass, field
+from typing import Any
+
+from gcs_rv.core.controller import RendezvousController, StepResult
+from gcs_rv.core.model import Event, EventKind, RoverState, VelocityCommand
+from gcs_rv.link import CommandError, Link
+from gcs_rv.link.registry import VehicleState
+from gcs_rv.protocol import RendezvousStatus, encode_rendezvous_status
+from gcs_rv.station.inputs import AUTOPILOT, COMPANION, Inbound
+from gcs_rv.station.profiles import FIELD, Profile
+from gcs_rv.station.wire_state import wire_state
+
+INBOUND = (
+    "GCSRV_NEIGHBOUR_LIST",
+    "GCSRV_OBSTACLE_STATE",
+    "GCSRV_LINK_STATE",
+    "ATTITUDE",
+    "VFR_HUD",
+)
+
+
+class Phase(enum.StrEnum):
+    WAITING = "waiting for the fleet"
+    READY = "ready"
+    STARTING = "starting"
+    RUNNING = "running"
+    PAUSED = "paused"
+    GATHERED = "gathered"
+    GOAL = "driving to the goal"
+    DONE = "done"
+    ABORTED = "aborted"
+
+
+DRIVING = frozenset({Phase.RUNNING, Phase.GATHERED, Phase.GOAL})
+
+
+@dataclass(frozen=True, slots=True)
+class StationConfig:
+    root: int = 1
+    profile: Profile = FIELD
+    control_rate_hz: float = 5.0
+    status_rate_hz: float = 1.0
+    speedup: float = 1.0
+    detect_faults: bool = True
+    ekf_origin: tuple[float, float, float] = (40.0, -86.9, 190.0)  # for GPS-less rovers
+    hold_when_gathered: bool = True
+
+
+@dataclass(frozen=True, slots=True)
+class StationEvent:
+    """A line of the event log: the core's events and the station's own."""
+
+    t_s: float
+    kind: str
+    rover_id: int | None = None
+    other_id: int | None = None
+    detail: str = ""
+    warning: bool = False
+
+    def text(self) -> str:
+        who = "" if self.rover_id is None else f"R{self.rover_id} "
+        other = "" if self.other_id is None else f"-> {self.other_id} "
+        return f"{who}{self.kind.replace('_', ' ')} {other}{self.detail}".strip()
+
+
+@dataclass(slots=True)
+class Record:
+    """What the run did, for the summary: per rover, the targets and states in order."""
+
+    targets: dict[int, list[int]] = field(default_factory=dict)
+    states: dict[int, list[str]] = field(default_factory=dict)
+    max_speed_m_s: float = 0.0
+    started_s: float | None = None
+    gathered_s: float | None = None
+
+    def note(self, result: StepResult) -> None:
+        for v in result.views:
+            if v.target_id is not None:
+                seq = self.targets.setdefault(v.rover_id, [])
+                if not seq or seq[-1] != v.target_id:
+                    seq.append(v.target_id)
+            states = self.states.setdefault(v.rover_id, [])
+            if not states or states[-1] != v.state.value:
+                states.append(v.state.value)
+        if result.gathered and self.gathered_s is None:
+            self.gathered_s = result.t_s
+
+
+class Station:
+    """Use as `async with Station(link, config) as station: ...`."""
+
+    def __init__(
+        self,
+        link: Link,
+        config: StationConfig,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.link, self.config = link, config
+        self._clock = clock
+        self._t0 = clock()
+        self.controller = RendezvousController(
+            config.root, config.profile.core_config(config.detect_faults)
+        )
+        self.inbound = Inbound(self.controller)
+        self.phase = Phase.WAITING
+        self.result: StepResult | None = None
+        self.record = Record()
+        self.events: deque[StationEvent] = deque(maxlen=5000)
+        self.commanded: dict[int, VelocityCommand] = {}
+        self._listeners: list[Callable[[StationEvent], None]] = []
+        self._removers: list[Callable[[], None]] = []
+        self._tasks: list[asyncio.Task[None]] = []
+        self._held: set[int] = set()
+
+    # -- life cycle ---------------------------------------------------------------------------
+
+    async def __aenter__(self) -> Station:
+        for name in INBOUND:
+            self._removers.append(
+                self.link.on(name, lambda item: self.inbound.handle(item.msg, self.now_s()))
+            )
+        self._tasks = [
+            asyncio.create_task(self._ticks(), name="station-ticks"),
+            asyncio.create_task(self._statuses(), name="station-statuses"),
+        ]
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        for task in self._tasks:
+            task.cancel()
+        await asyncio.gather(*self._tasks, return_exceptions=True)
+        for remove in self._removers:
+            remove()
+
+    def now_s(self) -> float:
+        """Station time in the simulated time scale."""
+        return (self._clock() - self._t0) * self.config.speedup
+
+    async def sim_sleep(self, seconds: float) -> None:
+        """Sleep `seconds` of station (simulated) time."""
+        await asyncio.sleep(seconds / self.config.speedup)
+
+    def on_event(self, listener: Callable[[StationEvent], None]) -> None:
+        self._listeners.append(listener)
+
+    def emit(
+        self,
+        kind: str,
+        rover: int | None = None,
+        other: int | None = None,
+        detail: str = "",
+        warning: bool = False,
+    ) -> None:
+        self._publish(StationEvent(self.now_s(), kind, rover, other, detail, warning))
+
+    def _publish(self, event: StationEvent) -> None:
+        self.events.append(event)
+        for listener in self._listeners:
+            listener(event)
+
+    # -- the fleet ------------------------------------------------------------------------------
+
+    def autopilots(self) -> dict[int, VehicleState]:
+        """Rovers whose autopilot heartbeat we have seen (the only ones we ever command)."""
+        return {
+            v.system_id: v
+            for v in self.link.registry.vehicles()
+            if v.component_id == AUTOPILOT and 1 <= v.system_id <= 250
+        }
+
+    def with_lists(self) -> set[int]:
+        now = self.now_s()
+        stale = self.controller.config.topology.stale_s
+        return {
+            r
+            for r, i in self.inbound.rovers.items()
+            if i.last_list_s is not None and now - i.last_list_s <= stale
+        }
+
+    def ready_rovers(self) -> list[int]:
+        """Rovers with a live autopilot and neighbour lists arriving from their companion."""
+        aps = self.autopilots()
+        return sorted(r for r in self.with_lists() if r in aps and not aps[r].lost)
+
+    # -- the tick -----------------------------------------------------------------------------
+
+    async def _ticks(self) -> None:
+        period = 1.0 / (self.config.control_rate_hz * self.config.speedup)
+        while True:
+            self.tick()
+            await asyncio.sleep(period)
+
+    def tick(self) -> StepResult:
+        now = self.now_s()
+        self.inbound.expire(now)
+        result = self.controller.step(now)
+        self.result = result
+        for event in result.events:
+            self._publish(_from_core(event))
+        if self.controller.started:
+            self.record.note(result)
+            self._react(result)
+        if self.phase in DRIVING:
+            self._send(result)
+        return result
+
+    def _react(self, result: StepResult) -> None:
+        for event in result.events:
+            if event.kind is EventKind.FAULT and event.rover_id is not None:
+                self._spawn(self._hold([event.rover_id], "faulty"))
+        if result.gathered and self.phase is Phase.RUNNING:
+            self.phase = Phase.GATHERED
+            self.emit("phase", detail=f"gathered at R{self.controller.root}")
+            if self.config.hold_when_gathered and self.controller.goal is None:
+                self._spawn(self.finish(Phase.DONE))
+        if self.phase is Phase.GATHERED and self.controller.goal is not None:
+            self.phase = Phase.GOAL
+
+    def _send(self, result: StepResult) -> None:
+        aps = self.autopilots()
+        for cmd in result.commands:
+            if cmd.rover_id in self._held or cmd.rover_id not in aps:
+                continue
+            self.link.send_velocity(cmd.rover_id, cmd.vx_m_s, cmd.vy_m_s)
+            self.commanded[cmd.rover_id] = cmd
+            self.record.max_speed_m_s = max(self.record.max_speed_m_s, cmd.speed_m_s)
+
+    async def _statuses(self) -> None:
+        """Each companion hears its rover's role (its target, for eq. 10 at the rover)."""
+        period = 1.0 / (self.config.status_rate_hz * self.config.speedup)
+        while True:
+            await asyncio.sleep(period)
+            if self.result is None:
+                continue
+            tree = self.result.tree
+            for v in self.result.views:
+                depth = tree.depth(v.rover_id) if v.rover_id in tree.members else None
+                status = RendezvousStatus(
+                    v.rover_id,
+                    self.now_s(),
+                    wire_state(v.state),
+                    v.target_id,
+                    v.parent_id,
+                    tree.root,
+                    depth,
+                )
+                self.link.send(encode_rendezvous_status(status), v.rover_id, COMPANION)
+
+    # -- operator actions ---------------------------------------------------------------------
+
+    async def start(self) -> list[int]:
+        """GUIDED and arm every ready rover, then run Algorithm 1; returns the rovers started."""
+        self.phase = Phase.STARTING
+        rovers = self.ready_rovers()
+        self.emit("phase", detail=f"starting {len(rovers)} rovers: {rovers}")
+        started = [
+            r
+            for r, ok in zip(rovers, await asyncio.gather(*map(self._engage, rovers)), strict=True)
+            if ok
+        ]
+        for r in set(rovers) - set(started):
+            self._held.add(r)
+        self.controller.start()
+        self.record.started_s = self.now_s()
+        self.phase = Phase.RUNNING
+        self.emit("phase", detail=f"running, leader R{self.controller.root}")
+        return started
+
+    async def _engage(self, rover: int) -> bool:
+        try:
+            try:
+                await self.link.set_mode(rover, "GUIDED")
+            except CommandError:
+                if not await self.link.set_ekf_origin(rover, *self.config.ekf_origin):
+                    raise
+                self.emit("ekf_origin_set", rover, detail="GPS-less rover given an origin")
+                await self.link.set_mode(rover, "GUIDED")
+            await self.link.arm(rover)
+        except CommandError as exc:
+            self.emit("command_refused", rover, detail=f"GUIDED/arm: {exc}", warning=True)
+            return False
+        return True
+
+    async def _hold(self, rovers: list[int], why: str) -> None:
+        self._held.update(rovers)
+        results = await asyncio.gather(
+            *(self.link.set_mode(r, "HOLD") for r in rovers), return_exceptions=True
+        )
+        for r, res in zip(rovers, results, strict=True):
+            if isinstance(res, BaseException):
+                self.emit("command_refused", r, detail=f"HOLD ({why}): {res}", warning=True)
+        self.emit("hold", detail=f"{why}: {rovers}")
+
+    async def pause(self) -> None:
+        self.phase = Phase.PAUSED
+        await self._hold(sorted(self.autopilots()), "pause")
+
+    async def resume(self) -> None:
+        rovers = [r for r in sorted(self.autopilots()) if r not in self.controller.faulty]
+        self._held.difference_update(rovers)
+        ok = await asyncio.gather(*map(self._engage, rovers))
+        self._held.update(r for r, good in zip(rovers, ok, strict=True) if not good)
+        self.phase = Phase.RUNNING
+        self.emit("phase", detail="resumed")
+
+    async def abort(self) -> None:
+        await self.finish(Phase.ABORTED)
+
+    async def finish(self, phase: Phase) -> None:
+        self.phase = phase
+        await self._hold(sorted(self.autopilots()), phase.value)
+        self.emit("phase", detail=phase.value)
+
+    def set_leader(self, rover: int) -> None:
+        self.controller.set_root(rover)
+        self.emit("leader", rover, detail="new leader")
+        if self.phase in (Phase.GATHERED, Phase.DONE):
+            self.phase = Phase.RUNNING
+
+    def set_goal(self, heading_deg: float, distance_m: float) -> None:
+        self.controller.set_goal(math.radians(heading_deg), distance_m)
+        self.emit("goal", self.controller.root, detail=f"{heading_deg:.0f} deg, {distance_m} m")
+
+    async def set_mode(self, rovers: list[int], mode: str) -> None:
+        for r in rovers:
+            try:
+                await self.link.set_mode(r, mode)
+            except CommandError as exc:
+                self.emit("command_refused", r, detail=f"{mode}: {exc}", warning=True)
+
+    async def arm(self, rovers: list[int], arm: bool) -> None:
+        for r in rovers:
+            try:
+                await self.link.arm(r, arm)
+            except CommandError as exc:
+                self.emit(
+                    "command_refused",
+                    r,
+                    detail=f"{'arm' if arm else 'disarm'}: {exc}",
+                    warning=True,
+                )
+
+    def _spawn(self, coro: Coroutine[Any, Any, None]) -> None:
+        """Run an action in the background, owned by the station (cancelled on exit)."""
+        task = asyncio.ensure_future(coro)
+        self._tasks.append(task)
+        task.add_done_callback(lambda t: self._tasks.remove(t) if t in self._tasks else None)
+
+    @property
+    def moving(self) -> bool:
+        views = self.result.views if self.result else ()
+        return self.phase in DRIVING and any(v.state is RoverState.MOVING for v in views)
+
+
+def _from_core(event: Event) -> StationEvent:
+    warning = event.kind in (EventKind.FAULT, EventKind.ROVER_LOST)
+    return StationEvent(
+        event.t_s, event.kind.value, event.rover_id, event.other_id, event.detail, warning
+    )

@@ -1,0 +1,1 @@
+"""The Textual ground station."""
