@@ -79,8 +79,9 @@ class _Peer:
 class Link:
     """Use `async with Link.open(config) as link:`; see the module docstring."""
 
-    def __init__(self, config: LinkConfig, clock: Callable[[], float],
-                 wall_clock: Callable[[], float]) -> None:
+    def __init__(
+        self, config: LinkConfig, clock: Callable[[], float], wall_clock: Callable[[], float]
+    ) -> None:
         self.config = config
         self.endpoint = parse_endpoint(config.endpoint)
         self._clock, self._wall_clock = clock, wall_clock
@@ -94,6 +95,7 @@ class Link:
         self._component_routes: dict[tuple[int, int], PeerId] = {}
         self._handlers: dict[str, list[Handler]] = {}
         self._subs: list[tuple[frozenset[str] | None, Subscription[Received]]] = []
+        self._taps: list[Callable[[str, Any], None]] = []
         self._event_subs: list[Subscription[RegistryEvent]] = []
         self._transport: Transport | None = None
         self._closing = False
@@ -102,8 +104,13 @@ class Link:
 
     @classmethod
     @contextlib.asynccontextmanager
-    async def open(cls, config: LinkConfig, *, clock: Callable[[], float] = time.monotonic,
-                   wall_clock: Callable[[], float] = time.time) -> AsyncIterator[Link]:
+    async def open(
+        cls,
+        config: LinkConfig,
+        *,
+        clock: Callable[[], float] = time.monotonic,
+        wall_clock: Callable[[], float] = time.time,
+    ) -> AsyncIterator[Link]:
         link = cls(config, clock, wall_clock)
         link._transport = await open_transport(link.endpoint, link, config.write_limit_bytes)
         for peer in link._transport.fixed_peers:
@@ -138,9 +145,14 @@ class Link:
                 return None
             ident, transport = self.config.identity, self._transport
             assert transport is not None
-            codec = PeerCodec(self._dialect, ident.system_id, ident.component_id,
-                              datagram=transport.datagram, signing=self.config.signing,
-                              wall_clock=self._wall_clock)
+            codec = PeerCodec(
+                self._dialect,
+                ident.system_id,
+                ident.component_id,
+                datagram=transport.datagram,
+                signing=self.config.signing,
+                wall_clock=self._wall_clock,
+            )
             p = self._peers[peer] = _Peer(codec)
         return p
 
@@ -171,6 +183,8 @@ class Link:
                 self._publish_event(event)
             if msg._type == "COMMAND_ACK":
                 self._on_command_ack(msg, now_s)
+            for tap in self._taps:
+                tap("in", msg)
             self._dispatch(Received(peer, now_s, msg))
 
     def on_peer_gone(self, peer: PeerId) -> None:
@@ -197,6 +211,12 @@ class Link:
     def _publish_event(self, event: RegistryEvent) -> None:
         for sub in self._event_subs:
             sub.put(event)
+
+    def add_tap(self, tap: Callable[[str, Any], None]) -> Callable[[], None]:
+        """Call `tap("in"|"out", msg)` for every message received or sent (a recorder);
+        returns the remover. A tap must be quick and must not raise."""
+        self._taps.append(tap)
+        return lambda: self._taps.remove(tap)
 
     def on(self, msg_type: str, handler: Handler) -> Callable[[], None]:
         """Call `handler` inline for every message of a type; returns the remover."""
@@ -229,8 +249,7 @@ class Link:
 
     # ---- outbound ------------------------------------------------------------------------
 
-    def send(self, msg: Any, system_id: int | None = None,
-             component_id: int | None = None) -> int:
+    def send(self, msg: Any, system_id: int | None = None, component_id: int | None = None) -> int:
         """Send to the peer that `system_id` (and `component_id`) talks through, else to all.
 
         A rover's autopilot and its companion share a system id but not a socket, so a
@@ -240,9 +259,14 @@ class Link:
         assert self._transport is not None
         route = None
         if system_id is not None:
-            route = (self._component_routes.get((system_id, component_id))
-                     if component_id is not None else None) or self._routes.get(system_id)
+            route = (
+                self._component_routes.get((system_id, component_id))
+                if component_id is not None
+                else None
+            ) or self._routes.get(system_id)
         peers = [route] if route is not None else list(self._peers)
+        for tap in self._taps:
+            tap("out", msg)
         sent = 0
         for peer in peers:
             p = self._peers[peer]
@@ -252,12 +276,20 @@ class Link:
                 p.codec.counters.dropped_out += 1
         return sent
 
-    def send_velocity(self, system_id: int, vx_m_s: float, vy_m_s: float,
-                      frame: VelocityFrame = VelocityFrame.BODY_NED) -> int:
+    def send_velocity(
+        self,
+        system_id: int,
+        vx_m_s: float,
+        vy_m_s: float,
+        frame: VelocityFrame = VelocityFrame.BODY_NED,
+    ) -> int:
         """A velocity-only setpoint to one rover (target_system is never 0)."""
         t_ms = int(self._clock() * 1000)
-        return self.send(outbound.velocity_setpoint(system_id, vx_m_s, vy_m_s, frame=frame,
-                                                    time_boot_ms=t_ms), system_id, 1)
+        return self.send(
+            outbound.velocity_setpoint(system_id, vx_m_s, vy_m_s, frame=frame, time_boot_ms=t_ms),
+            system_id,
+            1,
+        )
 
     async def command(self, request: CommandRequest) -> CommandAck:
         """COMMAND_LONG, awaiting its ack; raises CommandTimeoutError / CommandRejectedError."""
@@ -265,8 +297,9 @@ class Link:
         fut: asyncio.Future[CommandAck] = asyncio.get_running_loop().create_future()
         self._waiting[ticket] = fut
         try:
-            self.send(outbound.command_long(request, 0), request.target_system,
-                      request.target_component)
+            self.send(
+                outbound.command_long(request, 0), request.target_system, request.target_component
+            )
             self._wake.set()
             ack = await fut
         finally:
@@ -282,17 +315,30 @@ class Link:
     async def arm(self, system_id: int, arm: bool = True, *, force: bool = False) -> CommandAck:
         return await self.command(outbound.arm_request(system_id, arm, force=force))
 
-    async def set_message_interval(self, system_id: int, message: str | int,
-                                   rate_hz: float | None) -> CommandAck:
-        msg_id = message if isinstance(message, int) else getattr(
-            self._dialect, f"MAVLINK_MSG_ID_{message.upper()}")
+    async def set_message_interval(
+        self, system_id: int, message: str | int, rate_hz: float | None
+    ) -> CommandAck:
+        msg_id = (
+            message
+            if isinstance(message, int)
+            else getattr(self._dialect, f"MAVLINK_MSG_ID_{message.upper()}")
+        )
         return await self.command(outbound.message_interval_request(system_id, msg_id, rate_hz))
 
-    async def set_ekf_origin(self, system_id: int, lat_deg: float, lon_deg: float,
-                             alt_m: float, *, timeout_s: float = 1.0, attempts: int = 3) -> bool:
+    async def set_ekf_origin(
+        self,
+        system_id: int,
+        lat_deg: float,
+        lon_deg: float,
+        alt_m: float,
+        *,
+        timeout_s: float = 1.0,
+        attempts: int = 3,
+    ) -> bool:
         """SET_GPS_GLOBAL_ORIGIN, resent until the rover echoes GPS_GLOBAL_ORIGIN."""
-        msg = outbound.set_gps_global_origin(system_id, lat_deg, lon_deg, alt_m,
-                                             int(self._wall_clock() * 1e6))
+        msg = outbound.set_gps_global_origin(
+            system_id, lat_deg, lon_deg, alt_m, int(self._wall_clock() * 1e6)
+        )
         with self.subscribe("GPS_GLOBAL_ORIGIN") as echoes:
             for _ in range(attempts):
                 self.send(msg, system_id, 1)
@@ -310,8 +356,15 @@ class Link:
         if msg.target_system not in (0, self.config.identity.system_id):
             return  # an ack for another ground station
         h = msg._header
-        done = self._commands.on_ack(h.srcSystem, h.srcComponent, msg.command, msg.result,
-                                     msg.progress, msg.result_param2, now_s)
+        done = self._commands.on_ack(
+            h.srcSystem,
+            h.srcComponent,
+            msg.command,
+            msg.result,
+            msg.progress,
+            msg.result_param2,
+            now_s,
+        )
         if done is not None:
             fut = self._waiting.get(done[0])
             if fut is not None and not fut.done():
@@ -343,8 +396,7 @@ class Link:
                         fut.set_exception(action.error)
                 else:
                     msg = outbound.command_long(action.request, action.confirmation)
-                    self.send(msg, action.request.target_system,
-                              action.request.target_component)
+                    self.send(msg, action.request.target_system, action.request.target_component)
 
     async def _loss_checks(self) -> None:
         period_s = min(0.5, self.config.lost_after_s / 5)

@@ -12,7 +12,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from gcs_rv.core.controller import RendezvousController
 from gcs_rv.core.linkstate import LISTENER_ID, LinkStateAdvert, LinkStateDb
 from gcs_rv.core.model import Neighbour, NeighbourReport, ObstacleAdvice, Telemetry
 from gcs_rv.protocol import (
@@ -21,6 +20,7 @@ from gcs_rv.protocol import (
     NeighbourListAssembler,
     decode_obstacle_state,
 )
+from gcs_rv.station.recording import CoreFeed
 
 COMPANION = 191
 AUTOPILOT = 1
@@ -40,8 +40,8 @@ class RoverInputs:
 class Inbound:
     """Feeds the controller; `handle(msg, now_s)` never raises on bad input."""
 
-    def __init__(self, controller: RendezvousController, max_age_s: float = 30.0) -> None:
-        self.controller = controller
+    def __init__(self, feed: CoreFeed, max_age_s: float = 30.0) -> None:
+        self.controller = feed
         self.lists = NeighbourListAssembler()
         self.adverts = LinkStateAssembler()
         self.flooded = LinkStateDb(LISTENER_ID, max_age_s=max_age_s, refresh_s=max_age_s / 3)
@@ -97,7 +97,7 @@ class Inbound:
     def expire(self, now_s: float) -> None:
         """Drop expired adverts and hand the flooded graph to the topology."""
         self.flooded.expire(now_s)
-        self.controller.set_forwarded_edges(self.flooded.edge_weights())
+        self.controller.set_forwarded_edges(now_s, self.flooded.edge_weights())
 
     def _attitude(self, msg: Any, now_s: float) -> None:
         if msg.get_srcComponent() == AUTOPILOT:

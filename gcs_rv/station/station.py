@@ -13,6 +13,7 @@ every rate and timeout of the core matches a simulator run `speedup` times faste
 from __future__ import annotations
 
 import asyncio
+import dataclasses
 import enum
 import math
 import time
@@ -28,6 +29,7 @@ from gcs_rv.link.registry import VehicleState
 from gcs_rv.protocol import RendezvousStatus, encode_rendezvous_status
 from gcs_rv.station.inputs import AUTOPILOT, COMPANION, Inbound
 from gcs_rv.station.profiles import FIELD, Profile
+from gcs_rv.station.recording import CoreFeed, NullRecorder, RunRecorder
 from gcs_rv.station.wire_state import wire_state
 
 INBOUND = (
@@ -114,14 +116,17 @@ class Station:
         link: Link,
         config: StationConfig,
         clock: Callable[[], float] = time.monotonic,
+        recorder: RunRecorder | None = None,
     ) -> None:
         self.link, self.config = link, config
         self._clock = clock
         self._t0 = clock()
+        self.recorder: RunRecorder = recorder or NullRecorder()
         self.controller = RendezvousController(
             config.root, config.profile.core_config(config.detect_faults)
         )
-        self.inbound = Inbound(self.controller)
+        self.feed = CoreFeed(self.controller, self.recorder)
+        self.inbound = Inbound(self.feed)
         self.phase = Phase.WAITING
         self.result: StepResult | None = None
         self.record = Record()
@@ -139,6 +144,7 @@ class Station:
             self._removers.append(
                 self.link.on(name, lambda item: self.inbound.handle(item.msg, self.now_s()))
             )
+        self._removers.append(self.link.add_tap(self._tap))
         self._tasks = [
             asyncio.create_task(self._ticks(), name="station-ticks"),
             asyncio.create_task(self._statuses(), name="station-statuses"),
@@ -151,6 +157,9 @@ class Station:
         await asyncio.gather(*self._tasks, return_exceptions=True)
         for remove in self._removers:
             remove()
+
+    def _tap(self, direction: str, msg: Any) -> None:
+        self.recorder.mavlink(self.now_s(), direction, msg)
 
     def now_s(self) -> float:
         """Station time in the simulated time scale."""
@@ -175,6 +184,7 @@ class Station:
 
     def _publish(self, event: StationEvent) -> None:
         self.events.append(event)
+        self.recorder.event(event.t_s, dataclasses.asdict(event))
         for listener in self._listeners:
             listener(event)
 
@@ -213,7 +223,7 @@ class Station:
     def tick(self) -> StepResult:
         now = self.now_s()
         self.inbound.expire(now)
-        result = self.controller.step(now)
+        result = self.feed.step(now)
         self.result = result
         for event in result.events:
             self._publish(_from_core(event))
@@ -280,7 +290,7 @@ class Station:
         ]
         for r in set(rovers) - set(started):
             self._held.add(r)
-        self.controller.start()
+        self.feed.start(self.now_s())
         self.record.started_s = self.now_s()
         self.phase = Phase.RUNNING
         self.emit("phase", detail=f"running, leader R{self.controller.root}")
@@ -332,13 +342,13 @@ class Station:
         self.emit("phase", detail=phase.value)
 
     def set_leader(self, rover: int) -> None:
-        self.controller.set_root(rover)
+        self.feed.set_root(self.now_s(), rover)
         self.emit("leader", rover, detail="new leader")
         if self.phase in (Phase.GATHERED, Phase.DONE):
             self.phase = Phase.RUNNING
 
     def set_goal(self, heading_deg: float, distance_m: float) -> None:
-        self.controller.set_goal(math.radians(heading_deg), distance_m)
+        self.feed.set_goal(self.now_s(), math.radians(heading_deg), distance_m)
         self.emit("goal", self.controller.root, detail=f"{heading_deg:.0f} deg, {distance_m} m")
 
     async def set_mode(self, rovers: list[int], mode: str) -> None:

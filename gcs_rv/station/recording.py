@@ -1,0 +1,141 @@
+"""What the station hands its run recorder, and the one door every core input goes through.
+
+`RunRecorder` is the recorder's side (gcs_rv.log implements it; `NullRecorder` records
+nothing). `CoreFeed` stands in front of the controller: every input the core gets (neighbour
+reports, telemetry, obstacle advice, flooded edges, the operator's start/leader/goal, each
+step's time) passes through it and is recorded as plain JSON, so that a replay can feed the
+same inputs to a fresh controller and check it decides the same (`gcs-rv replay --rerun`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, Protocol
+
+from gcs_rv.core.controller import RendezvousController, StepResult
+from gcs_rv.core.model import Neighbour, NeighbourReport, ObstacleAdvice, Telemetry
+
+
+class RunRecorder(Protocol):
+    def mavlink(self, t_s: float, direction: str, msg: Any) -> None: ...
+
+    def core_input(self, t_s: float, kind: str, payload: dict[str, Any]) -> None: ...
+
+    def step(self, t_s: float, decision: dict[str, Any]) -> None: ...
+
+    def event(self, t_s: float, event: dict[str, Any]) -> None: ...
+
+    def truth(self, t_s: float, frame: dict[str, Any]) -> None: ...
+
+
+class NullRecorder:
+    def mavlink(self, t_s: float, direction: str, msg: Any) -> None:
+        pass
+
+    def core_input(self, t_s: float, kind: str, payload: dict[str, Any]) -> None:
+        pass
+
+    def step(self, t_s: float, decision: dict[str, Any]) -> None:
+        pass
+
+    def event(self, t_s: float, event: dict[str, Any]) -> None:
+        pass
+
+    def truth(self, t_s: float, frame: dict[str, Any]) -> None:
+        pass
+
+
+def decision(result: StepResult) -> dict[str, Any]:
+    """What the core decided at one step, as plain JSON: tree, roles, commands."""
+    return {
+        "t_s": result.t_s,
+        "root": result.tree.root,
+        "parent": {str(k): v for k, v in sorted(result.tree.parent.items())},
+        "unreachable": sorted(result.tree.unreachable),
+        "states": {str(v.rover_id): v.state.value for v in result.views},
+        "targets": {str(v.rover_id): v.target_id for v in result.views},
+        "commands": {
+            str(c.rover_id): [c.vx_m_s, c.vy_m_s, c.avoiding_obstacle] for c in result.commands
+        },
+        "gathered": result.gathered,
+    }
+
+
+class CoreFeed:
+    """The controller's inputs, forwarded and recorded (the names of RendezvousController)."""
+
+    def __init__(self, controller: RendezvousController, recorder: RunRecorder) -> None:
+        self.controller, self.recorder = controller, recorder
+        self._forwarded: dict[tuple[int, int], float] = {}
+
+    def add_report(self, report: NeighbourReport) -> None:
+        self.recorder.core_input(report.t_s, "report", dataclasses.asdict(report))
+        self.controller.add_report(report)
+
+    def add_telemetry(self, telemetry: Telemetry) -> None:
+        self.recorder.core_input(telemetry.t_s, "telemetry", dataclasses.asdict(telemetry))
+        self.controller.add_telemetry(telemetry)
+
+    def add_obstacle_advice(self, advice: ObstacleAdvice) -> None:
+        self.recorder.core_input(advice.t_s, "advice", dataclasses.asdict(advice))
+        self.controller.add_obstacle_advice(advice)
+
+    def set_forwarded_edges(self, t_s: float, edges: dict[tuple[int, int], float]) -> None:
+        if edges == self._forwarded:
+            return  # unchanged: nothing to record or to tell the core
+        self._forwarded = dict(edges)
+        payload = {"edges": [[a, b, w] for (a, b), w in sorted(edges.items())]}
+        self.recorder.core_input(t_s, "forwarded", payload)
+        self.controller.set_forwarded_edges(edges)
+
+    def start(self, t_s: float) -> None:
+        self.recorder.core_input(t_s, "start", {})
+        self.controller.start()
+
+    def set_root(self, t_s: float, rover: int) -> None:
+        self.recorder.core_input(t_s, "root", {"rover": rover})
+        self.controller.set_root(rover)
+
+    def set_goal(self, t_s: float, heading_rad: float, distance_m: float) -> None:
+        self.recorder.core_input(
+            t_s, "goal", {"heading_rad": heading_rad, "distance_m": distance_m}
+        )
+        self.controller.set_goal(heading_rad, distance_m)
+
+    def step(self, t_s: float) -> StepResult:
+        self.recorder.core_input(t_s, "step", {})
+        result = self.controller.step(t_s)
+        self.recorder.step(t_s, decision(result))
+        return result
+
+
+def replay_input(
+    controller: RendezvousController, kind: str, t_s: float, payload: dict[str, Any]
+) -> StepResult | None:
+    """Apply one recorded input to a controller (the inverse of CoreFeed); steps return."""
+    if kind == "report":
+        neighbours = tuple(_neighbour(n) for n in payload["neighbours"])
+        controller.add_report(
+            NeighbourReport(payload["rover_id"], payload["t_s"], neighbours, payload["yaw_rad"])
+        )
+    elif kind == "telemetry":
+        controller.add_telemetry(Telemetry(**payload))
+    elif kind == "advice":
+        controller.add_obstacle_advice(ObstacleAdvice(**payload))
+    elif kind == "forwarded":
+        controller.set_forwarded_edges({(a, b): w for a, b, w in payload["edges"]})
+    elif kind == "start":
+        controller.start()
+    elif kind == "root":
+        controller.set_root(payload["rover"])
+    elif kind == "goal":
+        controller.set_goal(payload["heading_rad"], payload["distance_m"])
+    elif kind == "step":
+        return controller.step(t_s)
+    else:
+        raise ValueError(f"unknown core input {kind!r}")
+    return None
+
+
+def _neighbour(d: dict[str, Any]) -> Neighbour:
+    return Neighbour(d["rover_id"], d["bearing_rad"], d["rssi_dbm"], d["range_m"], d["quality"])
