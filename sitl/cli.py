@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import json
 import sys
 from pathlib import Path
 
@@ -34,6 +35,11 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--scenario-file", type=Path, help="a scenario in TOML (overrides --scenario)")
     p.add_argument(
         "--list-scenarios", action="store_true", help="list the built-in scenarios and exit"
+    )
+    p.add_argument(
+        "--describe",
+        action="store_true",
+        help="print the scenario (rovers, leader, numbers) as JSON and exit",
     )
     p.add_argument("--rovers", type=int, default=None, help="fleet size for --scenario random")
     p.add_argument(
@@ -107,6 +113,22 @@ def config_from_args(args: argparse.Namespace) -> SitlConfig:
     )
 
 
+def describe(s: Scenario) -> dict[str, object]:
+    """What a ground station or a demo needs to know of a scenario."""
+    return {
+        "name": s.name,
+        "description": s.description,
+        "rovers": [r.system_id for r in s.rovers],
+        "names": {str(r.system_id): r.name for r in s.rovers},
+        "leader": s.leader,
+        "sensing_range_m": s.sensing_range_m,
+        "encounter_m": s.encounter_m,
+        "max_speed_m_s": s.max_speed_m_s,
+        "with_range": s.with_range,
+        "profile": "sim" if s.with_range else "field",
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     if args.list_scenarios:
@@ -119,6 +141,9 @@ def main(argv: list[str] | None = None) -> int:
     except (ScenarioError, EndpointError, ValueError) as exc:
         print(f"rv-sitl: {exc}", file=sys.stderr)
         return 2
+    if args.describe:
+        print(json.dumps(describe(cfg.scenario)))
+        return 0
     s = cfg.scenario
     print(
         f"rv-sitl: {s.name}: {len(s.rovers)} rovers (ids {min(r.system_id for r in s.rovers)}-"

@@ -22,7 +22,7 @@ from sitl.kinematics import RoverBody
 from sitl.radio import Radio, RadioConfig
 from sitl.scenario import FaultSpec, Scenario
 from sitl.sensors import ScanStep, Sweep, noisy_ranges, pan_order
-from sitl.world import Circle, World
+from sitl.world import Circle, Polygon, World
 
 
 @dataclass(slots=True)
@@ -104,6 +104,7 @@ class Simulation:
             if f.kind == "mobility" and f.rover in self.rovers:
                 self.rovers[f.rover].mobility = _Mobility(f)
         self.sense_dbm = rs.far_dbm  # RSSI at R_m: the sensing threshold
+        self._obstacles_json = [_obstacle_json(o) for o in scenario.obstacles]
         self.links: dict[tuple[int, int], LinkTruth] = {}
         self._update_links()
 
@@ -322,6 +323,7 @@ class Simulation:
                 }
                 for r in self.rovers.values()
             ],
+            "obstacles": self._obstacles_json,
             "links": [
                 {
                     "a": lk.a,
@@ -334,3 +336,9 @@ class Simulation:
                 if lk.up
             ],
         }
+
+
+def _obstacle_json(o: Circle | Polygon) -> dict[str, Any]:
+    if isinstance(o, Circle):
+        return {"circle": [o.centre[0], o.centre[1], o.radius_m], "blocks_los": o.blocks_los}
+    return {"polygon": [list(v) for v in o.vertices], "blocks_los": o.blocks_los}
