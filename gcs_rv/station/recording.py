@@ -45,8 +45,15 @@ class NullRecorder:
         pass
 
 
-def decision(result: StepResult) -> dict[str, Any]:
-    """What the core decided at one step, as plain JSON: tree, roles, commands."""
+def decision(result: StepResult, graph: Any = None) -> dict[str, Any]:
+    """What the core decided at one step, as plain JSON: tree, roles, commands; and, when
+    the tree was rebuilt, the topology it was built on (nodes, edges with weights)."""
+    topology = None
+    if result.rebuilt and graph is not None:
+        topology = {
+            "nodes": sorted(graph.nodes),
+            "edges": [[a, b, d.get("weight", 1.0)] for a, b, d in sorted(graph.edges(data=True))],
+        }
     return {
         "t_s": result.t_s,
         "root": result.tree.root,
@@ -58,6 +65,8 @@ def decision(result: StepResult) -> dict[str, Any]:
             str(c.rover_id): [c.vx_m_s, c.vy_m_s, c.avoiding_obstacle] for c in result.commands
         },
         "gathered": result.gathered,
+        "rebuilt": result.rebuilt,
+        "topology": topology,
     }
 
 
@@ -105,7 +114,7 @@ class CoreFeed:
     def step(self, t_s: float) -> StepResult:
         self.recorder.core_input(t_s, "step", {})
         result = self.controller.step(t_s)
-        self.recorder.step(t_s, decision(result))
+        self.recorder.step(t_s, decision(result, self.controller.topology.graph))
         return result
 
 
