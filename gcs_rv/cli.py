@@ -88,6 +88,56 @@ def parser() -> argparse.ArgumentParser:
         help="where rovers and companions talk to us (udpin:, udpout:, tcp:, /dev/tty...:baud)",
     )
     add_station_options(run)
+    demo = sub.add_parser(
+        "demo",
+        help="the simulator, companions and the station on loopback",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    demo.add_argument(
+        "--scenario", default="paper-3", help="rv-sitl scenario (rv-sitl --list-scenarios)"
+    )
+    demo.add_argument("--rovers", type=int, default=None, help="fleet size for --scenario random")
+    demo.add_argument(
+        "--headless",
+        action="store_true",
+        help="no TUI: start at once, print progress and the summary",
+    )
+    demo.add_argument(
+        "--speedup",
+        type=float,
+        default=1.0,
+        help="run the world this many times faster than real time",
+    )
+    demo.add_argument(
+        "--seed", type=int, default=0, help="seed of the simulator: a run is reproducible"
+    )
+    demo.add_argument(
+        "--port",
+        type=int,
+        default=14550,
+        help="the station listens here (and ground truth on PORT+1)",
+    )
+    demo.add_argument(
+        "--base-port",
+        type=int,
+        default=15000,
+        help="first of the simulator's ports for the companions",
+    )
+    demo.add_argument(
+        "--no-position", action="store_true", help="the simulator withholds position messages"
+    )
+    demo.add_argument(
+        "--vehicles",
+        default=None,
+        help="external vehicles for rv-sitl (ardupilot:tcp:HOST:PORT,...)",
+    )
+    demo.add_argument(
+        "--timeout", type=float, default=1800.0, help="give up after this many simulated seconds"
+    )
+    demo.add_argument(
+        "--summary-json", type=Path, default=None, help="write the run's summary here"
+    )
+    demo.add_argument("--log-dir", default="runs/demo", help="where the children's output goes")
     return p
 
 
@@ -154,6 +204,17 @@ def main(argv: list[str] | None = None) -> int:
                 parse_endpoint(args.truth)
             station_config(args)
             outcome, result = asyncio.run(serve(args))
+            return finish(outcome, result, args.summary_json, args.headless)
+        if args.command == "demo":
+            from gcs_rv.demo import DemoError, run_demo
+
+            if args.speedup <= 0 or not 1024 <= args.port <= 65534:
+                raise UsageError("--speedup must be positive and --port 1024-65534")
+            try:
+                outcome, result = run_demo(args)
+            except DemoError as exc:
+                print(f"gcs-rv demo: {exc}", file=sys.stderr)
+                return 2
             return finish(outcome, result, args.summary_json, args.headless)
     except (UsageError, EndpointError) as exc:
         print(f"gcs-rv: {exc}", file=sys.stderr)
