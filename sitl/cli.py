@@ -16,6 +16,7 @@ from pathlib import Path
 from gcs_rv.link.endpoint import EndpointError, parse_endpoint
 from gcs_rv.link.transport import LinkOpenError
 from sitl.autopilot import AutopilotConfig
+from sitl.external import parse_vehicles
 from sitl.ports import DEFAULT_BASE_PORT, SimPorts
 from sitl.scenario import BUILT_IN, Scenario, ScenarioError, built_in, load_toml
 from sitl.service import SitlConfig, run
@@ -92,6 +93,8 @@ def config_from_args(args: argparse.Namespace) -> SitlConfig:
     if args.rovers is not None and not 1 <= args.rovers <= 250:
         raise ValueError("--rovers must be 1-250")
     parse_endpoint(args.gcs)
+    if args.vehicles:
+        parse_vehicles(args.vehicles)
     if args.truth:
         parse_endpoint(args.truth)
     scenario = _scenario(args)
@@ -110,6 +113,7 @@ def config_from_args(args: argparse.Namespace) -> SitlConfig:
         duration_s=args.duration,
         autopilot=autopilot,
         companions=not args.no_companions,
+        vehicles=args.vehicles,
     )
 
 

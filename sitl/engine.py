@@ -47,6 +47,7 @@ class SimRover:
     in_contact: bool = False
     path_m: float = 0.0
     mobility: _Mobility | None = None
+    external: bool = False  # driven by a real autopilot (rv-sitl --vehicles), not by us
     to_gcs: deque[Any] = field(default_factory=deque)  # MAVLink messages for the ground station
     to_companion: deque[Any] = field(default_factory=deque)  # MAVLink for its companion
     sweeps: deque[Sweep] = field(default_factory=deque)  # antenna sweeps for its companion
@@ -114,7 +115,7 @@ class Simulation:
         self.now_s = round(self.now_s + dt_s, 9)
         self._apply_timed_faults()
         for rover in self.rovers.values():
-            if rover.powered:
+            if rover.powered and not rover.external:
                 self._move(rover, dt_s)
         self._update_links()
         for rover in self.rovers.values():
@@ -129,6 +130,15 @@ class Simulation:
         ap = rover.autopilot
         ap.yaw_rad, ap.position_m = rover.body.yaw_rad, rover.body.position
         return ap.handle(msg, self.now_s)
+
+    def set_pose(
+        self, system_id: int, x_m: float, y_m: float, yaw_rad: float, speed_m_s: float
+    ) -> None:
+        """An external vehicle's reported pose (from its GLOBAL_POSITION_INT and ATTITUDE)."""
+        rover = self.rovers[system_id]
+        body = rover.body
+        rover.path_m += math.hypot(x_m - body.x_m, y_m - body.y_m)
+        body.x_m, body.y_m, body.yaw_rad, body.speed_m_s = x_m, y_m, yaw_rad, speed_m_s
 
     def power_off(self, system_id: int) -> None:
         rover = self.rovers[system_id]
@@ -236,6 +246,8 @@ class Simulation:
             rover.to_companion.append(
                 rover.autopilot.obstacle_distance(self.now_s, sectors, sonar.max_m)
             )
+        if rover.external:
+            return  # its own autopilot sends heartbeats and telemetry
         if rover._next_heartbeat_s <= self.now_s:
             rover._next_heartbeat_s = round(rover._next_heartbeat_s + 1.0, 9)
             hb = rover.autopilot.heartbeat()

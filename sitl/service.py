@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import dataclasses
 import functools
 import json
 import logging
@@ -29,6 +30,7 @@ from gcs_rv.link.transport import LinkOpenError, PeerId, Transport, open_transpo
 from gcs_rv.protocol import load_dialect
 from sitl.autopilot import AutopilotConfig
 from sitl.engine import Simulation
+from sitl.external import ExternalVehicle, parse_vehicles
 from sitl.ports import SimPorts, sweep_to_json
 from sitl.scenario import Scenario
 
@@ -48,6 +50,7 @@ class SitlConfig:
     duration_s: float | None = None  # simulated seconds; None: until stopped
     autopilot: AutopilotConfig | None = None
     companions: bool = True  # open the companion-side sockets
+    vehicles: str | None = None  # ardupilot:tcp:HOST:PORT,... external autopilots
 
 
 @dataclass(slots=True)
@@ -74,6 +77,8 @@ class RoverPort:
         self._codecs: dict[PeerId, PeerCodec] = {}
         self.transport: Transport | None = None
         self.dropped = 0
+        # For an external vehicle: what arrives here is passed on to it, as raw frames.
+        self.forward: Callable[[bytes], None] | None = None
 
     async def open(self) -> None:
         self.transport = await open_transport(self.endpoint, self)
@@ -101,6 +106,9 @@ class RoverPort:
             self._later(functools.partial(self._deliver, peer, msg))
 
     def _deliver(self, peer: PeerId, msg: Any) -> None:
+        if self.forward is not None:
+            self.forward(bytes(msg.get_msgbuf()))
+            return
         for reply in self.sim.deliver(self.system_id, msg):
             self._write(peer, self._codec(peer).pack(reply))
 
@@ -111,6 +119,12 @@ class RoverPort:
             for msg in msgs:
                 if not self._lost():
                     self._later(functools.partial(self._write, peer, codec.pack(msg)))
+
+    def send_raw(self, data: bytes) -> None:
+        """Frames of an external vehicle, passed on as they are (its own sequence numbers)."""
+        for peer in list(self._codecs):
+            if not self._lost():
+                self._later(functools.partial(self._write, peer, data))
 
     def _write(self, peer: PeerId, data: bytes) -> None:
         if self.transport is not None:
@@ -182,7 +196,10 @@ async def run(
     rng = np.random.default_rng(np.random.SeedSequence(cfg.seed).spawn(4)[3])
     gcs_fault = _gcs_fault(cfg.scenario)
     gcs_ep = parse_endpoint(cfg.gcs)
-    gcs_ports = [RoverPort(sim, r, gcs_ep, gcs_fault, rng, cfg.speedup) for r in sim.rovers]
+    gcs_ports = [
+        RoverPort(sim, r, _instance(gcs_ep, k), gcs_fault, rng, cfg.speedup)
+        for k, r in enumerate(sim.rovers)
+    ]
     comp_ports: list[RoverPort] = []
     if cfg.companions:
         comp_ports = [
@@ -202,9 +219,11 @@ async def run(
         t_ep = parse_endpoint(cfg.truth)
         truth_addr = (t_ep.host, t_ep.port)
     air: asyncio.DatagramTransport | None = None
-    opened: list[RoverPort] = []
+    opened: list[RoverPort | ExternalVehicle] = []
+    externals = _externals(cfg, sim, gcs_ports, comp_ports)
     try:
-        for port in gcs_ports + comp_ports:
+        endpoints: list[RoverPort | ExternalVehicle] = [*gcs_ports, *comp_ports, *externals]
+        for port in endpoints:
             await port.open()
             opened.append(port)
         if cfg.companions:
@@ -221,6 +240,35 @@ async def run(
             air.close()
         feed.close()
     return sim
+
+
+def _instance(ep: Endpoint, k: int) -> Endpoint:
+    """A listening endpoint is per rover, ten ports apart (as ArduPilot SITL's -I instances);
+    an outgoing one is shared (each rover still has its own socket)."""
+    if ep.kind in (EndpointKind.UDP_IN, EndpointKind.TCP_IN):
+        return dataclasses.replace(ep, port=ep.port + 10 * k)
+    return ep
+
+
+def _externals(
+    cfg: SitlConfig, sim: Simulation, gcs_ports: list[RoverPort], comp_ports: list[RoverPort]
+) -> list[ExternalVehicle]:
+    if not cfg.vehicles:
+        return []
+    endpoints = parse_vehicles(cfg.vehicles)
+    if len(endpoints) > len(gcs_ports):
+        raise ValueError(f"--vehicles: {len(endpoints)} vehicles for {len(gcs_ports)} rovers")
+    comp = {p.system_id: p for p in comp_ports}
+    out = []
+    for ep, gcs_port in zip(endpoints, gcs_ports, strict=False):
+        ext = ExternalVehicle(sim, gcs_port.system_id, ep)
+        ext.routes.append(gcs_port)
+        gcs_port.forward = ext.write
+        if (cport := comp.get(gcs_port.system_id)) is not None:
+            ext.routes.append(cport)
+            cport.forward = ext.write
+        out.append(ext)
+    return out
 
 
 def _gcs_fault(scenario: Scenario) -> LinkFault | None:
