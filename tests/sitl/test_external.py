@@ -47,7 +47,7 @@ async def test_external_vehicles_stand_in_for_the_builtin_kinematics() -> None:
         paper_1(), gcs=f"tcpin:127.0.0.1:{stand_in_port}", speedup=4.0, companions=False
     )
     tasks = [asyncio.create_task(run(ardupilot, stop, on_tick=keep("ardupilot")))]
-    await asyncio.sleep(0.3)
+    await until(lambda: "ardupilot" in held, 5.0)  # its ports are open once it ticks
     async with Link.open(LinkConfig("udpin:127.0.0.1:0", command_timeout_s=0.5)) as station:
         addr = station.local_address
         assert addr is not None
