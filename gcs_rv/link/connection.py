@@ -212,6 +212,12 @@ class Link:
         for sub in self._event_subs:
             sub.put(event)
 
+    def has_route(self, system_id: int, component_id: int | None = None) -> bool:
+        """Has this system (and component) spoken to us, so that `send` can reach it alone?"""
+        if component_id is None:
+            return system_id in self._routes
+        return (system_id, component_id) in self._component_routes
+
     def add_tap(self, tap: Callable[[str, Any], None]) -> Callable[[], None]:
         """Call `tap("in"|"out", msg)` for every message received or sent (a recorder);
         returns the remover. A tap must be quick and must not raise."""

@@ -264,6 +264,8 @@ class Station:
                 continue
             tree = self.result.tree
             for v in self.result.views:
+                if not self.link.has_route(v.rover_id, COMPANION):
+                    continue
                 depth = tree.depth(v.rover_id) if v.rover_id in tree.members else None
                 status = RendezvousStatus(
                     v.rover_id,
