@@ -1,0 +1,31 @@
+"""The TUI's pure views: the topology drawing and the tree shape."""
+
+from __future__ import annotations
+
+import networkx as nx
+
+from gcs_rv.tui.widgets import draw_topology
+
+
+def test_drawing_places_every_rover_and_marks_tree_edges() -> None:
+    g: nx.Graph[int] = nx.Graph([(1, 2), (1, 4), (2, 3), (3, 4)])
+    positions = {1: (0.0, 0.0), 2: (0.0, 30.0), 3: (30.0, 30.0), 4: (30.0, 0.0)}
+    text = draw_topology(g, {2: 1, 4: 1, 3: 2}, positions, 40, 12, root=1).plain
+    lines = text.splitlines()
+    assert len(lines) == 12
+    for label in ("R1", "R2", "R3", "R4"):
+        assert label in text
+    # north up, east right: R1 (0, 0) bottom left, R3 (30 N, 30 E) top right
+    bottom = next(i for i, ln in enumerate(lines) if "R1" in ln)
+    top = next(i for i, ln in enumerate(lines) if "R3" in ln)
+    assert top < bottom
+    assert lines[bottom].index("R1") < lines[top].index("R3")
+    assert "•" in text  # tree edges
+    assert "·" in text  # the non-tree edge 3-4
+
+
+def test_without_positions_a_layout_is_drawn_and_an_empty_graph_says_so() -> None:
+    g: nx.Graph[int] = nx.path_graph([5, 6, 7])
+    text = draw_topology(g, {6: 5, 7: 6}, None, 30, 8).plain
+    assert all(f"R{n}" in text for n in (5, 6, 7))
+    assert "no rovers" in draw_topology(nx.Graph(), {}, None, 30, 8).plain
