@@ -76,6 +76,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--duration", type=float, default=None, help="stop after this many simulated seconds"
     )
+    p.add_argument(
+        "--vehicles",
+        default=None,
+        help="real autopilots in place of the built-in kinematics, in scenario order: "
+        "ardupilot:tcp:127.0.0.1:5760,ardupilot:tcp:127.0.0.1:5770,...",
+    )
     return p
 
 
