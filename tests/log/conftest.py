@@ -1,9 +1,13 @@
 """Recorded runs shared by the log tests: the paper's Scenario 3 and Scenario 1, recorded once
-per test process (to memory, then to a file for the commands that take a path)."""
+per test session (to memory, then to a file for the commands that take a path). Parallel
+workers share them: the first records under a file lock, the others read its file.
+"""
 
 from __future__ import annotations
 
+import fcntl
 import io
+import pickle
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,11 +36,26 @@ def _record(scenario: str, folder: Path) -> RunLog:
     return RunLog(buf.getvalue(), path, recorded)
 
 
+def _shared(scenario: str, factory: pytest.TempPathFactory) -> RunLog:
+    folder = factory.getbasetemp().parent / "gcs-rv-log-runs"  # common to xdist workers
+    folder.mkdir(exist_ok=True)
+    done = folder / f"{scenario}.pickle"
+    with open(folder / f"{scenario}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not done.exists():
+            run = _record(scenario, folder)
+            done.write_bytes(pickle.dumps((run.data, run.recorded)))
+    data, recorded = pickle.loads(done.read_bytes())
+    path = factory.mktemp(scenario) / f"{scenario}.mcap"
+    path.write_bytes(data)
+    return RunLog(data, path, recorded)
+
+
 @pytest.fixture(scope="session")
 def paper3(tmp_path_factory: pytest.TempPathFactory) -> RunLog:
-    return _record("paper-3", tmp_path_factory.mktemp("paper3"))
+    return _shared("paper-3", tmp_path_factory)
 
 
 @pytest.fixture(scope="session")
 def paper1(tmp_path_factory: pytest.TempPathFactory) -> RunLog:
-    return _record("paper-1", tmp_path_factory.mktemp("paper1"))
+    return _shared("paper-1", tmp_path_factory)

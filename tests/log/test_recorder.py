@@ -20,6 +20,7 @@ from gcs_rv.log.reader import LogReader
 from gcs_rv.protocol import load_dialect
 from gcs_rv.protocol.dialect import XML_PATH
 from tests.log.conftest import RunLog
+from tests.log.runs import metadata, record_run
 
 D = load_dialect()
 
@@ -47,8 +48,13 @@ def test_every_channel_reads_back_and_counts_match_what_was_recorded(paper3: Run
     assert 0 < counts[topics.TRUTH_SCENE] <= counts[topics.TRUTH_FRAME]
 
 
-def test_every_json_message_validates_against_its_channels_schema(paper3: RunLog) -> None:
-    reader = make_reader(io.BytesIO(paper3.data))
+def test_every_json_message_validates_against_its_channels_schema() -> None:
+    # the first 40 s of Scenario 3 (R1 is powered off at 20 s, lost at about 25 s): every
+    # topic, and few enough messages for jsonschema, which is slow
+    buf = io.BytesIO()
+    with open_recorder(buf, metadata=metadata("paper-3"), attachments={}) as rec:
+        recorded = record_run(rec, "paper-3", max_t_s=40.0)
+    reader = make_reader(io.BytesIO(buf.getvalue()))
     validators: dict[int, Any] = {}
     checked: Counter[str] = Counter()
     for schema, channel, message in reader.iter_messages():
@@ -63,8 +69,10 @@ def test_every_json_message_validates_against_its_channels_schema(paper3: RunLog
             validators[schema.id] = jsonschema.Draft202012Validator(body)
         validators[schema.id].validate(json.loads(message.data))
         checked[channel.topic] += 1
-    assert checked[topics.CORE_INPUT] == paper3.recorded.counts[topics.CORE_INPUT]
-    assert len(checked) >= 15
+    assert {t: checked[t] for t in recorded.counts if t in checked} == {
+        t: n for t, n in recorded.counts.items() if not t.startswith("/mavlink/raw/")
+    }
+    assert len(checked) == 15  # 11 of the station, 4 MAVLink types
 
 
 def test_attachments_and_metadata(paper3: RunLog) -> None:
