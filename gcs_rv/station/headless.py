@@ -20,7 +20,8 @@ class HeadlessConfig:
     start: bool = True
     expect: int | None = None  # start once this many rovers are ready (else: when it settles)
     settle_s: float = 3.0  # simulated seconds without a new rover before starting
-    fleet_timeout_s: float = 60.0  # simulated seconds to wait for the fleet
+    fleet_timeout_s: float = 60.0  # wall seconds to wait for the fleet (processes start in
+    # wall time, whatever the speedup)
     timeout_s: float = 1800.0  # simulated seconds for the whole run
     progress_period_s: float = 1.0  # wall seconds between progress lines
 
@@ -40,10 +41,10 @@ def progress_line(station: Station) -> str:
 
 
 async def wait_for_fleet(station: Station, cfg: HeadlessConfig) -> list[int]:
-    deadline = station.now_s() + cfg.fleet_timeout_s
+    deadline = time.monotonic() + cfg.fleet_timeout_s
     seen: list[int] = []
     changed_at = station.now_s()
-    while station.now_s() < deadline:
+    while time.monotonic() < deadline:
         ready = station.ready_rovers()
         if ready != seen:
             seen, changed_at = ready, station.now_s()

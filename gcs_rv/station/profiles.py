@@ -7,7 +7,6 @@ that the station, the companions and the simulator agree on thresholds (DESIGN s
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from gcs_rv.core.control import ControlConfig
@@ -28,25 +27,18 @@ class Profile:
     with_range: bool
     topology_rate_hz: float
 
-    def rssi_at(self, d_m: float) -> float:
-        """Mean RSSI at d_m on the log-distance line through the two calibration points."""
-        n = (self.encounter_dbm - self.sensing_dbm) / (
-            10 * math.log10(self.sensing_range_m / self.encounter_m)
-        )
-        return self.encounter_dbm - 10 * n * math.log10(max(d_m, 1e-3) / self.encounter_m)
-
     def core_config(self, detect_faults: bool = True) -> RendezvousConfig:
         period = 1.0 / self.topology_rate_hz
-        # Edges come up a little inside R_m (the paper's neighbours are within R_m - epsilon)
-        # and go down at R_m; the debounce and staleness span a few topology updates.
-        up_m = self.sensing_range_m - max(self.encounter_m, 0.05 * self.sensing_range_m)
+        # The companions decide who is a neighbour, with their own hysteresis (up at the
+        # RSSI of R_m, down 3 dB below) and debounce; the station takes what both ends list,
+        # with a margin below theirs so that it does not filter twice.
         return RendezvousConfig(
             topology=TopologyConfig(
-                sense_up_dbm=self.rssi_at(up_m),
-                sense_down_dbm=self.sensing_dbm,
-                debounce_s=2.0 * period,
-                stale_s=max(3.0 * period, 1.0),
-                lost_s=max(5.0 * period, 3.0),
+                sense_up_dbm=self.sensing_dbm - 3.0,
+                sense_down_dbm=self.sensing_dbm - 6.0,
+                debounce_s=0.0,
+                stale_s=max(3.0 * period, 3.0),
+                lost_s=max(5.0 * period, 5.0),
             ),
             control=ControlConfig(
                 max_speed_m_s=self.max_speed_m_s,
