@@ -170,6 +170,7 @@ def station_args(args: argparse.Namespace, scenario: dict[str, Any]) -> argparse
         speedup=args.speedup,
         summary_json=args.summary_json,
         no_faults=False,
+        vehicle_clock=True,
         log=getattr(args, "log", None),
     )
 

@@ -104,6 +104,8 @@ class Simulation:
         for f in scenario.faults:
             if f.kind == "mobility" and f.rover in self.rovers:
                 self.rovers[f.rover].mobility = _Mobility(f)
+        self._after_driven = [f for f in scenario.faults if f.after_driven_s is not None]
+        self.first_driven_s: dict[int, float] = {}
         self.sense_dbm = rs.far_dbm  # RSSI at R_m: the sensing threshold
         self._obstacles_json = [_obstacle_json(o) for o in scenario.obstacles]
         self.links: dict[tuple[int, int], LinkTruth] = {}
@@ -149,6 +151,11 @@ class Simulation:
         rover.sweeps.clear()
 
     def _apply_timed_faults(self) -> None:
+        for f in list(self._after_driven):
+            started = self.first_driven_s.get(f.trigger or f.rover)
+            if started is not None and self.now_s >= started + float(f.after_driven_s or 0.0):
+                self._after_driven.remove(f)
+                self._pending.insert(0, f)
         while self._pending and float(self._pending[0].at_s or 0.0) <= self.now_s:
             f = self._pending.pop(0)
             if f.kind == "power_off":
@@ -170,6 +177,8 @@ class Simulation:
         ap.yaw_rad, ap.position_m = body.yaw_rad, body.position
         heading, speed, texts = ap.guidance(self.now_s)
         rover.to_gcs.extend(texts)
+        if heading is not None and speed > 0.05:
+            self.first_driven_s.setdefault(rover.system_id, self.now_s)
         mob = rover.mobility
         if mob is not None:
             driven = heading is not None and speed > 0.05 and ap.mode == GUIDED

@@ -44,7 +44,10 @@ class RoverSpec:
 
 @dataclass(frozen=True, slots=True)
 class FaultSpec:
-    """Something that goes wrong, at a time (`at_s`) or when the rover is first driven.
+    """Something that goes wrong: at a time (`at_s`), when the rover is first driven
+    (`on_driven`), or `after_driven_s` after rover `trigger` (default: this one) is first
+    driven -- so that a fault lands at the same point of a rendezvous whenever the station
+    starts it.
 
     kinds: `mobility` (the rover wanders at random or, with `ignore=true`, ignores commands,
     and still talks), `power_off` (silent everywhere), `link_cut` (the radio link between
@@ -56,6 +59,8 @@ class FaultSpec:
     rover: int = 0
     at_s: float | None = None
     on_driven: bool = False
+    after_driven_s: float | None = None
+    trigger: int = 0
     other: int = 0
     loss: float = 0.0
     latency_s: float = 0.0
@@ -111,6 +116,8 @@ class Scenario:
                 raise ScenarioError(f"faults.kind: {f.kind!r} is not one of {FAULT_KINDS}")
             if f.rover and f.rover not in ids:
                 raise ScenarioError(f"faults.rover: {f.rover} is not one of the rovers")
+            if f.trigger and f.trigger not in ids:
+                raise ScenarioError(f"faults.trigger: {f.trigger} is not one of the rovers")
 
     def rover(self, system_id: int) -> RoverSpec:
         return next(r for r in self.rovers if r.system_id == system_id)
@@ -181,7 +188,7 @@ def paper_3() -> Scenario:
         "paper-3",
         "Sec. 5.4.3: R1 is powered off while R2 approaches it; R2's parent becomes R3, "
         "which stops and waits for R2; then both go to R0",
-        (FaultSpec("power_off", rover=R1, at_s=20.0),),
+        (FaultSpec("power_off", rover=R1, trigger=R2, after_driven_s=20.0),),
     )
 
 

@@ -40,17 +40,25 @@ def progress_line(station: Station) -> str:
     return "  ".join(parts)
 
 
+def connected(station: Station, rovers: list[int]) -> bool:
+    """Are all these rovers in the leader's component of G (the tree would span them)?"""
+    result = station.result
+    return result is not None and all(r in result.tree.members for r in rovers)
+
+
 async def wait_for_fleet(station: Station, cfg: HeadlessConfig) -> list[int]:
+    """The ready rovers, once the expected number is ready and G connects them to the leader
+    (or, without `expect`, once the ready set has not changed for `settle_s`); at the fleet
+    timeout, whatever is ready."""
     deadline = time.monotonic() + cfg.fleet_timeout_s
     seen: list[int] = []
     changed_at = station.now_s()
     while time.monotonic() < deadline:
         ready = station.ready_rovers()
-        if ready != seen:
+        if ready != seen or not connected(station, ready):
             seen, changed_at = ready, station.now_s()
-        if cfg.expect is not None and len(ready) >= cfg.expect:
-            return ready
-        if cfg.expect is None and ready and station.now_s() - changed_at >= cfg.settle_s:
+        enough = len(ready) >= cfg.expect if cfg.expect is not None else bool(ready)
+        if enough and connected(station, ready) and station.now_s() - changed_at >= cfg.settle_s:
             return ready
         await station.sim_sleep(0.2)
     return seen

@@ -27,6 +27,7 @@ from gcs_rv.core.model import Event, EventKind, RoverState, VelocityCommand
 from gcs_rv.link import CommandError, Link
 from gcs_rv.link.registry import VehicleState
 from gcs_rv.protocol import RendezvousStatus, encode_rendezvous_status
+from gcs_rv.station.clock import VehicleClock
 from gcs_rv.station.inputs import AUTOPILOT, COMPANION, Inbound
 from gcs_rv.station.profiles import FIELD, Profile
 from gcs_rv.station.recording import CoreFeed, NullRecorder, RunRecorder
@@ -66,6 +67,7 @@ class StationConfig:
     detect_faults: bool = True
     ekf_origin: tuple[float, float, float] = (40.0, -86.9, 190.0)  # for GPS-less rovers
     hold_when_gathered: bool = True
+    vehicle_clock: bool = False  # take time from the simulated autopilots (see clock.py)
 
 
 @dataclass(frozen=True, slots=True)
@@ -122,6 +124,7 @@ class Station:
         self._clock = clock
         self._t0 = clock()
         self.recorder: RunRecorder = recorder or NullRecorder()
+        self.vehicle_clock = VehicleClock(config.speedup) if config.vehicle_clock else None
         self.controller = RendezvousController(
             config.root, config.profile.core_config(config.detect_faults)
         )
@@ -159,10 +162,19 @@ class Station:
             remove()
 
     def _tap(self, direction: str, msg: Any) -> None:
+        if (
+            self.vehicle_clock is not None
+            and direction == "in"
+            and msg.get_type() == "ATTITUDE"
+            and msg.get_srcComponent() == AUTOPILOT
+        ):
+            self.vehicle_clock.observe(msg.time_boot_ms / 1000.0)
         self.recorder.mavlink(self.now_s(), direction, msg)
 
     def now_s(self) -> float:
         """Station time in the simulated time scale."""
+        if self.vehicle_clock is not None:
+            return self.vehicle_clock.now_s()
         return (self._clock() - self._t0) * self.config.speedup
 
     async def sim_sleep(self, seconds: float) -> None:

@@ -198,3 +198,29 @@ def test_without_position_no_position_is_streamed() -> None:
     kinds = {m.get_type() for m in wire.drain() if m.get_srcSystem() == 1}
     assert {"HEARTBEAT", "ATTITUDE", "VFR_HUD", "SYS_STATUS"} <= kinds
     assert not kinds & {"GLOBAL_POSITION_INT", "LOCAL_POSITION_NED"}
+
+
+def test_a_fault_can_wait_until_another_rover_is_driven() -> None:
+    from dataclasses import replace
+
+    from sitl.scenario import FaultSpec
+
+    base, _ = one_rover()
+    fault = FaultSpec("power_off", rover=2, trigger=1, after_driven_s=2.0)
+    sim = Simulation(
+        replace(base.scenario, faults=(fault,)),
+        D,
+        seed=0,
+        autopilot=AutopilotConfig(wp_speed_m_s=2.0),
+    )
+    wire = Wire(sim)
+    powered = []
+    run(sim, wire, 5.0)
+    powered.append(sim.rovers[2].powered)  # nobody driven yet: no fault
+    guided_and_armed(wire)
+    run(sim, wire, 1.5, resend=velocity_setpoint(1, 0.5, 0.0))
+    powered.append(sim.rovers[2].powered)
+    run(sim, wire, 1.0, resend=velocity_setpoint(1, 0.5, 0.0))
+    powered.append(sim.rovers[2].powered)
+    assert powered == [True, True, False]
+    assert sim.first_driven_s[1] == pytest.approx(5.05, abs=0.06)
