@@ -105,11 +105,13 @@ def topology_text(snap: Snapshot, width: int, height: int) -> Text:
     assert topo is not None
     pos = _layout(snap, nodes)
     xs, ys = [p[0] for p in pos.values()], [p[1] for p in pos.values()]
-    sx = (width - 5) / ((max(xs) - min(xs)) or 1.0)
-    sy = (height - 2) / ((max(ys) - min(ys)) or 1.0)
-
-    def cell(n: int) -> tuple[int, int]:
-        return round((pos[n][0] - min(xs)) * sx) + 1, height - 2 - round((pos[n][1] - min(ys)) * sy)
+    x0, y0 = min(xs), min(ys)
+    sx = (width - 5) / ((max(xs) - x0) or 1.0)
+    sy = (height - 2) / ((max(ys) - y0) or 1.0)
+    cells = {
+        n: (round((x - x0) * sx) + 1, height - 2 - round((y - y0) * sy))
+        for n, (x, y) in pos.items()
+    }
 
     grid = [[" "] * width for _ in range(height)]
     styles: dict[tuple[int, int], str] = {}
@@ -119,7 +121,7 @@ def topology_text(snap: Snapshot, width: int, height: int) -> Text:
         a, b = int(edge["a"]), int(edge["b"])
         if a not in pos or b not in pos:
             continue
-        (ca, ra), (cb, rb) = cell(a), cell(b)
+        (ca, ra), (cb, rb) = cells[a], cells[b]
         is_tree = frozenset((a, b)) in tree
         steps = max(abs(cb - ca), abs(rb - ra), 1)
         for k in range(1, steps):
@@ -129,16 +131,26 @@ def topology_text(snap: Snapshot, width: int, height: int) -> Text:
                 styles[(r, c)] = "blue" if is_tree else "dim"
     root = (snap.decision or {}).get("root")
     for n in nodes:
-        c, r = cell(n)
+        c, r = cells[n]
         for i, ch in enumerate(f"R{n}"):
             if 0 <= r < height and 0 <= c + i < width:
                 grid[r][c + i] = ch
                 styles[(r, c + i)] = "bold cyan" if n == root else "bold"
+    return _styled(grid, styles)
+
+
+def _styled(grid: list[list[str]], styles: dict[tuple[int, int], str]) -> Text:
+    """The grid as Text, one append per run of cells of the same style."""
     text = Text()
     for r, row in enumerate(grid):
+        run, run_style = "", ""
         for c, ch in enumerate(row):
-            text.append(ch, style=styles.get((r, c), ""))
-        text.append("\n")
+            style = styles.get((r, c), "")
+            if style != run_style and run:
+                text.append(run, style=run_style)
+                run = ""
+            run, run_style = run + ch, style
+        text.append(run + "\n", style=run_style)
     return text
 
 
