@@ -137,6 +137,7 @@ def parser() -> argparse.ArgumentParser:
     demo.add_argument(
         "--summary-json", type=Path, default=None, help="write the run's summary here"
     )
+    demo.add_argument("--verbose", action="store_true", help="headless: print every event")
     demo.add_argument("--log-dir", default="runs/demo", help="where the children's output goes")
     return p
 
@@ -174,7 +175,12 @@ async def serve(
             )
         try:
             if args.headless:
-                hcfg = HeadlessConfig(start=args.start, expect=args.expect, timeout_s=args.timeout)
+                hcfg = HeadlessConfig(
+                    start=args.start,
+                    expect=args.expect,
+                    timeout_s=args.timeout,
+                    verbose=getattr(args, "verbose", False),
+                )
                 outcome = await run_headless(station, hcfg)
             else:
                 from gcs_rv.tui.app import run_tui

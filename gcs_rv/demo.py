@@ -171,6 +171,7 @@ def station_args(args: argparse.Namespace, scenario: dict[str, Any]) -> argparse
         summary_json=args.summary_json,
         no_faults=False,
         vehicle_clock=True,
+        verbose=args.verbose,
         log=getattr(args, "log", None),
     )
 

@@ -12,7 +12,7 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from gcs_rv.station.station import Phase, Station
+from gcs_rv.station.station import Phase, Station, StationEvent
 
 
 @dataclass(frozen=True, slots=True)
@@ -24,6 +24,7 @@ class HeadlessConfig:
     # wall time, whatever the speedup)
     timeout_s: float = 1800.0  # simulated seconds for the whole run
     progress_period_s: float = 1.0  # wall seconds between progress lines
+    verbose: bool = False  # every event, not only the noteworthy ones
 
 
 def progress_line(station: Station) -> str:
@@ -38,6 +39,31 @@ def progress_line(station: Station) -> str:
     parts.append(f"edges {g.number_of_edges()}")
     parts.append(f"rebuilds {station.controller.tree_rebuilds}")
     return "  ".join(parts)
+
+
+NOTEWORTHY = frozenset(
+    {
+        "fault",
+        "rover_lost",
+        "encounter",
+        "retargeted",
+        "root_changed",
+        "gathered",
+        "goal_started",
+        "goal_reached",
+        "command_refused",
+        "phase",
+        "hold",
+        "leader",
+        "goal",
+        "ekf_origin_set",
+    }
+)
+
+
+def _say_event(say: Callable[[str], None], event: StationEvent, verbose: bool) -> None:
+    if verbose or event.kind in NOTEWORTHY:
+        say(f"  {event.t_s:8.1f}s  {'! ' if event.warning else ''}{event.text()}")
 
 
 def connected(station: Station, rovers: list[int]) -> bool:
@@ -70,6 +96,7 @@ async def run_headless(
     say: Callable[[str], None] = print,
 ) -> str:
     """Returns the outcome; the caller builds the summary from the station."""
+    station.on_event(lambda e: _say_event(say, e, cfg.verbose))
     say(f"waiting for the fleet (expect {cfg.expect or 'any'}) ...")
     fleet = await wait_for_fleet(station, cfg)
     station.phase = Phase.READY if fleet else Phase.WAITING

@@ -34,6 +34,10 @@ def summary(
             "name": truth_row["name"] if truth_row and truth_row.get("name") else f"R{rover}",
             "arrived": state in DONE_STATES or rover == ctl.root,
             "faulty": rover in ctl.faulty,
+            "fault": next(
+                (e.detail for e in station.events if e.kind == "fault" and e.rover_id == rover),
+                None,
+            ),
             "lost": state == RoverState.LOST.value,
             "targets": rec.targets.get(rover, []),
             "states": rec.states.get(rover, []),
