@@ -15,7 +15,19 @@ from rich.text import Text
 
 from gcs_rv.log.timeline import Snapshot
 
-COLUMNS = ("rover", "state", "target", "parent", "cmd m/s", "x m", "y m", "speed", "mode", "power")
+COLUMNS = (
+    "rover",
+    "name",
+    "state",
+    "target",
+    "parent",
+    "cmd m/s",
+    "x m",
+    "y m",
+    "speed",
+    "mode",
+    "power",
+)
 STATE_STYLE = {
     "root": "bold cyan",
     "moving": "green",
@@ -46,10 +58,10 @@ def vehicle_rows(snap: Snapshot) -> list[tuple[str | Text, ...]]:
         t = truth.get(key, {})
         state = states.get(key, "-")
         cmd = commands.get(key)
-        name = str(t.get("name") or f"R{key}")
         rows.append(
             (
-                f"{name} ({key})" if name != f"R{key}" else name,
+                f"R{key}",
+                str(t.get("name") or "-"),
                 Text(state, style=STATE_STYLE.get(state, "")),
                 f"R{targets[key]}" if targets.get(key) else "-",
                 f"R{parent[key]}" if parent.get(key) else "-",

@@ -37,8 +37,9 @@ def test_the_timeline_spans_the_run_and_seeks_to_what_was_known(
 def test_the_views_show_vehicles_tree_topology_and_events(timeline: Timeline) -> None:
     snap = timeline.at(100 * 10**9)
     rows = {str(r[0]): r for r in vehicle_rows(snap)}
-    assert set(rows) == {"R0 (1)", "R1 (2)", "R2 (3)", "R3 (4)"}  # simulator names, system ids
-    assert str(rows["R0 (1)"][1]) == "root" and str(rows["R1 (2)"][9]) == "OFF"
+    assert set(rows) == {"R1", "R2", "R3", "R4"}  # system ids, as the station's TUI shows them
+    assert str(rows["R1"][1]) == "R0"  # the simulator's name
+    assert str(rows["R1"][2]) == "root" and str(rows["R2"][10]) == "OFF"
     tree = tree_text(snap).plain
     assert tree.startswith("R1 root") and "R4" in tree
     drawing = topology_text(snap, 60, 16).plain

@@ -81,3 +81,15 @@ def test_first_difference_names_the_path() -> None:
     assert first_difference([1, 2], [1, 2, 3]) == ": recorded 2 items, rerun 3"
     assert first_difference({"x": 1}, {"x": 1.0}) is not None  # type counts
     assert "rerun has none" in (first_difference({"x": 1}, {}) or "")
+
+
+def test_the_station_config_round_trips_through_the_log_metadata() -> None:
+    from gcs_rv.log import run_attachments, run_metadata
+    from gcs_rv.station.station import StationConfig
+
+    cfg = StationConfig(root=3, profile=SIM, speedup=10.0, detect_faults=False)
+    meta = run_metadata(cfg, scenario="sim-60", seed=7)
+    assert meta["speedup"] == "10" and meta["scenario"] == "sim-60" and meta["seed"] == "7"
+    assert core_setup({topics.METADATA_NAME: meta}) == (3, SIM.core_config(False))
+    body = json.loads(run_attachments(cfg)[topics.CONFIG_ATTACHMENT])
+    assert body["station"]["profile"]["name"] == "sim" and body["station"]["root"] == 3
