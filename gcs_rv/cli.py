@@ -14,12 +14,15 @@ import asyncio
 import contextlib
 import json
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
 from gcs_rv.link import Link, LinkConfig
 from gcs_rv.link.endpoint import EndpointError, parse_endpoint
 from gcs_rv.link.transport import LinkOpenError
+from gcs_rv.log import Recorder, open_recorder, run_attachments, run_metadata
+from gcs_rv.log import cli as log_cli
 from gcs_rv.station.headless import HeadlessConfig, run_headless
 from gcs_rv.station.profiles import PROFILES
 from gcs_rv.station.station import Station, StationConfig
@@ -73,12 +76,14 @@ def add_station_options(p: argparse.ArgumentParser) -> None:
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="gcs-rv",
+        allow_abbrev=False,
         description="Ground station for coordinate-free rendezvous of ArduPilot rovers by "
         "hierarchical tracking of the network topology.",
     )
     sub = p.add_subparsers(dest="command", required=True)
     run = sub.add_parser(
         "run",
+        allow_abbrev=False,
         help="run the ground station on a live link",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
@@ -88,8 +93,10 @@ def parser() -> argparse.ArgumentParser:
         help="where rovers and companions talk to us (udpin:, udpout:, tcp:, /dev/tty...:baud)",
     )
     add_station_options(run)
+    log_cli.register(sub)
     demo = sub.add_parser(
         "demo",
+        allow_abbrev=False,
         help="the simulator, companions and the station on loopback",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
@@ -137,6 +144,12 @@ def parser() -> argparse.ArgumentParser:
     demo.add_argument(
         "--summary-json", type=Path, default=None, help="write the run's summary here"
     )
+    demo.add_argument(
+        "--log",
+        type=Path,
+        default=None,
+        help="record the run to this MCAP file (default: runs/YYYYmmdd-HHMMSS.mcap)",
+    )
     demo.add_argument("--verbose", action="store_true", help="headless: print every event")
     demo.add_argument("--log-dir", default="runs/demo", help="where the children's output goes")
     return p
@@ -157,39 +170,62 @@ def station_config(args: argparse.Namespace) -> StationConfig:
     )
 
 
+def log_path(args: argparse.Namespace) -> Path:
+    if args.log is not None:
+        return Path(args.log)
+    return Path("runs") / f"{time.strftime('%Y%m%d-%H%M%S')}.mcap"
+
+
 async def serve(
     args: argparse.Namespace, scenario: str | None = None, seed: int | None = None
 ) -> tuple[str, dict[str, Any]]:
     """Run the station on args.connect until done; returns (outcome, summary)."""
     cfg = station_config(args)
     link_cfg = LinkConfig(args.connect, max_peers=1024)
-    async with Link.open(link_cfg) as link, Station(link, cfg) as station:
-        truth = TruthState() if args.truth else None
-        transport = None
-        if truth is not None:
-            transport = await listen(
-                args.truth,
-                truth,
-                lambda: set(station.controller.faulty),
-                lambda: station.controller.started,
-            )
-        try:
-            if args.headless:
-                hcfg = HeadlessConfig(
-                    start=args.start,
-                    expect=args.expect,
-                    timeout_s=args.timeout,
-                    verbose=getattr(args, "verbose", False),
-                )
-                outcome = await run_headless(station, hcfg)
-            else:
-                from gcs_rv.tui.app import run_tui
+    path = log_path(args)
+    await asyncio.to_thread(path.parent.mkdir, parents=True, exist_ok=True)
+    rec = open_recorder(
+        path, metadata=run_metadata(cfg, scenario, seed), attachments=run_attachments(cfg)
+    )
+    try:
+        async with Link.open(link_cfg) as link, Station(link, cfg, recorder=rec) as station:
+            station.emit("log", detail=f"recording to {path}")
+            outcome = await _operate(args, station, rec)
+            result = summary(station, outcome, station.truth, scenario, seed)
+            result["log"] = str(path)
+            result["log_health"] = rec.health().text()
+            return outcome, result
+    finally:
+        await asyncio.to_thread(rec.close)
 
-                outcome = await run_tui(station, truth, start=args.start, expect=args.expect)
-        finally:
-            if transport is not None:
-                transport.close()
-        return outcome, summary(station, outcome, truth, scenario, seed)
+
+async def _operate(args: argparse.Namespace, station: Station, rec: Recorder) -> str:
+    truth = TruthState() if args.truth else None
+    station.truth = truth
+    transport = None
+    if truth is not None:
+        transport = await listen(
+            args.truth,
+            truth,
+            lambda: set(station.controller.faulty),
+            lambda: station.controller.started,
+            on_frame=lambda frame: rec.truth(station.now_s(), frame),
+        )
+    try:
+        if args.headless:
+            hcfg = HeadlessConfig(
+                start=args.start,
+                expect=args.expect,
+                timeout_s=args.timeout,
+                verbose=getattr(args, "verbose", False),
+            )
+            return await run_headless(station, hcfg)
+        from gcs_rv.tui.app import run_tui
+
+        return await run_tui(station, truth, start=args.start, expect=args.expect)
+    finally:
+        if transport is not None:
+            transport.close()
 
 
 def finish(outcome: str, result: dict[str, Any], path: Path | None, headless: bool) -> int:
@@ -204,6 +240,9 @@ def finish(outcome: str, result: dict[str, Any], path: Path | None, headless: bo
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
+        rc = log_cli.dispatch(args)
+        if rc is not None:
+            return rc
         if args.command == "run":
             parse_endpoint(args.connect)
             if args.truth:

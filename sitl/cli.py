@@ -25,6 +25,7 @@ from sitl.service import SitlConfig, run
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="rv-sitl",
+        allow_abbrev=False,
         description="Simulated ArduPilot rovers (GUIDED velocity control, HEARTBEAT, "
         "telemetry) in a world with radio links and obstacles, for gcs-rv and any other "
         "ground station. Each rover is its own MAVLink system id on its own socket.",

@@ -271,8 +271,6 @@ class Link:
                 else None
             ) or self._routes.get(system_id)
         peers = [route] if route is not None else list(self._peers)
-        for tap in self._taps:
-            tap("out", msg)
         sent = 0
         for peer in peers:
             p = self._peers[peer]
@@ -280,6 +278,9 @@ class Link:
                 sent += 1
             else:
                 p.codec.counters.dropped_out += 1
+        if peers:  # after packing: the tap sees the bytes sent (to the last peer)
+            for tap in self._taps:
+                tap("out", msg)
         return sent
 
     def send_velocity(

@@ -31,6 +31,7 @@ from gcs_rv.station.clock import VehicleClock
 from gcs_rv.station.inputs import AUTOPILOT, COMPANION, Inbound
 from gcs_rv.station.profiles import FIELD, Profile
 from gcs_rv.station.recording import CoreFeed, NullRecorder, RunRecorder
+from gcs_rv.station.truth import TruthState
 from gcs_rv.station.wire_state import wire_state
 
 INBOUND = (
@@ -139,6 +140,7 @@ class Station:
         self._removers: list[Callable[[], None]] = []
         self._tasks: list[asyncio.Task[None]] = []
         self._held: set[int] = set()
+        self.truth: TruthState | None = None  # the simulator's ground truth: display and logs
 
     # -- life cycle ---------------------------------------------------------------------------
 

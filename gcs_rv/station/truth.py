@@ -46,9 +46,14 @@ class TruthListener(asyncio.DatagramProtocol):
     """Receives truth frames; `check` says which rovers count for connectivity right now."""
 
     def __init__(
-        self, state: TruthState, excluded: Callable[[], set[int]], active: Callable[[], bool]
+        self,
+        state: TruthState,
+        excluded: Callable[[], set[int]],
+        active: Callable[[], bool],
+        on_frame: Callable[[dict[str, Any]], None] | None = None,
     ) -> None:
         self.state, self._excluded, self._active = state, excluded, active
+        self._on_frame = on_frame
 
     def datagram_received(self, data: bytes, addr: tuple[str | Any, int]) -> None:
         try:
@@ -62,6 +67,10 @@ class TruthListener(asyncio.DatagramProtocol):
             return
         self.state.frame = frame
         self.state.frames += 1
+        if self._on_frame is not None:
+            self._on_frame(frame)
+        if self._on_frame is not None:
+            self._on_frame(frame)
         if not self._active():
             return
         nodes = powered - self._excluded()
@@ -74,11 +83,15 @@ class TruthListener(asyncio.DatagramProtocol):
 
 
 async def listen(
-    endpoint: str, state: TruthState, excluded: Callable[[], set[int]], active: Callable[[], bool]
+    endpoint: str,
+    state: TruthState,
+    excluded: Callable[[], set[int]],
+    active: Callable[[], bool],
+    on_frame: Callable[[dict[str, Any]], None] | None = None,
 ) -> asyncio.DatagramTransport:
     ep = parse_endpoint(endpoint)
     loop = asyncio.get_running_loop()
     transport, _ = await loop.create_datagram_endpoint(
-        lambda: TruthListener(state, excluded, active), local_addr=(ep.host, ep.port)
+        lambda: TruthListener(state, excluded, active, on_frame), local_addr=(ep.host, ep.port)
     )
     return transport
