@@ -1,0 +1,156 @@
+"""Algorithm 2 between companions: the core's link-state database on the wire (sans-IO).
+
+Why this exists: `gcs_rv.core.linkstate.LinkStateDb` is the algorithm (flooding with sequence
+numbers, ages, two-way check and expiry) and knows nothing of MAVLink; the wire carries
+GCSRV_LINK_STATE pages (`gcs_rv.protocol`). This is the one place that converts between the
+two advert types (edge tuples vs LinkStateEdge) and that runs a flooding round:
+
+    round(neighbours, now_s): expire, originate if N_i changed or a refresh is due,
+                              and return the pages of every advert new since the last round
+    receive(msg, sender, now_s): reassemble pages, hand complete adverts to the database
+
+The companion sends a round's pages to the other companions (the radio) and, so that the
+station knows edges between rovers it cannot hear, to the station too. What arrives between
+rounds is passed on at once (`flush`, a quarter round later, to batch what arrives
+together), as OSPF floods: a change then crosses the graph in diam(G) hops of network
+latency rather than diam(G) rounds, which stays the bound when rounds are all there is. It
+also remembers the round in which its own neighbour set last changed and the round in which
+its graph last changed, which is what "converges within diam(G) rounds" is measured by.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from gcs_rv.core import linkstate as core
+from gcs_rv.protocol import (
+    FieldValueError,
+    LinkStateAdvert,
+    LinkStateAssembler,
+    LinkStateEdge,
+    encode_link_state,
+)
+
+
+def to_wire(advert: core.LinkStateAdvert) -> LinkStateAdvert:
+    return LinkStateAdvert(
+        origin=advert.origin,
+        seq=advert.seq,
+        age_s=advert.age_s,
+        edges=tuple(LinkStateEdge(n, w) for n, w in advert.edges),
+    )
+
+
+def from_wire(advert: LinkStateAdvert) -> core.LinkStateAdvert | None:
+    """The core's advert (edges sorted by id); None if the edges repeat a neighbour."""
+    edges = tuple(sorted((e.neighbour_id, float(e.weight)) for e in advert.edges))
+    try:
+        return core.LinkStateAdvert(advert.origin, advert.seq, advert.age_s, edges)
+    except ValueError:
+        return None
+
+
+@dataclass(frozen=True, slots=True)
+class FloodConfig:
+    period_s: float = 1.0  # one round of Algorithm 2 (the paper's 1 Hz topology update)
+    refresh_s: float = 5.0  # re-originate an unchanged list this often
+    max_age_s: float = 15.0  # an advert older than this is dropped: its rover is gone
+    # max_age_s must outlast a refresh crossing the graph, refresh_s + (diam(G) + 1) *
+    # period_s, or the far side sees a live origin blink out just before its refresh lands.
+
+    def __post_init__(self) -> None:
+        if self.period_s <= 0:
+            raise ValueError("period_s must be positive")
+        if not 0 < self.refresh_s < self.max_age_s:
+            raise ValueError("need 0 < refresh_s < max_age_s")
+
+
+@dataclass(slots=True)
+class FloodCounters:
+    rounds: int = 0
+    adverts_sent: int = 0
+    pages_received: int = 0
+    bad_pages: int = 0
+    malformed_adverts: int = 0
+    own_echoes: int = 0
+
+
+class Flooder:
+    """One companion's side of Algorithm 2."""
+
+    def __init__(self, rover_id: int, config: FloodConfig) -> None:
+        self.rover_id = rover_id
+        self.config = config
+        self.db = core.LinkStateDb(
+            rover_id, max_age_s=config.max_age_s, refresh_s=config.refresh_s
+        )
+        self._pages = LinkStateAssembler(forget_after_s=config.max_age_s)
+        self.counters = FloodCounters()
+        self._own_ids: frozenset[int] = frozenset()
+        self._graph_key: tuple[frozenset[int], frozenset[tuple[int, int]]] = (
+            frozenset(), frozenset())
+        self.round_index = 0  # the index of the latest round run
+        self.own_changed_round: int | None = None
+        self.graph_changed_round: int | None = None
+
+    def round(self, neighbours: Mapping[int, float], now_s: float, index: int) -> list[Any]:
+        """Run round `index` (rounds of all companions share the index of the same time)."""
+        self.round_index = index
+        self.counters.rounds += 1
+        changed = bool(self.db.expire(now_s))
+        changed |= self.db.originate(neighbours, now_s) is not None
+        ids = frozenset(neighbours)
+        if ids != self._own_ids:
+            self._own_ids = ids
+            self.own_changed_round = index
+        if changed:
+            self._note_graph()
+        return self.flush(now_s)
+
+    def flush(self, now_s: float) -> list[Any]:
+        """The pages of every advert to pass on now (new since the last flush)."""
+        outgoing = self.db.take_outgoing(now_s)
+        self.counters.adverts_sent += len(outgoing)
+        return [page for advert in outgoing for page in encode_link_state(to_wire(advert))]
+
+    def receive(self, msg: Any, sender: int, now_s: float) -> bool:
+        """One GCSRV_LINK_STATE page heard from companion `sender` (the frame's source);
+        True when it completed an advert, which may have left something to pass on (a newer
+        advert to forward, or our newer copy for a sender that sent a stale one): `flush`."""
+        self.counters.pages_received += 1
+        if sender == self.rover_id:
+            self.counters.own_echoes += 1  # our own broadcast, heard back
+            return False
+        try:
+            advert = self._pages.add(msg, now_s)
+        except FieldValueError:
+            self.counters.bad_pages += 1
+            return False
+        if advert is None:
+            return False
+        converted = from_wire(advert)
+        if converted is None:
+            self.counters.malformed_adverts += 1
+            return False
+        if self.db.receive(converted, now_s, sender=sender):
+            self._note_graph()
+        return True
+
+    def _note_graph(self) -> None:
+        """Recompute the graph's key (only when the database changed: it costs O(edges))."""
+        edges = frozenset(self.db.edge_weights())
+        key = (self.db.origins, edges)
+        if key != self._graph_key:
+            self._graph_key = key
+            self.graph_changed_round = self.round_index
+
+    @property
+    def nodes(self) -> frozenset[int]:
+        return self._graph_key[0]
+
+    @property
+    def edges(self) -> frozenset[tuple[int, int]]:
+        """The graph's edges (a, b) with a < b: where both ends list each other."""
+        return self._graph_key[1]

@@ -1,0 +1,333 @@
+"""One rover's companion on one asyncio loop: sweeps in, MAVLink out, Algorithm 2 around.
+
+Why this exists: this is the glue between the pure parts (doa, neighbours, obstacles,
+flooding) and the sockets. `Companion.run(stop)` owns every task of one rover in a TaskGroup:
+
+- the ground-station link (component 191 of the rover's system id, HEARTBEAT at 1 Hz by the
+  Link): neighbour lists at `neighbour_rate_hz` (or once per sweep), the obstacle state at
+  the sonar rate, the link-state adverts it floods; in, the GCSRV_RENDEZVOUS_STATUS that
+  tells it its target;
+- the autopilot link: ATTITUDE (yaw), OBSTACLE_DISTANCE / DISTANCE_SENSOR (sonar), and the
+  servo commands of the `iw` source;
+- the scan source's sweeps -> DOA -> neighbour tracker (and the recorder, if any);
+- rounds of Algorithm 2 on the mesh radio at `flooding.period_s`, aligned on the companion
+  clock (round k at k * period) so that companions sharing a clock run the same round index;
+  adverts heard between rounds are passed on at once (after a hold of period / 4, which
+  batches a burst into one datagram).
+
+The clock (clock.py) is companion time: wall time x speedup, or, with the simulator, the
+simulator's own time, which the sweeps and the autopilot's time stamps tell it.
+
+Links are kept open by `keep_link` (links.py): an endpoint that cannot be opened or that
+breaks (a serial device unplugged, a TCP peer gone) is reopened with a backoff. Every
+duration is companion time; `speedup` divides the wall time of every sleep.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from companion import config as cfgmod
+from companion import doa
+from companion.clock import Clock
+from companion.config import Settings
+from companion.flooding import Flooder
+from companion.links import LinkHolder, keep_link
+from companion.neighbours import NeighbourTracker
+from companion.obstacles import (
+    DistanceSensors,
+    RateLimiter,
+    TargetBearing,
+    obstacle_state,
+    sectors_from_obstacle_distance,
+)
+from companion.radio import MeshRadio
+from companion.record import SweepRecorder
+from companion.sources import SourceContext, SourceFactory
+from companion.state import CompanionState
+from companion.sweep import Sweep
+from gcs_rv.link import Endpoint, Identity, Link, LinkConfig, parse_endpoint
+from gcs_rv.protocol import (
+    FieldValueError,
+    ObstacleState,
+    decode_rendezvous_status,
+    encode_neighbour_list,
+    encode_obstacle_state,
+)
+
+log = logging.getLogger("rv-companion")
+
+
+@dataclass(frozen=True, slots=True)
+class Endpoints:
+    """Where one companion's links go, resolved from the settings (see cli.py)."""
+
+    gcs: str
+    autopilot: str | None
+    radio_listen: Endpoint
+    radio_peers: tuple[Endpoint, ...]
+
+
+class Companion:
+    def __init__(
+        self,
+        settings: Settings,
+        endpoints: Endpoints,
+        source: SourceFactory,
+        *,
+        clock: Clock,
+        recorder: SweepRecorder | None = None,
+    ) -> None:
+        self.settings = settings
+        self.rover_id = settings.rover_id
+        self.endpoints = endpoints
+        self.clock = clock
+        self.speedup = settings.speedup
+        self.recorder = recorder
+        self.doa = cfgmod.doa_config(settings)
+        self.obstacles = cfgmod.obstacle_config(settings)
+        self.tracker = NeighbourTracker(self.rover_id, cfgmod.detection_config(settings))
+        self.flooder = Flooder(self.rover_id, cfgmod.flood_config(settings))
+        self.gcs = LinkHolder()
+        self.autopilot = LinkHolder()
+        self.radio: MeshRadio | None = None
+        self._source = source(SourceContext(self.rover_id, clock, self.speedup,
+                                            lambda: self.yaw_rad, self.command))
+        self.yaw_rad: float | None = None
+        self.target_id: int | None = None
+        self.obstacle: ObstacleState | None = None
+        self._sensors = DistanceSensors(self.obstacles.sensor_timeout_s)
+        self._obstacle_gate = RateLimiter(self.obstacles.max_rate_hz)
+        self._list_seq = 0
+        self._forward = asyncio.Event()
+        self.sweeps = self.lists_sent = self.obstacle_states_sent = 0
+
+    # -- the tasks ----------------------------------------------------------------------------
+
+    async def run(self, stop: asyncio.Event) -> None:
+        """Run until `stop` is set (or the task is cancelled); closes everything it opened."""
+        async with asyncio.TaskGroup() as tg:
+            tasks = [
+                tg.create_task(keep_link(self._link_config(self.endpoints.gcs), self.gcs,
+                                         self._on_gcs_open, self.speedup)),
+                tg.create_task(self._scans()),
+                tg.create_task(self._rounds()),
+                tg.create_task(self._forwarding()),
+                tg.create_task(self._radio()),
+            ]
+            if self.endpoints.autopilot is not None:
+                tasks.append(tg.create_task(keep_link(
+                    self._link_config(self.endpoints.autopilot), self.autopilot,
+                    self._on_autopilot_open, self.speedup)))
+            if self.settings.neighbour_rate_hz > 0:
+                tasks.append(tg.create_task(self._lists(1.0 / self.settings.neighbour_rate_hz)))
+            await stop.wait()
+            for task in tasks:
+                task.cancel()
+
+    def _link_config(self, endpoint: str) -> LinkConfig:
+        return LinkConfig(endpoint, identity=Identity.companion(self.rover_id),
+                          heartbeat_period_s=1.0 / self.speedup, lost_after_s=5.0 / self.speedup,
+                          command_timeout_s=1.0 / self.speedup)
+
+    async def _sleep(self, companion_s: float) -> None:
+        await asyncio.sleep(max(companion_s, 0.0) / self.speedup)
+
+    async def _scans(self) -> None:
+        while True:
+            try:
+                async with contextlib.aclosing(self._source.sweeps()) as sweeps:
+                    async for sweep in sweeps:
+                        self.on_sweep(sweep)
+                return  # a finite source (a replay) ended
+            except OSError as exc:
+                log.warning("rover %d: scan source: %s; retrying", self.rover_id, exc)
+                await self._sleep(1.0)
+
+    async def _lists(self, period_s: float) -> None:
+        while True:
+            await self._sleep(period_s)
+            self.tracker.expire(self.clock())
+            self.send_neighbour_list()
+
+    async def _rounds(self) -> None:
+        period = self.flooder.config.period_s
+        while True:
+            index = math.floor(self.clock() / period) + 1
+            # the clock may wait for a simulator that lags: sleep until it really is time
+            while (left := index * period - self.clock()) > 0:
+                await self._sleep(max(left, 0.02 * period))
+            self.flood_round(index)
+
+    async def _radio(self) -> None:
+        ep = self.endpoints
+        while True:
+            radio = MeshRadio(self.rover_id, 191, ep.radio_listen, list(ep.radio_peers),
+                              self._on_radio_message)
+            try:
+                await radio.open()
+            except OSError as exc:
+                log.warning("rover %d: radio %s: %s; retrying", self.rover_id, ep.radio_listen,
+                            exc)
+                await self._sleep(2.0)
+                continue
+            self.radio = radio
+            try:
+                await asyncio.Event().wait()  # until cancelled
+            finally:
+                self.radio = None
+                radio.close()
+
+    # -- what happens (called from the tasks and the links' handlers) -------------------------
+
+    def on_sweep(self, sweep: Sweep) -> None:
+        self.clock.observe(sweep.t_end_s)
+        now = self.clock()
+        self.sweeps += 1
+        estimates = doa.estimate(sweep, self.doa)
+        yaw = sweep.yaw_end_rad if sweep.yaw_end_rad is not None else self.yaw_rad
+        self.tracker.update(estimates, now, yaw, sweep.ranges_m)
+        if self.recorder is not None:
+            self.recorder.add(sweep, round(now * 1e9))
+        if self.settings.neighbour_rate_hz == 0:
+            self.send_neighbour_list()
+
+    def send_neighbour_list(self) -> None:
+        link = self.gcs.link
+        if link is None or self.sweeps == 0:
+            return  # nothing sensed yet: an empty list would claim there is nobody
+        pages = encode_neighbour_list(self.rover_id, self.tracker.t_s, self.tracker.entries(),
+                                      list_seq=self._list_seq, yaw_rad=self.tracker.yaw_rad)
+        self._list_seq += 1
+        for page in pages:
+            link.send(page)
+        self.lists_sent += 1
+
+    async def _forwarding(self) -> None:
+        """Pass on what arrived between rounds, after a short hold that batches a burst."""
+        hold_s = self.flooder.config.period_s / 4.0
+        while True:
+            await self._forward.wait()
+            await self._sleep(hold_s)
+            self._forward.clear()
+            self._send_adverts(self.flooder.flush(self.clock()))
+
+    def flood_round(self, index: int) -> None:
+        now = self.clock()
+        self.tracker.expire(now)
+        self._send_adverts(self.flooder.round(self.tracker.edge_weights(), now, index))
+
+    def _send_adverts(self, pages: list[Any]) -> None:
+        if not pages:
+            return
+        if self.radio is not None:
+            self.radio.send(pages)
+        link = self.gcs.link
+        if link is not None and self.settings.flooding.forward_to_station:
+            for page in pages:
+                link.send(page)
+
+    def _on_radio_message(self, msg: Any) -> None:
+        if msg.get_type() == "GCSRV_LINK_STATE" and self.flooder.receive(
+                msg, msg.get_srcSystem(), self.clock()):
+            self._forward.set()
+
+    def _on_gcs_open(self, link: Link) -> None:
+        link.on("GCSRV_RENDEZVOUS_STATUS", lambda r: self._on_status(r.msg))
+
+    def _on_status(self, msg: Any) -> None:
+        try:
+            status = decode_rendezvous_status(msg)
+        except FieldValueError:
+            return
+        if status.rover_id == self.rover_id:
+            self.target_id = status.target_id
+
+    def _on_autopilot_open(self, link: Link) -> None:
+        link.on("ATTITUDE", lambda r: self._from_autopilot(r.msg, self._on_attitude))
+        link.on("OBSTACLE_DISTANCE", lambda r: self._from_autopilot(r.msg, self._on_proximity))
+        link.on("DISTANCE_SENSOR", lambda r: self._from_autopilot(r.msg, self._on_range))
+
+    def _from_autopilot(self, msg: Any, handle: Callable[[Any], None]) -> None:
+        if msg.get_srcSystem() == self.rover_id:  # our own flight controller only
+            handle(msg)
+
+    def _on_attitude(self, msg: Any) -> None:
+        self.clock.observe(msg.time_boot_ms / 1000.0)
+        if math.isfinite(msg.yaw):
+            self.yaw_rad = float(msg.yaw)
+
+    def _on_proximity(self, msg: Any) -> None:
+        self.clock.observe(msg.time_usec / 1e6)
+        sectors = sectors_from_obstacle_distance(msg, self.yaw_rad)
+        if sectors:
+            self._publish_obstacle(sectors, msg.max_distance / 100.0, msg.time_usec / 1e6)
+
+    def _on_range(self, msg: Any) -> None:
+        now = self.clock()
+        self._sensors.add(msg, now)
+        sectors = self._sensors.sectors(now)
+        if sectors:
+            self._publish_obstacle(sectors, msg.max_distance / 100.0, msg.time_boot_ms / 1e3)
+
+    def _publish_obstacle(
+        self, sectors: tuple[tuple[float, float], ...], max_m: float, sensor_t_s: float
+    ) -> None:
+        """One obstacle state per sonar reading, at most obstacles.max_rate_hz of the sensor's
+        own time (so a burst of readings delayed on the way still counts at its rate)."""
+        now = self.clock()
+        if not self._obstacle_gate.ready(sensor_t_s if sensor_t_s > 0 else now):
+            return
+        state = obstacle_state(self.rover_id, now, sectors, self.obstacles, self._target(),
+                               self.yaw_rad, max_m)
+        self.obstacle = state
+        link = self.gcs.link
+        if link is not None:
+            link.send(encode_obstacle_state(state))
+            self.obstacle_states_sent += 1
+
+    def _target(self) -> TargetBearing | None:
+        """The current target's bearing as this companion senses it (its own DOA)."""
+        if self.target_id is None:
+            return None
+        view = self.tracker.view(self.target_id)
+        if view is None:
+            return None
+        return TargetBearing(view.bearing_rad, self.tracker.yaw_rad, view.range_m)
+
+    async def command(self, request: Any) -> Any:
+        """COMMAND_LONG to the flight controller, awaiting its ack (for the servo)."""
+        link = self.autopilot.link
+        if link is None:
+            raise ConnectionError("no link to the flight controller")
+        return await link.command(request)
+
+    def state(self) -> CompanionState:
+        return CompanionState(
+            rover_id=self.rover_id,
+            t_s=self.clock(),
+            sweeps=self.sweeps,
+            lists_sent=self.lists_sent,
+            yaw_rad=self.yaw_rad,
+            neighbours=self.tracker.views(),
+            encountered=self.tracker.encountered,
+            target_id=self.target_id,
+            obstacle=self.obstacle,
+            graph_nodes=self.flooder.nodes,
+            graph_edges=self.flooder.edges,
+            flood_round=self.flooder.round_index,
+            own_changed_round=self.flooder.own_changed_round,
+            graph_changed_round=self.flooder.graph_changed_round,
+            gcs_open=self.gcs.link is not None,
+            autopilot_heard=self.autopilot.heard(self.rover_id),
+        )
+
+
+def endpoint_list(text: str) -> tuple[Endpoint, ...]:
+    return tuple(parse_endpoint(part) for part in text.split(",") if part.strip())

@@ -1,0 +1,144 @@
+"""The service's life cycle: clean shutdown on SIGTERM/SIGINT, reconnecting to its links.
+
+The process test runs `rv-companion` (python -m companion.cli) as a child with a test station
+listening; the reconnect test runs one companion in-process against a fake flight controller
+on TCP that goes away and comes back (as a USB serial device or SITL's TCP port would).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import math
+import signal
+import socket
+import sys
+from collections.abc import AsyncIterator
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+
+from companion import cli
+from companion.clock import SpeedupClock
+from companion.host import build_companions
+from companion.service import Companion
+from gcs_rv.link import Link, LinkConfig, PeerCodec
+from gcs_rv.protocol import load_dialect
+from sitl.scenario import paper_1
+from tests.companion.live import fleet_settings, free_base_port, until
+from tests.companion.synthetic import sweep_of
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+async def test_a_signal_stops_the_process_cleanly_and_finishes_the_recording(
+    sig: signal.Signals, tmp_path: Path
+) -> None:
+    record = tmp_path / "sweeps.mcap"
+    async with Link.open(LinkConfig("udpin:127.0.0.1:0", heartbeat_period_s=None)) as station:
+        address = station.local_address
+        assert address is not None
+        proc = await asyncio.create_subprocess_exec(
+            sys.executable, "-m", "companion.cli", "--sim", "--rovers", "3-4", "--base-port",
+            str(free_base_port()), "--gcs", f"udpout:127.0.0.1:{address[1]}", "--speedup", "10",
+            "--record", str(record), stderr=asyncio.subprocess.PIPE)
+        try:
+            await until(lambda: all(station.registry.get((r, 191)) for r in (3, 4)), 20.0,
+                        "both companions' heartbeats")
+            proc.send_signal(sig)
+            async with asyncio.timeout(10.0):
+                _, err = await proc.communicate()
+        finally:
+            if proc.returncode is None:
+                proc.kill()
+                await proc.wait()
+    assert proc.returncode == 0, err.decode()
+    assert b"Traceback" not in err
+    with record.open("rb") as stream:
+        assert make_reader(stream).get_summary() is not None  # finished: it has a summary
+
+
+def free_tcp_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port: int = s.getsockname()[1]
+        return port
+
+
+@contextlib.asynccontextmanager
+async def companion_with_autopilot_on(port: int) -> AsyncIterator[Companion]:
+    """Rover 1's companion (of paper-1, no simulator running) with its autopilot on TCP."""
+    settings = fleet_settings(paper_1(), free_base_port(), free_tcp_port(), 5.0,
+                              {"autopilot": f"tcp:127.0.0.1:{port}"})[0]
+    (companion,) = build_companions([settings], cli.resolve, SpeedupClock(5.0))
+    stop = asyncio.Event()
+    task = asyncio.create_task(companion.run(stop))
+    try:
+        yield companion
+    finally:
+        stop.set()
+        await asyncio.wait_for(task, 5.0)
+
+
+class FakeAutopilot:
+    """A flight controller's TCP port: heartbeats and ATTITUDE to whoever connects."""
+
+    def __init__(self, port: int, yaw_rad: float) -> None:
+        self.port, self.yaw_rad = port, yaw_rad
+        self.dialect = load_dialect()
+        self.writers: list[asyncio.StreamWriter] = []
+        self.server: asyncio.Server | None = None
+
+    async def _client(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
+        self.writers.append(writer)
+        codec = PeerCodec(self.dialect, 1, 1, datagram=False)
+        d = self.dialect
+        with contextlib.suppress(ConnectionError):
+            while not writer.is_closing():
+                writer.write(codec.pack(d.MAVLink_heartbeat_message(10, 3, 0, 4, 4, 3)))
+                writer.write(codec.pack(d.MAVLink_attitude_message(
+                    0, 0.0, 0.0, self.yaw_rad, 0.0, 0.0, 0.0)))
+                await writer.drain()
+                await asyncio.sleep(0.05)
+
+    async def __aenter__(self) -> FakeAutopilot:
+        self.server = await asyncio.start_server(self._client, "127.0.0.1", self.port)
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        assert self.server is not None
+        self.server.close()
+        for writer in self.writers:  # the device is gone: its connections with it
+            writer.close()
+        await self.server.wait_closed()
+
+
+async def test_the_autopilot_link_is_reopened_when_it_comes_back() -> None:
+    port = free_tcp_port()
+    async with companion_with_autopilot_on(port) as companion:
+        await asyncio.sleep(0.3)  # nobody there yet: it keeps retrying
+        assert companion.autopilot.link is None and companion.autopilot.opened == 0
+        for attempt, yaw in enumerate((0.5, -1.0), start=1):
+            await reconnect(companion, port, attempt, yaw)
+
+
+async def reconnect(companion: Companion, port: int, attempt: int, yaw: float) -> None:
+    async with FakeAutopilot(port, yaw):
+        await until(lambda: companion.autopilot.opened == attempt, 10.0, "connected")
+        await until(lambda: companion.state().autopilot_heard, 5.0, "heartbeats")
+        await until(lambda: companion.yaw_rad == pytest.approx(yaw), 5.0, "the yaw")
+    await until(lambda: companion.autopilot.link is None, 5.0, "the loss noticed")
+
+
+async def test_sweeps_go_through_doa_and_the_tracker_into_the_state() -> None:
+    async with companion_with_autopilot_on(free_tcp_port()) as companion:
+        for _ in range(4):
+            companion.on_sweep(sweep_of({2: 40.0, 3: -20.0}, level_dbm=-70.0))
+            await asyncio.sleep(0.15)  # 0.75 s of companion time at 5x
+        state = companion.state()
+        assert state.sweeps == 4 and state.up == {2, 3}
+        (two,) = [v for v in state.neighbours if v.system_id == 2]
+        assert math.degrees(two.bearing_rad) == pytest.approx(40.0, abs=0.5)
+        assert state.graph_nodes == {1} and state.flood_round > 0
