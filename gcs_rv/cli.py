@@ -71,6 +71,27 @@ def add_station_options(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="do not mark rovers faulty (mobility-fault detection off)",
     )
+    p.add_argument(
+        "--vehicle-clock",
+        action="store_true",
+        help="take the time from the (simulated) autopilots' own clocks: a simulator that "
+        "cannot keep up with --speedup slows the station down with it",
+    )
+    p.add_argument(
+        "--verbose", action="store_true", help="headless: print every event (edges, states)"
+    )
+    p.add_argument(
+        "--fleet-timeout",
+        type=float,
+        default=60.0,
+        help="headless: wall seconds to wait for the fleet to be ready before giving up",
+    )
+    p.add_argument(
+        "--log",
+        type=Path,
+        default=None,
+        help="record the run to this MCAP file (default: runs/YYYYmmdd-HHMMSS.mcap)",
+    )
 
 
 def parser() -> argparse.ArgumentParser:
@@ -167,6 +188,7 @@ def station_config(args: argparse.Namespace) -> StationConfig:
         profile=PROFILES[args.profile],
         speedup=args.speedup,
         detect_faults=not args.no_faults,
+        vehicle_clock=args.vehicle_clock,
     )
 
 
@@ -218,6 +240,7 @@ async def _operate(args: argparse.Namespace, station: Station, rec: Recorder) ->
                 expect=args.expect,
                 timeout_s=args.timeout,
                 verbose=getattr(args, "verbose", False),
+                fleet_timeout_s=getattr(args, "fleet_timeout", 60.0),
             )
             return await run_headless(station, hcfg)
         from gcs_rv.tui.app import run_tui

@@ -161,7 +161,7 @@ def _field(name: str, description: str, faults: tuple[FaultSpec, ...] = ()) -> S
         radio=FIELD_RADIO,
         obstacles=(
             _tree_row((34.0, 5.0), (40.0, 5.0)),
-            _tree_row((19.7, 3.5), (18.4, 7.7)),
+            _tree_row((19.7, 3.5), (18.6, 7.3)),
             Circle((52.0, 0.6), 0.4, blocks_los=False),  # a bollard on R2's way to R1
         ),
         faults=faults,

@@ -1,0 +1,66 @@
+"""The paper's field scenarios end to end: `gcs-rv demo --headless` starts rv-sitl, one
+rv-companion per rover and the station on loopback, as separate processes; the outcome the
+paper reports (Sec. 5.4) is asserted from the run's summary. With `--no-position` the
+simulator withholds every position message, and the outcome must not change.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from tests.e2e.demo import rover, run_demo
+
+R0, R1, R2, R3 = 1, 2, 3, 4
+S_M = 0.2
+POSITION = [pytest.param((), id="positions"), pytest.param(("--no-position",), id="no-position")]
+
+
+def common(rc: int, summary: dict[str, object], out: str) -> None:
+    assert rc == 0, out[-4000:]
+    assert summary["outcome"] == "gathered"
+    assert summary["root"] == R0
+    assert summary["connectivity_held"] is True
+    assert summary["collisions"] == 0
+    speed = summary["max_commanded_speed_m_s"]
+    assert isinstance(speed, float) and 0.0 < speed <= S_M + 1e-6
+
+
+@pytest.mark.parametrize("flags", POSITION)
+def test_scenario_1_r2_meets_r1_then_both_go_to_r0(tmp_path: Path, flags: tuple[str, ...]) -> None:
+    rc, s, out = run_demo(tmp_path, "paper-1", *flags)
+    common(rc, s, out)
+    assert rover(s, R2)["targets"] == [R1, R0]
+    assert rover(s, R3)["targets"] == [R0]
+    assert rover(s, R1)["targets"] == [R0]
+    states = rover(s, R1)["states"]
+    assert states.index("waiting") < states.index("moving")  # R1 waits for R2 first
+    for r in (R1, R2, R3):
+        assert rover(s, r)["arrived"] and not rover(s, r)["faulty"]
+
+
+@pytest.mark.parametrize("flags", POSITION)
+def test_scenario_2_r1_mobility_fault_is_excluded(tmp_path: Path, flags: tuple[str, ...]) -> None:
+    rc, s, out = run_demo(tmp_path, "paper-2", *flags)
+    common(rc, s, out)
+    assert rover(s, R1)["faulty"] and not rover(s, R1)["arrived"]
+    assert rover(s, R2)["targets"][0] == R1
+    assert rover(s, R2)["targets"][-1] == R0
+    assert R1 not in rover(s, R3)["targets"]
+    for r in (R2, R3):
+        assert rover(s, r)["arrived"] and not rover(s, r)["faulty"]
+
+
+@pytest.mark.parametrize("flags", POSITION)
+def test_scenario_3_r1_off_r2_reparents_to_r3_which_waits(
+    tmp_path: Path, flags: tuple[str, ...]
+) -> None:
+    rc, s, out = run_demo(tmp_path, "paper-3", *flags)
+    common(rc, s, out)
+    assert rover(s, R1)["lost"]
+    assert rover(s, R2)["targets"] == [R1, R3, R0]
+    r3 = rover(s, R3)["states"]
+    assert r3[0] == "moving" and "waiting" in r3[1:]  # R3 set off, then stopped for R2
+    for r in (R2, R3):
+        assert rover(s, r)["arrived"] and not rover(s, r)["faulty"]
