@@ -2,16 +2,20 @@
 
 With `--speedup X` the world runs X times faster than real time only as long as the machine
 keeps up; when it lags, wall time x X runs ahead of the world and every timeout of the core
-(staleness, loss, faults) fires early. So in a simulation the station takes its time from the
-autopilots' own clocks (ATTITUDE.time_boot_ms: the simulator's time, every rover booted at
-0) and interpolates between their messages at X, never more than `max_ahead_s` past the
-latest one: if the world stalls, the station's time stalls with it.
+(staleness, loss, faults) fires early. So in a simulation the station takes its time from what
+the rovers say of it: each autopilot's ATTITUDE.time_boot_ms (the simulator's time: every
+rover booted at 0) and each companion's neighbour-list time (its clock follows the sweeps
+the simulator feeds it). Each source is extrapolated at X from its last message, never more
+than `max_ahead_s`; the clock is the median over the sources heard lately, so one dead rover
+does not stop it and a few lagging processes (a starved CPU) hold it back instead of being
+declared lost. It never runs backwards.
 """
 
 from __future__ import annotations
 
+import statistics
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
 
 
@@ -20,20 +24,32 @@ class VehicleClock:
     speedup: float
     wall: Callable[[], float] = time.monotonic
     max_ahead_s: float = 1.0
-    _sim_s: float | None = None
-    _wall_at: float = field(default=0.0)
+    forget_after_wall_s: float = 5.0
+    _sources: dict[Hashable, tuple[float, float]] = field(default_factory=dict)
+    _last: float = 0.0
+    _cached_at: float = -1.0
 
-    def observe(self, vehicle_time_s: float) -> None:
-        """A rover's own time (its boot time is the simulator's start)."""
-        if self._sim_s is None or vehicle_time_s > self._sim_s:
-            self._sim_s, self._wall_at = vehicle_time_s, self.wall()
+    def observe(self, vehicle_time_s: float, source: Hashable = None) -> None:
+        """A source's own time now (its clock started with the simulator)."""
+        held = self._sources.get(source)
+        if held is None or vehicle_time_s > held[0]:
+            self._sources[source] = (vehicle_time_s, self.wall())
+            self._cached_at = -1.0
 
     @property
     def synced(self) -> bool:
-        return self._sim_s is not None
+        return bool(self._sources)
 
     def now_s(self) -> float:
-        if self._sim_s is None:
-            return 0.0
-        ahead = (self.wall() - self._wall_at) * self.speedup
-        return self._sim_s + min(ahead, self.max_ahead_s)
+        wall = self.wall()
+        if wall - self._cached_at < 0.001:  # called for every message: once a millisecond
+            return self._last
+        self._cached_at = wall
+        live = [
+            t + min((wall - at) * self.speedup, self.max_ahead_s)
+            for t, at in self._sources.values()
+            if wall - at <= self.forget_after_wall_s
+        ]
+        if live:
+            self._last = max(self._last, statistics.median(live))
+        return self._last

@@ -164,13 +164,12 @@ class Station:
             remove()
 
     def _tap(self, direction: str, msg: Any) -> None:
-        if (
-            self.vehicle_clock is not None
-            and direction == "in"
-            and msg.get_type() == "ATTITUDE"
-            and msg.get_srcComponent() == AUTOPILOT
-        ):
-            self.vehicle_clock.observe(msg.time_boot_ms / 1000.0)
+        if self.vehicle_clock is not None and direction == "in":
+            kind, comp = msg.get_type(), msg.get_srcComponent()
+            if (kind == "ATTITUDE" and comp == AUTOPILOT) or (
+                kind == "GCSRV_NEIGHBOUR_LIST" and comp == COMPANION
+            ):
+                self.vehicle_clock.observe(msg.time_boot_ms / 1000.0, (msg.get_srcSystem(), comp))
         self.recorder.mavlink(self.now_s(), direction, msg)
 
     def now_s(self) -> float:
