@@ -25,6 +25,7 @@ from gcs_rv.log import Recorder, open_recorder, run_attachments, run_metadata
 from gcs_rv.log import cli as log_cli
 from gcs_rv.station.headless import HeadlessConfig, run_headless
 from gcs_rv.station.profiles import PROFILES
+from gcs_rv.station.recording import NullRecorder
 from gcs_rv.station.station import Station, StationConfig
 from gcs_rv.station.summary import summary
 from gcs_rv.station.truth import TruthState, listen
@@ -79,6 +80,11 @@ def add_station_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--verbose", action="store_true", help="headless: print every event (edges, states)"
+    )
+    p.add_argument(
+        "--no-log",
+        action="store_true",
+        help="do not record the run (measurements only: a run not recorded did not happen)",
     )
     p.add_argument(
         "--fleet-timeout",
@@ -171,6 +177,9 @@ def parser() -> argparse.ArgumentParser:
         default=None,
         help="record the run to this MCAP file (default: runs/YYYYmmdd-HHMMSS.mcap)",
     )
+    demo.add_argument(
+        "--no-log", action="store_true", help="do not record the run (measurements only)"
+    )
     demo.add_argument("--verbose", action="store_true", help="headless: print every event")
     demo.add_argument("--log-dir", default="runs/demo", help="where the children's output goes")
     return p
@@ -192,6 +201,16 @@ def station_config(args: argparse.Namespace) -> StationConfig:
     )
 
 
+class NullLog(NullRecorder):
+    """--no-log: nothing recorded (for measurements only)."""
+
+    def health(self) -> Any:
+        return type("Health", (), {"text": lambda self: "not recorded (--no-log)"})()
+
+    def close(self) -> None:
+        pass
+
+
 def log_path(args: argparse.Namespace) -> Path:
     if args.log is not None:
         return Path(args.log)
@@ -206,8 +225,12 @@ async def serve(
     link_cfg = LinkConfig(args.connect, max_peers=1024)
     path = log_path(args)
     await asyncio.to_thread(path.parent.mkdir, parents=True, exist_ok=True)
-    rec = open_recorder(
-        path, metadata=run_metadata(cfg, scenario, seed), attachments=run_attachments(cfg)
+    rec: Any = (
+        NullLog()
+        if getattr(args, "no_log", False)
+        else open_recorder(
+            path, metadata=run_metadata(cfg, scenario, seed), attachments=run_attachments(cfg)
+        )
     )
     try:
         async with Link.open(link_cfg) as link, Station(link, cfg, recorder=rec) as station:

@@ -172,6 +172,7 @@ def station_args(args: argparse.Namespace, scenario: dict[str, Any]) -> argparse
         no_faults=False,
         vehicle_clock=True,
         verbose=args.verbose,
+        no_log=args.no_log,
         log=getattr(args, "log", None),
     )
 

@@ -5,7 +5,7 @@ Sec. 3.2). Each direction a->b goes through a small hysteresis machine so that t
 not flap (DESIGN decision 6):
 
     DOWN --rssi >= sense_up--> PENDING --held >= debounce_s--> UP
-    UP --rssi < sense_down, or no sample for stale_s--> DOWN
+    UP --rssi < sense_down, a newer list without b, or no sample for stale_s--> DOWN
     PENDING --rssi < sense_up, or stale--> DOWN
 
 The weight of an edge is the mean of both ends' ranges where both report one, else 1, so
@@ -58,6 +58,7 @@ class _Directed:
     last_seen_t_s: float
     state: _Sense = _Sense.DOWN
     since_t_s: float = 0.0
+    omitted: bool = False  # a newer list of a's left b out
 
 
 @dataclass(frozen=True, slots=True)
@@ -94,6 +95,7 @@ class Topology:
     now_s: float = -math.inf  # the time of the last update
     _forwarded: dict[tuple[RoverId, RoverId], float] = field(default_factory=dict)
     _reported_t_s: dict[RoverId, float] = field(default_factory=dict)
+    _heard: dict[RoverId, set[RoverId]] = field(default_factory=dict)  # a -> b's a has sensed
 
     def note_alive(self, rover_id: RoverId, t_s: float) -> None:
         """A sign of life that is not a neighbour list (a heartbeat)."""
@@ -108,9 +110,22 @@ class Topology:
         self.note_alive(report.rover_id, report.t_s)
         if report.t_s > self._reported_t_s.get(report.rover_id, -math.inf):
             self._reported_t_s[report.rover_id] = report.t_s
+        listed = set()
         for n in report.neighbours:
             if _valid(n, report.rover_id):
                 self._sample(report.rover_id, n, report.t_s)
+                listed.add(n.rover_id)
+        # A list is whole (its pages are reassembled first): a neighbour left out of a newer
+        # list is not sensed any more, at once; silence is what `stale_s` is for.
+        for b in self._heard.get(report.rover_id, set()) - listed:
+            link = self._links.get((report.rover_id, b))
+            if link is not None and link.last_seen_t_s < report.t_s:
+                link.state, link.omitted = _Sense.DOWN, True
+        self._heard[report.rover_id] = listed | {
+            b
+            for b in self._heard.get(report.rover_id, set())
+            if (report.rover_id, b) in self._links
+        }
 
     def _sample(self, a: RoverId, n: Neighbour, t_s: float) -> None:
         cfg = self.config
@@ -119,7 +134,7 @@ class Topology:
             link = self._links[(a, n.rover_id)] = _Directed(last=n, last_seen_t_s=t_s)
         elif t_s < link.last_seen_t_s:
             return  # an older sample arriving late changes nothing
-        link.last, link.last_seen_t_s = n, t_s
+        link.last, link.last_seen_t_s, link.omitted = n, t_s, False
         if n.rssi_dbm >= cfg.sense_up_dbm:
             if link.state is _Sense.DOWN:
                 link.state, link.since_t_s = _Sense.PENDING, t_s
@@ -137,7 +152,7 @@ class Topology:
     def sensed(self, a: RoverId, b: RoverId, now_s: float) -> Neighbour | None:
         """What `a` last sensed of `b`, if that sample is younger than `stale_s`."""
         link = self._links.get((a, b))
-        if link is None or now_s - link.last_seen_t_s > self.config.stale_s:
+        if link is None or link.omitted or now_s - link.last_seen_t_s > self.config.stale_s:
             return None
         return link.last
 
@@ -152,6 +167,7 @@ class Topology:
         for (a, b), link in list(self._links.items()):
             if a not in alive:
                 del self._links[(a, b)]
+                self._heard.get(a, set()).discard(b)
                 continue
             if a < b and b in alive and self._direction_up(link, now_s):
                 back = self._links.get((b, a))

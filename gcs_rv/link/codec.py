@@ -53,8 +53,15 @@ class PeerCounters:
 
     @property
     def rejected(self) -> int:
-        return (self.bad_header + self.unknown_id + self.bad_crc + self.truncated
-                + self.bad_signature + self.unsigned_rejected + self.bad_value)
+        return (
+            self.bad_header
+            + self.unknown_id
+            + self.bad_crc
+            + self.truncated
+            + self.bad_signature
+            + self.unsigned_rejected
+            + self.bad_value
+        )
 
     def snapshot(self) -> PeerCounters:
         return replace(self)
@@ -191,8 +198,11 @@ class PeerCodec:
             c.bad_signature += 1
             return False
         policy = self._signing
-        if (not policy.require_signed or header.srcSystem in policy.allow_unsigned_systems
-                or header.msgId in policy.allow_unsigned_msg_ids):
+        if (
+            not policy.require_signed
+            or header.srcSystem in policy.allow_unsigned_systems
+            or header.msgId in policy.allow_unsigned_msg_ids
+        ):
             c.unsigned_accepted += 1
             return True
         c.unsigned_rejected += 1

@@ -54,16 +54,19 @@ class CommandError(Exception):
 
 class CommandTimeoutError(CommandError):
     def __init__(self, request: CommandRequest, attempts: int) -> None:
-        super().__init__(f"no COMMAND_ACK for command {request.command} to system "
-                         f"{request.target_system} after {attempts} attempts")
+        super().__init__(
+            f"no COMMAND_ACK for command {request.command} to system "
+            f"{request.target_system} after {attempts} attempts"
+        )
         self.request, self.attempts = request, attempts
 
 
 class CommandRejectedError(CommandError):
     def __init__(self, ack: CommandAck) -> None:
         name = ack.result.name if ack.result is not None else str(ack.result_code)
-        super().__init__(f"command {ack.request.command} to system "
-                         f"{ack.request.target_system}: {name}")
+        super().__init__(
+            f"command {ack.request.command} to system {ack.request.target_system}: {name}"
+        )
         self.ack = ack
 
 
@@ -94,8 +97,9 @@ class _Pending:
 
 
 class CommandTracker:
-    def __init__(self, timeout_s: float = 1.0, retries: int = 3,
-                 in_progress_timeout_s: float = 5.0) -> None:
+    def __init__(
+        self, timeout_s: float = 1.0, retries: int = 3, in_progress_timeout_s: float = 5.0
+    ) -> None:
         self.timeout_s, self.retries = timeout_s, retries
         self.in_progress_timeout_s = in_progress_timeout_s
         self._pending: dict[int, _Pending] = {}
@@ -109,9 +113,13 @@ class CommandTracker:
         for p in self._pending.values():
             r = p.request
             if (r.target_system, r.target_component, r.command) == (
-                    request.target_system, request.target_component, request.command):
-                raise CommandInFlightError(f"command {request.command} to "
-                                      f"{request.target_system} is already in flight")
+                request.target_system,
+                request.target_component,
+                request.command,
+            ):
+                raise CommandInFlightError(
+                    f"command {request.command} to {request.target_system} is already in flight"
+                )
         ticket = next(self._tickets)
         self._pending[ticket] = _Pending(request, now_s, now_s + self.timeout_s)
         return ticket
@@ -119,13 +127,24 @@ class CommandTracker:
     def cancel(self, ticket: int) -> None:
         self._pending.pop(ticket, None)
 
-    def on_ack(self, src_system: int, src_component: int, command: int, result: int,
-               progress: int, result_param2: int, now_s: float) -> tuple[int, CommandAck] | None:
+    def on_ack(
+        self,
+        src_system: int,
+        src_component: int,
+        command: int,
+        result: int,
+        progress: int,
+        result_param2: int,
+        now_s: float,
+    ) -> tuple[int, CommandAck] | None:
         """Match an ack; returns (ticket, ack) when it ends a command, else None."""
         for ticket, p in self._pending.items():
             r = p.request
-            if (r.command != command or r.target_system != src_system
-                    or r.target_component not in (0, src_component)):
+            if (
+                r.command != command
+                or r.target_system != src_system
+                or r.target_component not in (0, src_component)
+            ):
                 continue
             if result == MavResult.IN_PROGRESS:
                 p.in_progress = True
@@ -133,8 +152,15 @@ class CommandTracker:
                 return None
             del self._pending[ticket]
             known = result in MavResult._value2member_map_
-            return ticket, CommandAck(r, MavResult(result) if known else None, result, progress,
-                                      result_param2, p.attempts, now_s - p.started_s)
+            return ticket, CommandAck(
+                r,
+                MavResult(result) if known else None,
+                result,
+                progress,
+                result_param2,
+                p.attempts,
+                now_s - p.started_s,
+            )
         return None
 
     def due(self, now_s: float) -> list[Resend | Expired]:

@@ -65,8 +65,11 @@ def heartbeat(identity: Identity) -> Any:
 
 def command_long(req: CommandRequest, confirmation: int) -> Any:
     return load_dialect().MAVLink_command_long_message(
-        check_target(req.target_system), req.target_component, req.command,
-        min(confirmation, 255), *req.params,
+        check_target(req.target_system),
+        req.target_component,
+        req.command,
+        min(confirmation, 255),
+        *req.params,
     )
 
 
@@ -77,44 +80,82 @@ def _params(*values: float) -> tuple[float, float, float, float, float, float, f
 
 def set_mode_request(system_id: int, mode: str, component_id: int = 1) -> CommandRequest:
     custom_mode = float(rover_mode_number(mode))
-    return CommandRequest(check_target(system_id), component_id, MAV_CMD_DO_SET_MODE,
-                          _params(float(MAV_MODE_FLAG_CUSTOM_MODE_ENABLED), custom_mode))
+    return CommandRequest(
+        check_target(system_id),
+        component_id,
+        MAV_CMD_DO_SET_MODE,
+        _params(float(MAV_MODE_FLAG_CUSTOM_MODE_ENABLED), custom_mode),
+    )
 
 
-def arm_request(system_id: int, arm: bool, *, force: bool = False,
-                component_id: int = 1) -> CommandRequest:
-    return CommandRequest(check_target(system_id), component_id, MAV_CMD_COMPONENT_ARM_DISARM,
-                          _params(1.0 if arm else 0.0, FORCE_ARM_MAGIC if force else 0.0))
+def arm_request(
+    system_id: int, arm: bool, *, force: bool = False, component_id: int = 1
+) -> CommandRequest:
+    return CommandRequest(
+        check_target(system_id),
+        component_id,
+        MAV_CMD_COMPONENT_ARM_DISARM,
+        _params(1.0 if arm else 0.0, FORCE_ARM_MAGIC if force else 0.0),
+    )
 
 
-def message_interval_request(system_id: int, message_id: int, rate_hz: float | None,
-                             component_id: int = 1) -> CommandRequest:
+def message_interval_request(
+    system_id: int, message_id: int, rate_hz: float | None, component_id: int = 1
+) -> CommandRequest:
     """Stream `message_id` at rate_hz; None stops it (interval -1), as the spec says."""
     if rate_hz is not None and not (math.isfinite(rate_hz) and rate_hz > 0):
         raise ValueError(f"rate must be a positive number of Hz, got {rate_hz}")
     interval_us = -1.0 if rate_hz is None else 1e6 / rate_hz
-    return CommandRequest(check_target(system_id), component_id, MAV_CMD_SET_MESSAGE_INTERVAL,
-                          _params(float(message_id), interval_us))
+    return CommandRequest(
+        check_target(system_id),
+        component_id,
+        MAV_CMD_SET_MESSAGE_INTERVAL,
+        _params(float(message_id), interval_us),
+    )
 
 
-def velocity_setpoint(system_id: int, vx_m_s: float, vy_m_s: float, *,
-                      frame: VelocityFrame = VelocityFrame.BODY_NED, time_boot_ms: int = 0,
-                      component_id: int = 1) -> Any:
+def velocity_setpoint(
+    system_id: int,
+    vx_m_s: float,
+    vy_m_s: float,
+    *,
+    frame: VelocityFrame = VelocityFrame.BODY_NED,
+    time_boot_ms: int = 0,
+    component_id: int = 1,
+) -> Any:
     """SET_POSITION_TARGET_LOCAL_NED, velocity only (x forward, y right in body frames)."""
     if not (math.isfinite(vx_m_s) and math.isfinite(vy_m_s)):
         raise ValueError(f"velocity must be finite, got ({vx_m_s}, {vy_m_s})")
     return load_dialect().MAVLink_set_position_target_local_ned_message(
-        time_boot_ms & 0xFFFFFFFF, check_target(system_id), component_id, int(frame),
-        VELOCITY_TYPE_MASK, 0.0, 0.0, 0.0, vx_m_s, vy_m_s, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        time_boot_ms & 0xFFFFFFFF,
+        check_target(system_id),
+        component_id,
+        int(frame),
+        VELOCITY_TYPE_MASK,
+        0.0,
+        0.0,
+        0.0,
+        vx_m_s,
+        vy_m_s,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
     )
 
 
-def set_gps_global_origin(system_id: int, lat_deg: float, lon_deg: float, alt_m: float,
-                          time_usec: int = 0) -> Any:
+def set_gps_global_origin(
+    system_id: int, lat_deg: float, lon_deg: float, alt_m: float, time_usec: int = 0
+) -> Any:
     """SET_GPS_GLOBAL_ORIGIN (degE7, mm): gives a GPS-less rover the EKF origin it needs."""
     if not (-90.0 <= lat_deg <= 90.0 and -180.0 <= lon_deg <= 180.0 and math.isfinite(alt_m)):
         raise ValueError(f"not a position: {lat_deg}, {lon_deg}, {alt_m}")
     return load_dialect().MAVLink_set_gps_global_origin_message(
-        check_target(system_id), round(lat_deg * 1e7), round(lon_deg * 1e7), round(alt_m * 1000),
+        check_target(system_id),
+        round(lat_deg * 1e7),
+        round(lon_deg * 1e7),
+        round(alt_m * 1000),
         time_usec,
     )

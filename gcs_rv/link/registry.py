@@ -68,9 +68,23 @@ RegistryEvent = VehicleAppeared | VehicleLost | VehicleBack
 class _Track:
     """Mutable per-vehicle state; published as frozen VehicleState snapshots."""
 
-    __slots__ = ("armed", "autopilot", "battery_remaining", "battery_v", "custom_mode",
-                 "last_hb_s", "last_seq", "lost", "mav_type", "mode", "quality", "speed",
-                 "win_gaps", "win_got", "win_start_s")
+    __slots__ = (
+        "armed",
+        "autopilot",
+        "battery_remaining",
+        "battery_v",
+        "custom_mode",
+        "last_hb_s",
+        "last_seq",
+        "lost",
+        "mav_type",
+        "mode",
+        "quality",
+        "speed",
+        "win_gaps",
+        "win_got",
+        "win_start_s",
+    )
 
     def __init__(self, now_s: float) -> None:
         self.mav_type = self.autopilot = self.custom_mode = 0
@@ -191,8 +205,17 @@ class VehicleRegistry:
     @staticmethod
     def _state(key: VehicleKey, t: _Track) -> VehicleState:
         return VehicleState(
-            system_id=key[0], component_id=key[1], mav_type=t.mav_type, autopilot=t.autopilot,
-            custom_mode=t.custom_mode, mode=t.mode, armed=t.armed, last_heartbeat_s=t.last_hb_s,
-            battery_voltage_v=t.battery_v, battery_remaining=t.battery_remaining,
-            ground_speed_m_s=t.speed, link=t.quality, lost=t.lost,
+            system_id=key[0],
+            component_id=key[1],
+            mav_type=t.mav_type,
+            autopilot=t.autopilot,
+            custom_mode=t.custom_mode,
+            mode=t.mode,
+            armed=t.armed,
+            last_heartbeat_s=t.last_hb_s,
+            battery_voltage_v=t.battery_v,
+            battery_remaining=t.battery_remaining,
+            ground_speed_m_s=t.speed,
+            link=t.quality,
+            lost=t.lost,
         )

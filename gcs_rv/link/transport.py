@@ -131,13 +131,15 @@ async def _open_udp(ep: Endpoint, t: Transport, receiver: Receiver) -> None:
     loop = asyncio.get_running_loop()
     proto = _Datagrams(t, receiver)
     if ep.kind is EndpointKind.UDP_IN:
-        transport, _ = await loop.create_datagram_endpoint(lambda: proto,
-                                                           local_addr=(ep.host, ep.port))
+        transport, _ = await loop.create_datagram_endpoint(
+            lambda: proto, local_addr=(ep.host, ep.port)
+        )
     else:
         peer = ("udpout", ep.host, ep.port)
         t.fixed_peers.append(peer)
-        transport, _ = await loop.create_datagram_endpoint(lambda: proto,
-                                                           remote_addr=(ep.host, ep.port))
+        transport, _ = await loop.create_datagram_endpoint(
+            lambda: proto, remote_addr=(ep.host, ep.port)
+        )
         t._writers[peer] = transport
     t._closers.append(transport)
 
@@ -147,8 +149,9 @@ async def _open_tcp(ep: Endpoint, t: Transport, receiver: Receiver) -> None:
     if ep.kind is EndpointKind.TCP:
         peer = ("tcp", ep.host, ep.port)
         t.fixed_peers.append(peer)
-        transport, _ = await loop.create_connection(lambda: _Stream(t, receiver, peer),
-                                                    ep.host, ep.port)
+        transport, _ = await loop.create_connection(
+            lambda: _Stream(t, receiver, peer), ep.host, ep.port
+        )
         t._closers.append(transport)
     else:
         server = await loop.create_server(lambda: _Stream(t, receiver, None), ep.host, ep.port)
@@ -172,15 +175,17 @@ async def _open_serial(ep: Endpoint, t: Transport, receiver: Receiver) -> None:
     loop = asyncio.get_running_loop()
     peer = ("serial", ep.host)
     t.fixed_peers.append(peer)
-    reader, _ = await loop.connect_read_pipe(lambda: _Stream(t, receiver, peer),
-                                             os.fdopen(fd, "rb", buffering=0))
+    reader, _ = await loop.connect_read_pipe(
+        lambda: _Stream(t, receiver, peer), os.fdopen(fd, "rb", buffering=0)
+    )
     writer, _ = await loop.connect_write_pipe(asyncio.Protocol, os.fdopen(write_fd, "wb", 0))
     t._writers[peer] = writer
     t._closers += [reader, writer]
 
 
-async def open_transport(ep: Endpoint, receiver: Receiver,
-                         write_limit_bytes: int = 64 * 1024) -> Transport:
+async def open_transport(
+    ep: Endpoint, receiver: Receiver, write_limit_bytes: int = 64 * 1024
+) -> Transport:
     """Open the endpoint; raises LinkOpenError if it cannot be opened."""
     t = Transport(ep.is_datagram, write_limit_bytes)
     try:

@@ -75,9 +75,7 @@ def generate(out_path: Path, xml_path: Path = XML_PATH) -> None:
         for path in xml_inputs(xml_path):
             shutil.copyfile(path, stage / path.name)
         staged_out = stage / f"{DIALECT_NAME}.py"
-        opts = mavgen.Opts(
-            str(staged_out), wire_protocol=mavparse.PROTOCOL_2_0, language="Python3"
-        )
+        opts = mavgen.Opts(str(staged_out), wire_protocol=mavparse.PROTOCOL_2_0, language="Python3")
         log = io.StringIO()
         try:
             with contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):

@@ -46,9 +46,9 @@ def encode_link_state(advert: LinkStateAdvert) -> list[Any]:
     units.check_system_id("origin", advert.origin)
     age_ds = units.age_to_ds(advert.age_s)
     edges: Sequence[LinkStateEdge] = advert.edges
-    chunks = [
-        list(edges[i : i + PAGE_CAPACITY]) for i in range(0, len(edges), PAGE_CAPACITY)
-    ] or [[]]
+    chunks = [list(edges[i : i + PAGE_CAPACITY]) for i in range(0, len(edges), PAGE_CAPACITY)] or [
+        []
+    ]
     if len(chunks) > MAX_PAGES:
         raise FieldValueError(f"{len(edges)} edges do not fit {MAX_PAGES} pages")
     cls = load().MAVLink_gcsrv_link_state_message

@@ -18,8 +18,8 @@ RENDEZVOUS_MSG_ID = 45003
 
 
 def encode_obstacle_state(state: ObstacleState) -> Any:
-    nearest_cdeg = 0 if state.nearest_bearing_rad is None else units.bearing_to_cdeg(
-        state.nearest_bearing_rad
+    nearest_cdeg = (
+        0 if state.nearest_bearing_rad is None else units.bearing_to_cdeg(state.nearest_bearing_rad)
     )
     return load().MAVLink_gcsrv_obstacle_state_message(
         time_boot_ms=units.time_to_ms(state.t_s),

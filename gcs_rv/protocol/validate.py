@@ -24,12 +24,12 @@ from gcs_rv.protocol.status import (
 DIALECT_MSG_IDS = range(45000, 45100)
 
 
-
 def _check_page(msg: Any, source: int, capacity: int) -> int:
     count = msg.count
     if not (count <= capacity and msg.page < msg.page_count and 1 <= source <= 250):
-        raise FieldValueError(f"bad page header: page {msg.page} of {msg.page_count}, "
-                              f"count {count}, source {source}")
+        raise FieldValueError(
+            f"bad page header: page {msg.page} of {msg.page_count}, count {count}, source {source}"
+        )
     return int(count)
 
 
@@ -43,8 +43,7 @@ def check_neighbour_page(msg: Any) -> None:
     if n:
         _check_ids(msg.neighbour_id[:n])
         bearings = msg.bearing[:n]
-        if not (min(bearings) >= -18000 and max(bearings) <= 18000
-                and max(msg.quality[:n]) <= 100):
+        if not (min(bearings) >= -18000 and max(bearings) <= 18000 and max(msg.quality[:n]) <= 100):
             raise FieldValueError("bearing or quality out of range")
 
 

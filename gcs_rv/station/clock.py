@@ -2,13 +2,14 @@
 
 With `--speedup X` the world runs X times faster than real time only as long as the machine
 keeps up; when it lags, wall time x X runs ahead of the world and every timeout of the core
-(staleness, loss, faults) fires early. So in a simulation the station takes its time from what
-the rovers say of it: each autopilot's ATTITUDE.time_boot_ms (the simulator's time: every
-rover booted at 0) and each companion's neighbour-list time (its clock follows the sweeps
-the simulator feeds it). Each source is extrapolated at X from its last message, never more
-than `max_ahead_s`; the clock is the median over the sources heard lately, so one dead rover
-does not stop it and a few lagging processes (a starved CPU) hold it back instead of being
-declared lost. It never runs backwards.
+(staleness, loss, faults) fires early. So in a simulation the station takes its time from the
+companions' neighbour lists, whose times follow the sweeps the simulator feeds them: the
+station's clock runs with the inputs it decides on, not ahead of them. (The autopilots' own
+clocks run ahead of the companions whenever the companions lag, and a station following them
+would declare lagging companions lost.) Each source is extrapolated at X from its last
+message, never more than `max_ahead_s`; the clock is the median over the sources heard
+lately, so one dead rover does not stop it and a few starved processes hold it back instead
+of being declared lost. It never runs backwards.
 """
 
 from __future__ import annotations

@@ -37,8 +37,10 @@ class Profile:
                 sense_up_dbm=self.sensing_dbm - 3.0,
                 sense_down_dbm=self.sensing_dbm - 6.0,
                 debounce_s=0.0,
-                stale_s=max(3.0 * period, 3.0),
-                lost_s=max(5.0 * period, 5.0),
+                # A neighbour left out of a list goes at once; these are for silence: lists
+                # that stop coming (a lagging or dead companion).
+                stale_s=max(5.0 * period, 1.0),
+                lost_s=max(10.0 * period, 3.0),
             ),
             control=ControlConfig(
                 max_speed_m_s=self.max_speed_m_s,

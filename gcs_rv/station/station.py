@@ -164,12 +164,13 @@ class Station:
             remove()
 
     def _tap(self, direction: str, msg: Any) -> None:
-        if self.vehicle_clock is not None and direction == "in":
-            kind, comp = msg.get_type(), msg.get_srcComponent()
-            if (kind == "ATTITUDE" and comp == AUTOPILOT) or (
-                kind == "GCSRV_NEIGHBOUR_LIST" and comp == COMPANION
-            ):
-                self.vehicle_clock.observe(msg.time_boot_ms / 1000.0, (msg.get_srcSystem(), comp))
+        if (
+            self.vehicle_clock is not None
+            and direction == "in"
+            and msg.get_type() == "GCSRV_NEIGHBOUR_LIST"
+            and msg.get_srcComponent() == COMPANION
+        ):
+            self.vehicle_clock.observe(msg.time_boot_ms / 1000.0, msg.get_srcSystem())
         self.recorder.mavlink(self.now_s(), direction, msg)
 
     def now_s(self) -> float:

@@ -132,7 +132,7 @@ def test_scenario_3_r1_powered_off_r2_reparents_to_r3_which_waits() -> None:
         RoverState.ARRIVED,
     ]
     waits_at = first_time(trace, R3, RoverState.WAITING)
-    assert off_s < waits_at <= off_s + 5.0
+    assert off_s <= waits_at <= off_s + 5.0  # the others stop listing R1 at once
     met = [e for r in trace.results for e in r.events if e.kind is EventKind.ENCOUNTER]
     r2_meets_r3 = next(e.t_s for e in met if (e.rover_id, e.other_id) == (R2, R3))
     assert first_time(trace, R3, RoverState.MOVING, after_s=waits_at) == r2_meets_r3

@@ -139,3 +139,15 @@ def test_forwarded_edges_fill_in_only_where_an_end_is_not_heard_directly() -> No
     assert topo.graph.edges[2, 3]["weight"] == 4.0
     topo.set_forwarded({})
     assert topo.update(1.0).edges_down == ((2, 3),)
+
+
+def test_a_neighbour_left_out_of_a_newer_list_is_down_at_once() -> None:
+    topo = Topology(CFG)
+    for t in (0.0, 1.0, 2.0):
+        both(topo, t, -60.0)
+        topo.update(t)
+    assert topo.graph.has_edge(1, 2)
+    topo.add_report(report(1, 2.5))  # 1 no longer lists 2
+    assert topo.sensed(1, 2, 2.5) is None
+    assert topo.update(2.5).edges_down == ((1, 2),)
+    assert topo.sensed(2, 1, 2.5) is not None  # 2 still senses 1: one-sided
