@@ -85,6 +85,7 @@ class RendezvousController:
         self._latest = _Latest()
         self._replan_due = False
         self.tree_rebuilds = 0
+        self._avoided_t_s: dict[RoverId, float] = {}  # when each last steered round something
 
     # -- inputs -----------------------------------------------------------------------------
 
@@ -156,6 +157,9 @@ class RendezvousController:
             rebuilt = True
         events += self._drive_goal(now_s)
         commands = tuple(self._command(v, now_s) for v in h.views() if _commanded(v.state))
+        for cmd in commands:
+            if cmd.avoiding_obstacle:
+                self._avoided_t_s[cmd.rover_id] = now_s
         return StepResult(
             now_s, commands, tuple(events), tuple(h.views()), self.tree, rebuilt, h.gathered
         )
@@ -200,7 +204,11 @@ class RendezvousController:
             tel = self._latest.telemetry.get(view.rover_id)
             to_target = self._sensed(view.rover_id, view.target_id, now_s)
             speed = tel.ground_speed_m_s if tel is not None else None
-            inputs[view.rover_id] = RoverInputs(view.state, view.target_id, speed, to_target)
+            avoided = self._avoided_t_s.get(view.rover_id, -math.inf)
+            avoiding = now_s - avoided <= self.config.faults.still_window_s
+            inputs[view.rover_id] = RoverInputs(
+                view.state, view.target_id, speed, to_target, avoiding
+            )
         faults = [f for f in self.monitor.check(inputs, now_s) if f.rover_id != self.root]
         if not faults:
             return False

@@ -8,7 +8,8 @@ Algorithm 1 promises two things a healthy rover does, and a rover that breaks ei
   drifts by more than `bearing_drift_rad` within `still_window_s`, is faulty.
 - *A moving rover closes on its target.* A rover driving toward a stationary target whose
   filtered range (or RSSI, when no range is known) to it has not improved by
-  `min_range_gain_m` (or `min_rssi_gain_db`) within `progress_window_s` is faulty.
+  `min_range_gain_m` (or `min_rssi_gain_db`) within `progress_window_s` is faulty -- unless
+  it has been steering round an obstacle, which the paper notes hides faults (Prop. 2).
 
 The monitor only reads what the rovers sense and report of themselves (no positions).
 """
@@ -63,6 +64,7 @@ class RoverInputs:
     target: RoverId | None
     ground_speed_m_s: float | None
     to_target: Neighbour | None  # its latest fresh observation of its target
+    avoiding: bool = False  # steering round an obstacle lately: progress is not judged
 
 
 STILL = frozenset({RoverState.WAITING, RoverState.MERGED})
@@ -127,6 +129,11 @@ class FaultMonitor:
             self._progress.pop(rover, None)
             return None
         if obs is None:
+            return None
+        if inputs.avoiding:
+            # Proposition 2's caveat: with obstacle avoidance in the loop a detour is no
+            # evidence of a fault, so the window starts again after it.
+            self._progress.pop(rover, None)
             return None
         # Closeness grows as the rover closes in: minus the range, or the RSSI.
         sample = -obs.range_m if obs.range_m is not None else obs.rssi_dbm

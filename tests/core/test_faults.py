@@ -108,3 +108,13 @@ def test_bearing_noise_below_the_threshold_is_no_fault() -> None:
             5: RoverInputs(S.MOVING, 4, 0.2, seen(4, range_m=30.0 - t)),
         }
         assert mon.check(inputs, float(t)) == []
+
+
+def test_no_progress_is_not_judged_while_the_rover_steers_round_an_obstacle() -> None:
+    mon = FaultMonitor(CFG)
+    for t in range(25):
+        inputs = {
+            3: RoverInputs(S.MOVING, 2, 0.2, seen(2, range_m=15.0), avoiding=t < 20),
+            2: RoverInputs(S.WAITING, 1, 0.0, None),
+        }
+        assert mon.check(inputs, float(t)) == [], t  # the window restarts when it stops
