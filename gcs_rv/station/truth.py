@@ -69,8 +69,6 @@ class TruthListener(asyncio.DatagramProtocol):
         self.state.frames += 1
         if self._on_frame is not None:
             self._on_frame(frame)
-        if self._on_frame is not None:
-            self._on_frame(frame)
         if not self._active():
             return
         nodes = powered - self._excluded()
