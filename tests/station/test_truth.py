@@ -16,7 +16,8 @@ def frame(t_s: float, links: list[tuple[int, int]], powered: dict[int, bool]) ->
 
 
 def test_frames_are_handed_on_once_and_connectivity_is_checked() -> None:
-    state, seen = TruthState(), []
+    state = TruthState()
+    seen: list[dict[str, Any]] = []
     excluded: set[int] = set()
     listener = TruthListener(state, lambda: excluded, lambda: True, seen.append)
     everyone = {1: True, 2: True, 3: True}
@@ -30,4 +31,3 @@ def test_frames_are_handed_on_once_and_connectivity_is_checked() -> None:
     assert state.connectivity_held is False
     assert state.malformed == 1
     assert state.positions() == {1: (0.0, 0.0), 2: (0.0, 0.0), 3: (0.0, 0.0)}
-    _: Any = None
