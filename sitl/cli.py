@@ -78,6 +78,12 @@ def parser() -> argparse.ArgumentParser:
         "--duration", type=float, default=None, help="stop after this many simulated seconds"
     )
     p.add_argument(
+        "--truth-rate",
+        type=float,
+        default=2.0,
+        help="ground-truth frames per simulated second",
+    )
+    p.add_argument(
         "--vehicles",
         default=None,
         help="real autopilots in place of the built-in kinematics, in scenario order: "
@@ -97,6 +103,8 @@ def _scenario(args: argparse.Namespace) -> Scenario:
 def config_from_args(args: argparse.Namespace) -> SitlConfig:
     if args.speedup <= 0:
         raise ValueError("--speedup must be positive")
+    if args.truth_rate <= 0:
+        raise ValueError("--truth-rate must be positive")
     if args.rovers is not None and not 1 <= args.rovers <= 250:
         raise ValueError("--rovers must be 1-250")
     parse_endpoint(args.gcs)
@@ -121,6 +129,7 @@ def config_from_args(args: argparse.Namespace) -> SitlConfig:
         autopilot=autopilot,
         companions=not args.no_companions,
         vehicles=args.vehicles,
+        truth_rate_hz=args.truth_rate,
     )
 
 

@@ -46,7 +46,7 @@ class SitlConfig:
     dt_s: float = 0.05
     ports: SimPorts = field(default_factory=SimPorts)
     truth: str | None = None  # udpout:HOST:PORT for ground-truth JSON
-    truth_rate_hz: float = 10.0
+    truth_rate_hz: float = 2.0  # simulated Hz; at --speedup X, X times that in wall time
     duration_s: float | None = None  # simulated seconds; None: until stopped
     autopilot: AutopilotConfig | None = None
     companions: bool = True  # open the companion-side sockets
