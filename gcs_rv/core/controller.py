@@ -86,6 +86,7 @@ class RendezvousController:
         self._replan_due = False
         self.tree_rebuilds = 0
         self._avoided_t_s: dict[RoverId, float] = {}  # when each last steered round something
+        self.paused = False
 
     # -- inputs -----------------------------------------------------------------------------
 
@@ -132,6 +133,13 @@ class RendezvousController:
         speed = self.config.goal_speed_fraction * self.config.control.max_speed_m_s
         self.goal = GoalDrive(Goal(heading_rad, distance_m, speed))
 
+    def pause(self, paused: bool) -> None:
+        """While the operator holds the fleet nobody moves, so nobody is judged for it: fault
+        detection stops, and its windows start afresh on resume."""
+        if self.paused and not paused:
+            self.monitor = FaultMonitor(self.config.faults)
+        self.paused = paused
+
     def clear_fault(self, rover: RoverId) -> None:
         if rover in self.faulty:
             self.faulty.discard(rover)
@@ -153,7 +161,7 @@ class RendezvousController:
             )
             return StepResult(now_s, (), tuple(events), views, self.tree, rebuilt, False)
         events += h.step(now_s, self._met, self._senses)
-        if self.config.detect_faults and self._check_faults(now_s, events):
+        if self.config.detect_faults and not self.paused and self._check_faults(now_s, events):
             rebuilt = True
         events += self._drive_goal(now_s)
         commands = tuple(self._command(v, now_s) for v in h.views() if _commanded(v.state))

@@ -126,7 +126,17 @@ CORE_INPUT: Schema = _obj(
     {
         "kind": {
             "type": "string",
-            "enum": ["report", "telemetry", "advice", "forwarded", "start", "root", "goal", "step"],
+            "enum": [
+                "report",
+                "telemetry",
+                "advice",
+                "forwarded",
+                "start",
+                "root",
+                "goal",
+                "pause",
+                "step",
+            ],
         },
         "t_s": NUMBER,
         "payload": {"type": "object"},

@@ -111,6 +111,10 @@ class CoreFeed:
         )
         self.controller.set_goal(heading_rad, distance_m)
 
+    def pause(self, t_s: float, paused: bool) -> None:
+        self.recorder.core_input(t_s, "pause", {"paused": paused})
+        self.controller.pause(paused)
+
     def step(self, t_s: float) -> StepResult:
         self.recorder.core_input(t_s, "step", {})
         result = self.controller.step(t_s)
@@ -139,6 +143,8 @@ def replay_input(
         controller.set_root(payload["rover"])
     elif kind == "goal":
         controller.set_goal(payload["heading_rad"], payload["distance_m"])
+    elif kind == "pause":
+        controller.pause(payload["paused"])
     elif kind == "step":
         return controller.step(t_s)
     else:

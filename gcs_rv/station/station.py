@@ -339,6 +339,7 @@ class Station:
 
     async def pause(self) -> None:
         self.phase = Phase.PAUSED
+        self.feed.pause(self.now_s(), True)
         await self._hold(sorted(self.autopilots()), "pause")
 
     async def resume(self) -> None:
@@ -346,6 +347,7 @@ class Station:
         self._held.difference_update(rovers)
         ok = await asyncio.gather(*map(self._engage, rovers))
         self._held.update(r for r, good in zip(rovers, ok, strict=True) if not good)
+        self.feed.pause(self.now_s(), False)
         self.phase = Phase.RUNNING
         self.emit("phase", detail="resumed")
 

@@ -131,3 +131,28 @@ def test_the_companions_obstacle_advice_turns_the_rover_while_it_lasts() -> None
     assert not later.avoiding_obstacle
     assert later.speed_m_s > 0
     assert math.degrees(later.heading_rad) == pytest.approx(10.0)
+
+
+def test_while_paused_nobody_is_judged_faulty() -> None:
+    """A rover the operator holds makes no progress; that is no mobility fault."""
+    from tests.core.pointworld import field_config
+
+    c = RendezvousController(1, field_config())
+    for t in range(0, 120):
+        now = float(t)
+        c.add_report(NeighbourReport(2, now, (Neighbour(1, 0.0, -70.0),)))
+        c.add_report(NeighbourReport(1, now, (Neighbour(2, 0.0, -70.0),)))
+        if t == 5:
+            c.start()
+        if t == 10:
+            c.pause(True)
+        result = c.step(now)
+    assert c.faulty == set()
+    assert not any(e.kind is EventKind.FAULT for e in result.events)
+    c.pause(False)
+    for t in range(120, 160):  # resumed, and still held still: now it is judged
+        now = float(t)
+        c.add_report(NeighbourReport(2, now, (Neighbour(1, 0.0, -70.0),)))
+        c.add_report(NeighbourReport(1, now, (Neighbour(2, 0.0, -70.0),)))
+        c.step(now)
+    assert c.faulty == {2}
