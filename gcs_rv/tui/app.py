@@ -83,12 +83,18 @@ class GroundStation(App[str]):
         yield Footer()
 
     def on_mount(self) -> None:
-        table = self.query_one("#vehicles", DataTable)
+        # The widgets of the main screen, kept: a modal on top is the screen queries search.
+        self.table: DataTable[object] = self.query_one("#vehicles", DataTable)
+        self.tree_view: Tree[object] = self.query_one("#tree", Tree)
+        self.graph_view = self.query_one("#graph", Static)
+        self.event_log = self.query_one("#events", RichLog)
+        self.status_bar = self.query_one("#status", Static)
         for name in COLUMNS:
-            table.add_column(name, key=name)
-        self.query_one("#tree", Tree).border_title = "shortest-path tree"
-        self.query_one("#graph", Static).border_title = "topology (tree edges bold)"
-        self.query_one("#events", RichLog).border_title = "events"
+            self.table.add_column(name, key=name)
+        self.tree_view.border_title = "shortest-path tree"
+        self.graph_view.border_title = "topology (tree edges bold)"
+        self.event_log.border_title = "events"
+        self.table.focus()
         self.set_interval(0.25, self.refresh_view)
         self.refresh_view()
 
@@ -99,10 +105,10 @@ class GroundStation(App[str]):
         self._refresh_tree()
         self._refresh_graph()
         self._refresh_events()
-        self.query_one("#status", Static).update(self.status_text())
+        self.status_bar.update(self.status_text())
 
     def _refresh_table(self) -> None:
-        table = self.query_one("#vehicles", DataTable)
+        table = self.table
         rows = vehicle_rows(self.station, self._wall())
         keys = {str(k.value) for k in table.rows}
         for rover, cells in rows:
@@ -114,7 +120,7 @@ class GroundStation(App[str]):
                 table.update_cell(key, name, value)
 
     def _refresh_tree(self) -> None:
-        widget = self.query_one("#tree", Tree)
+        widget = self.tree_view
         kids = tree_lines(self.station)
         shape = repr(sorted(kids.items(), key=lambda kv: (kv[0] is not None, kv[0] or 0)))
         if getattr(widget, "_shape", None) == shape:
@@ -134,7 +140,7 @@ class GroundStation(App[str]):
         widget.root.expand_all()
 
     def _refresh_graph(self) -> None:
-        widget = self.query_one("#graph", Static)
+        widget = self.graph_view
         result = self.station.result
         positions = self.truth.positions() if self.truth is not None else None
         tree_parent = result.tree.parent if result else {}
@@ -151,7 +157,7 @@ class GroundStation(App[str]):
         )
 
     def _refresh_events(self) -> None:
-        log = self.query_one("#events", RichLog)
+        log = self.event_log
         events = list(self.station.events)
         for event in events[self._events_shown - len(events) :] if self._events_shown else events:
             log.write(f"{event.t_s:8.1f}  {'! ' if event.warning else ''}{event.text()}")
@@ -175,7 +181,7 @@ class GroundStation(App[str]):
     # -- the selected rover -------------------------------------------------------------------
 
     def selected(self) -> int | None:
-        table = self.query_one("#vehicles", DataTable)
+        table = self.table
         if table.row_count == 0:
             return None
         key = table.coordinate_to_cell_key(table.cursor_coordinate).row_key

@@ -1,0 +1,64 @@
+"""The TUI driven by Textual's pilot over a live simulated fleet (rv-sitl and companions)."""
+
+from __future__ import annotations
+
+import asyncio
+
+from gcs_rv.tui.app import GroundStation
+from gcs_rv.tui.screens import ConfirmScreen
+from tests.link.live import until
+from tests.tui.stack import fleet
+
+GUIDED, HOLD = 15, 4
+
+
+async def test_start_asks_first_then_guides_and_arms_every_rover() -> None:
+    async with fleet() as stack:
+        app = GroundStation(stack.station)
+        async with app.run_test(size=(160, 48)) as pilot:
+            await pilot.press("s")
+            await pilot.pause()
+            assert isinstance(app.screen, ConfirmScreen)
+            modes = {r: a.autopilot.mode for r, a in stack.sim.rovers.items()}
+            assert set(modes.values()) == {HOLD}  # nothing moved before the operator said yes
+            await pilot.press("y")
+            rovers = stack.sim.rovers.values()
+            await until(
+                lambda: all(r.autopilot.mode == GUIDED and r.autopilot.armed for r in rovers), 10.0
+            )
+            await until(lambda: stack.station.controller.started, 5.0)
+            assert stack.station.phase.value == "running"
+
+
+async def test_pause_puts_every_simulated_rover_in_hold() -> None:
+    async with fleet() as stack:
+        app = GroundStation(stack.station)
+        async with app.run_test(size=(160, 48)) as pilot:
+            await pilot.press("s")
+            await pilot.pause()
+            await pilot.press("y")
+            rovers = list(stack.sim.rovers.values())
+            await until(lambda: all(r.autopilot.mode == GUIDED for r in rovers), 10.0)
+            await asyncio.sleep(0.5)
+            await pilot.press("p")
+            await until(lambda: all(r.autopilot.mode == HOLD for r in rovers), 10.0)
+            assert stack.station.phase.value == "paused"
+            await pilot.press("p")  # resume
+            await until(lambda: all(r.autopilot.mode == GUIDED for r in rovers), 10.0)
+
+
+async def test_set_leader_on_the_selected_row_re_roots_the_tree() -> None:
+    async with fleet() as stack:
+        app = GroundStation(stack.station)
+        async with app.run_test(size=(160, 48)) as pilot:
+            await pilot.pause()
+            await pilot.press("down", "down", "down")  # rows are R1..R4: select R4
+            assert app.selected() == 4
+            await pilot.press("l")
+            await until(
+                lambda: stack.station.result is not None and stack.station.result.tree.root == 4,
+                10.0,
+            )
+            assert stack.station.controller.root == 4
+            tree = stack.station.result.tree if stack.station.result else None
+            assert tree is not None and tree.parent.get(1) in (2, 4)
