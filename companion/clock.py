@@ -7,8 +7,11 @@ test sharing the CPU, run slower, and a companion whose clock ran on at X would 
 neighbours go stale between sweeps. With the `sim` source the clock therefore follows the
 simulator: it extrapolates at X from the latest simulated time heard (the sweeps' and the
 autopilot's time stamps), but never more than `max_lead_s` past it, so it waits when the
-world waits. It never goes backwards; a simulator restarted at 0 is continued from where the
-clock was. Time sources are injected (`base`), so tests drive it by hand.
+world waits; silent for `silent_wall_s` of wall time, the simulator is taken to be gone and
+the clock runs on at X (so what was heard goes stale, as it should). It never goes
+backwards; a simulator restarted at 0 (a run of observations all far behind, not one late
+datagram) is continued from where the clock was. Time sources are injected (`base`), so
+tests drive it by hand.
 """
 
 from __future__ import annotations
@@ -48,25 +51,37 @@ class SimClock:
         *,
         max_lead_s: float = 0.3,
         restart_s: float = 5.0,
+        restart_count: int = 20,
+        silent_wall_s: float = 2.0,
     ) -> None:
         self.speedup, self._base = speedup, base
-        self.max_lead_s, self.restart_s = max_lead_s, restart_s
+        self.max_lead_s, self.restart_s, self.restart_count = max_lead_s, restart_s, restart_count
+        self.silent_wall_s = silent_wall_s
         self._anchor_t = 0.0  # companion time of the latest observation
         self._anchor_wall = base()
         self._offset = 0.0  # companion time - simulated time
         self._last = 0.0
+        self._behind = 0  # consecutive observations far behind the clock
 
     def __call__(self) -> float:
-        ahead = min((self._base() - self._anchor_wall) * self.speedup, self.max_lead_s)
+        wall = self._base() - self._anchor_wall
+        ahead = wall * self.speedup
+        if wall < self.silent_wall_s:  # silent for longer: the simulator is gone, run on
+            ahead = min(ahead, self.max_lead_s)
         self._last = max(self._last, self._anchor_t + ahead)
         return self._last
 
     def observe(self, sim_t_s: float) -> None:
         now = self()
         t = sim_t_s + self._offset
-        if t < now - self.restart_s:  # the simulator restarted: carry on from here
+        if t < now - self.restart_s:
+            # a late datagram, or the simulator restarted: only a run of them says restart
+            self._behind += 1
+            if self._behind < self.restart_count:
+                return
             self._offset += now - t
             t = now
+        self._behind = 0
         if t >= self._anchor_t:
             self._anchor_t, self._anchor_wall = t, self._base()
 

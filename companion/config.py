@@ -54,6 +54,8 @@ class DoaSettings:
     front_to_back_db: float = _opt(20.0, "the antenna's front-to-back ratio (pattern floor)")
     floor_dbm: float = _opt(-95.0, "weakest RSSI the adapter reports; a step without a reading "
                             "was below it (NaN: unknown, e.g. missed beacons)")
+    min_peak_dbm: float = _opt(-86.0, "a neighbour whose loudest step is below this gets no "
+                               "bearing, only its level (it cannot be up; saves CPU)")
 
 
 @dataclass(frozen=True, slots=True)
@@ -260,9 +262,8 @@ PROFILES: dict[str, dict[str, Any]] = {
         "detection.rssi_tau_s": 0.5,
         "detection.encounter_range_m": 0.1,
         "detection.release_range_m": 0.15,
-        "flooding.period_s": 0.1,
-        "flooding.refresh_s": 2.0,
-        "flooding.max_age_s": 6.0,
+        "flooding.period_s": 0.25,  # adverts are passed on as they come: rounds only
+        # originate; a refresh of 60 origins every 2 s would cost a core to decode
     },
 }
 
@@ -329,6 +330,8 @@ def _check_doa(d: DoaSettings) -> None:
     _positive("doa.front_to_back_db", d.front_to_back_db)
     if math.isinf(d.floor_dbm):
         raise ConfigError("doa.floor_dbm", "must be finite (or nan for unknown)")
+    if not math.isfinite(d.min_peak_dbm):
+        raise ConfigError("doa.min_peak_dbm", f"must be finite, got {d.min_peak_dbm}")
 
 
 def _check_detection(d: DetectionSettings) -> None:
@@ -373,6 +376,7 @@ def doa_config(s: Settings) -> DoaConfig:
         gamma1_db=d.gamma1_db,
         antenna=AntennaModel(math.radians(d.half_power_beam_deg), d.front_to_back_db),
         floor_dbm=None if math.isnan(d.floor_dbm) else d.floor_dbm,
+        min_peak_dbm=d.min_peak_dbm,
     )
 
 

@@ -66,7 +66,7 @@ class DoaConfig:
     gamma1_db: float = 2.0  # eq. (6)
     antenna: AntennaModel = field(default_factory=AntennaModel)
     floor_dbm: float | None = -95.0  # a step without a reading was below this (None: unknown)
-    min_peak_dbm: float = -90.0  # loudest reading below this: no bearing estimated
+    min_peak_dbm: float = -86.0  # loudest reading below this: no bearing estimated
     confidence_scale_rad: float = math.radians(10.0)  # a bearing error this big -> 0.5
     noise_floor_db: float = 0.5  # the least noise assumed in a reading (for the confidence)
 
@@ -164,14 +164,9 @@ def _pattern_rows(
     ]
 
 
-def _weak(pans_rad: FloatArray, rssi_dbm: FloatArray) -> DoaEstimate:
-    """A neighbour too weak to be worth a bearing: its loudest step, with no confidence."""
-    i = int(np.nanargmax(rssi_dbm))
-    return DoaEstimate(wrap_rad(float(pans_rad[i])), float(rssi_dbm[i]), 0.0)
-
-
-def sweep_arrays(sweep: Sweep) -> tuple[FloatArray, dict[int, FloatArray]]:
-    """Body-frame pans and, per neighbour heard, its RSSI at every step (NaN: not heard)."""
+def sweep_matrix(sweep: Sweep) -> tuple[FloatArray, list[int], FloatArray]:
+    """Body-frame pans (K,), the neighbours heard (N, by id) and their RSSI at every step
+    (N, K; NaN where not heard)."""
     pans = np.asarray(body_pans_rad(sweep), dtype=np.float64)
     columns: dict[int, list[float]] = {}
     count = len(sweep.steps)
@@ -181,7 +176,9 @@ def sweep_arrays(sweep: Sweep) -> tuple[FloatArray, dict[int, FloatArray]]:
             if column is None:
                 column = columns[neighbour] = [math.nan] * count
             column[k] = rssi
-    return pans, {n: np.array(columns[n], dtype=np.float64) for n in sorted(columns)}
+    ids = sorted(columns)
+    matrix = np.array([columns[n] for n in ids], dtype=np.float64).reshape(len(ids), count)
+    return pans, ids, matrix
 
 
 def estimate(
@@ -194,24 +191,22 @@ def estimate(
     level still tells the tracker that it is weak.
     """
     kind = cfg.estimator if estimator is None else estimator
-    pans, readings = sweep_arrays(sweep)
-    full = sweep.full_circle
-    out: dict[int, DoaEstimate] = {}
-    strong = []
-    for neighbour, rssi in readings.items():
-        if float(np.nanmax(rssi)) < cfg.min_peak_dbm:
-            out[neighbour] = _weak(pans, rssi)
-        else:
-            strong.append(neighbour)
+    pans, ids, readings = sweep_matrix(sweep)
+    if not ids:
+        return {}
+    loudest, at = np.nanmax(readings, axis=1), np.nanargmax(readings, axis=1)
+    weak = loudest < cfg.min_peak_dbm
+    out = {ids[i]: DoaEstimate(wrap_rad(float(pans[at[i]])), float(loudest[i]), 0.0)
+           for i in np.flatnonzero(weak)}
+    strong = np.flatnonzero(~weak)
     if kind is Estimator.PATTERN:
-        if strong:
-            rows = _pattern_rows(pans, np.stack([readings[n] for n in strong]), cfg)
-            out.update({n: e for n, e in zip(strong, rows, strict=True) if e is not None})
+        rows = _pattern_rows(pans, readings[strong], cfg) if len(strong) else []
+        out.update({ids[i]: e for i, e in zip(strong, rows, strict=True) if e is not None})
         return out
-    for neighbour in strong:
-        rssi = readings[neighbour]
-        est = (centroid(pans, rssi, cfg.gamma1_db, full) if kind is Estimator.CENTROID
-               else peak(pans, rssi, full))
+    full = sweep.full_circle
+    for i in strong:
+        est = (centroid(pans, readings[i], cfg.gamma1_db, full) if kind is Estimator.CENTROID
+               else peak(pans, readings[i], full))
         if est is not None:
-            out[neighbour] = est
+            out[ids[i]] = est
     return out

@@ -20,8 +20,11 @@ its graph last changed, which is what "converges within diam(G) rounds" is measu
 
 from __future__ import annotations
 
+import re
+import struct
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cache
 from typing import Any
 
 from gcs_rv.core import linkstate as core
@@ -31,7 +34,23 @@ from gcs_rv.protocol import (
     LinkStateAssembler,
     LinkStateEdge,
     encode_link_state,
+    load_dialect,
 )
+
+LINK_STATE_MSG_ID = 45002
+
+
+@cache
+def _payload_offsets() -> dict[str, int]:
+    """Byte offset of each GCSRV_LINK_STATE field in its payload, from the generated class
+    (MAVLink 2 orders fields by size, so they are not in the XML's order)."""
+    cls = load_dialect().MAVLink_gcsrv_link_state_message
+    tokens = re.findall(r"(\d*)([a-zA-Z])", cls.unpacker.format.lstrip("<"))
+    offsets, at = {}, 0
+    for name, (count, code) in zip(cls.ordered_fieldnames, tokens, strict=True):
+        offsets[name] = at
+        at += struct.calcsize(f"<{count}{code}")
+    return offsets
 
 
 def to_wire(advert: core.LinkStateAdvert) -> LinkStateAdvert:
@@ -57,6 +76,7 @@ class FloodConfig:
     period_s: float = 1.0  # one round of Algorithm 2 (the paper's 1 Hz topology update)
     refresh_s: float = 5.0  # re-originate an unchanged list this often
     max_age_s: float = 15.0  # an advert older than this is dropped: its rover is gone
+    weight_abs_tol_m: float = 0.1  # a range that moved less than this is no change to flood
     # max_age_s must outlast a refresh crossing the graph, refresh_s + (diam(G) + 1) *
     # period_s, or the far side sees a live origin blink out just before its refresh lands.
 
@@ -75,6 +95,7 @@ class FloodCounters:
     bad_pages: int = 0
     malformed_adverts: int = 0
     own_echoes: int = 0
+    copies_skipped: int = 0  # pages of an advert held already, dropped before decoding
 
 
 class Flooder:
@@ -84,19 +105,22 @@ class Flooder:
         self.rover_id = rover_id
         self.config = config
         self.db = core.LinkStateDb(
-            rover_id, max_age_s=config.max_age_s, refresh_s=config.refresh_s
+            rover_id, max_age_s=config.max_age_s, refresh_s=config.refresh_s,
+            weight_abs_tol=config.weight_abs_tol_m,
         )
         self._pages = LinkStateAssembler(forget_after_s=config.max_age_s)
         self.counters = FloodCounters()
         self._own_ids: frozenset[int] = frozenset()
         self._graph_key: tuple[frozenset[int], frozenset[tuple[int, int]]] = (
             frozenset(), frozenset())
+        self._graph_dirty = False  # the database changed since the key was computed
         self.round_index = 0  # the index of the latest round run
         self.own_changed_round: int | None = None
-        self.graph_changed_round: int | None = None
+        self._graph_changed_round: int | None = None
 
     def round(self, neighbours: Mapping[int, float], now_s: float, index: int) -> list[Any]:
         """Run round `index` (rounds of all companions share the index of the same time)."""
+        self._note_graph()  # what arrived since the last round changed it in that round
         self.round_index = index
         self.counters.rounds += 1
         changed = bool(self.db.expire(now_s))
@@ -105,8 +129,7 @@ class Flooder:
         if ids != self._own_ids:
             self._own_ids = ids
             self.own_changed_round = index
-        if changed:
-            self._note_graph()
+        self._graph_dirty |= changed
         return self.flush(now_s)
 
     def flush(self, now_s: float) -> list[Any]:
@@ -135,22 +158,58 @@ class Flooder:
             self.counters.malformed_adverts += 1
             return False
         if self.db.receive(converted, now_s, sender=sender):
-            self._note_graph()
+            self._graph_dirty = True
+        return True
+
+    def already_held(self, sender: int, payload: bytes) -> bool:
+        """True when a GCSRV_LINK_STATE payload (raw bytes, not yet decoded or checked) from
+        companion `sender` would change nothing: a page of the advert held (one more copy
+        from another neighbour) or of an older one that a neighbour passes on while the
+        newer one is still on its way. In a dense fleet every advert arrives once from each
+        neighbour; skipping these before pymavlink decodes them is most of what Algorithm 2
+        costs. Decoded still: anything newer, and an older advert sent by its own origin
+        (that rover restarted: it must be told its newer copy, see gcs_rv.core.linkstate).
+        Given up with it: answering an older copy passed on by a third rover with ours; on a
+        broadcast radio that rover hears the newer one from its other neighbours, and the
+        refresh repairs a loss."""
+        at = _payload_offsets()
+        if len(payload) <= at["origin"]:
+            return False
+        origin = payload[at["origin"]]
+        held = self.db.advert(origin)
+        if held is None:
+            return False
+        seq = int.from_bytes(payload[at["seq"] : at["seq"] + 4], "little")
+        if seq != held.seq and (sender == origin or not core.seq_newer(held.seq, seq)):
+            return False
+        self.counters.copies_skipped += 1
         return True
 
     def _note_graph(self) -> None:
-        """Recompute the graph's key (only when the database changed: it costs O(edges))."""
+        """Recompute the graph's key if the database changed (it costs O(edges), so not at
+        every advert: at the next round or when someone looks)."""
+        if not self._graph_dirty:
+            return
+        self._graph_dirty = False
         edges = frozenset(self.db.edge_weights())
         key = (self.db.origins, edges)
         if key != self._graph_key:
             self._graph_key = key
-            self.graph_changed_round = self.round_index
+            self._graph_changed_round = self.round_index
 
     @property
     def nodes(self) -> frozenset[int]:
+        self._note_graph()
         return self._graph_key[0]
 
     @property
     def edges(self) -> frozenset[tuple[int, int]]:
         """The graph's edges (a, b) with a < b: where both ends list each other."""
+        self._note_graph()
         return self._graph_key[1]
+
+    @property
+    def graph_changed_round(self) -> int | None:
+        """The round in which the graph last changed (None: never)."""
+        self._note_graph()
+        return self._graph_changed_round

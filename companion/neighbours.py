@@ -4,8 +4,9 @@ Why this exists: one sweep's DOA estimates are noisy, and a neighbour at the edg
 sensing range would come and go every sweep; the neighbour list the station builds its graph
 from, and the neighbour set N_i this companion floods (Algorithm 2), must not flap. Per
 neighbour, the boresight RSSI of each sweep goes through an exponential filter in dB (time
-constant `rssi_tau_s`; the paper filtered its RSSI too), then through the same hysteresis as
-the station's edges (DESIGN decision 6):
+constant `rssi_tau_s`; the paper filtered its RSSI too; a sensed range goes through the same
+filter, so that an edge's weight does not flap with the range sensor's noise), then through
+the same hysteresis as the station's edges (DESIGN decision 6):
 
     DOWN --filtered >= sense_up--> PENDING --held for debounce_s--> UP
     UP --filtered < sense_down, or not heard for stale_s--> DOWN
@@ -140,7 +141,10 @@ class NeighbourTracker:
             alpha = 1.0 if cfg.rssi_tau_s == 0 else 1.0 - math.exp(-dt / cfg.rssi_tau_s)
             track.rssi_dbm += alpha * (est.rssi_dbm - track.rssi_dbm)
             track.last_heard_s, track.estimate, track.yaw_rad = now_s, est, yaw
-            track.range_m = range_m
+            if range_m is None or track.range_m is None:
+                track.range_m = range_m
+            else:  # filtered as the RSSI is: the weight of an edge must not flap with noise
+                track.range_m += alpha * (range_m - track.range_m)
         if track.rssi_dbm >= cfg.sense_up_dbm:
             if track.state is Detection.DOWN:
                 track.state, track.since_s = Detection.PENDING, now_s

@@ -37,7 +37,7 @@ from companion import config as cfgmod
 from companion import doa
 from companion.clock import Clock
 from companion.config import Settings
-from companion.flooding import Flooder
+from companion.flooding import LINK_STATE_MSG_ID, Flooder
 from companion.links import LinkHolder, keep_link
 from companion.neighbours import NeighbourTracker
 from companion.obstacles import (
@@ -169,7 +169,7 @@ class Companion:
         ep = self.endpoints
         while True:
             radio = MeshRadio(self.rover_id, 191, ep.radio_listen, list(ep.radio_peers),
-                              self._on_radio_message)
+                              self._on_radio_message, prefilter=self._known_copy)
             try:
                 await radio.open()
             except OSError as exc:
@@ -232,6 +232,9 @@ class Companion:
         if link is not None and self.settings.flooding.forward_to_station:
             for page in pages:
                 link.send(page)
+
+    def _known_copy(self, msg_id: int, sender: int, payload: bytes) -> bool:
+        return msg_id == LINK_STATE_MSG_ID and self.flooder.already_held(sender, payload)
 
     def _on_radio_message(self, msg: Any) -> None:
         if msg.get_type() == "GCSRV_LINK_STATE" and self.flooder.receive(

@@ -49,10 +49,10 @@ def from_sitl(sweep: sensors.Sweep) -> Sweep:
         rover_id=sweep.rover_id,
         t_start_s=sweep.t_start_s,
         t_end_s=sweep.t_end_s,
-        steps=tuple(SweepStep(s.t_s, s.pan_rad, dict(s.rssi_dbm)) for s in sweep.steps),
+        steps=tuple(SweepStep(s.t_s, s.pan_rad, s.rssi_dbm) for s in sweep.steps),
         yaw_start_rad=sweep.yaw_start_rad,
         yaw_end_rad=sweep.yaw_end_rad,
-        ranges_m=dict(sweep.ranges_m),
+        ranges_m=sweep.ranges_m,
     )
 
 

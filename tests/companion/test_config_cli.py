@@ -38,7 +38,7 @@ def test_flags_override_the_file_and_the_file_overrides_the_profile(tmp_path: Pa
                      "--no-flooding-forward-to-station"])
     assert s.rover_id == 5 and s.doa.estimator == "peak"
     assert s.flooding.period_s == 0.5  # the file, over the profile's 0.1
-    assert s.flooding.max_age_s == 6.0 and s.neighbour_rate_hz == 10.0  # the profile's
+    assert s.detection.stale_s == 1.5 and s.neighbour_rate_hz == 10.0  # the profile's
     assert not s.flooding.forward_to_station
     (field,) = settings(["--profile", "field"])
     assert field.flooding.period_s == 1.0

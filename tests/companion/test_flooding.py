@@ -85,3 +85,27 @@ def test_a_silent_origin_expires_from_the_graph() -> None:
     assert a.edges == {(1, 2)}
     a.round({2: 1.0}, CFG.max_age_s + 1.0, 16)
     assert a.nodes == {1} and a.edges == frozenset()
+
+
+def raw_payload(advert: LinkStateAdvert) -> bytes:
+    """The payload bytes of a one-page advert's frame, as the radio's prefilter sees them."""
+    frame = PeerCodec(load_dialect(), advert.origin, 191, datagram=True).pack(
+        encode_link_state(advert)[0])
+    return frame[10:-2]
+
+
+def test_copies_and_older_copies_are_skipped_undecoded_but_a_restart_is_not() -> None:
+    f = Flooder(1, CFG)
+    held = LinkStateAdvert(4, 7, 0.0, (LinkStateEdge(3, 1.0),))
+    for msg in over_the_wire(encode_link_state(held), 4):
+        f.receive(msg, 4, 0.0)
+    assert f.already_held(3, raw_payload(held))  # the same advert, from another neighbour
+    older = LinkStateAdvert(4, 6, 0.0, (LinkStateEdge(3, 1.0),))
+    assert f.already_held(3, raw_payload(older))  # passed on late by a third rover
+    assert not f.already_held(4, raw_payload(older))  # its origin restarted: must be answered
+    newer = LinkStateAdvert(4, 8, 0.0, ())
+    assert not f.already_held(3, raw_payload(newer))
+    unknown = LinkStateAdvert(9, 1, 0.0, ())
+    assert not f.already_held(3, raw_payload(unknown))
+    assert not f.already_held(3, b"\x01\x02")  # too short to be one
+    assert f.counters.copies_skipped == 2

@@ -114,3 +114,12 @@ def test_bad_configurations_are_refused() -> None:
         DetectionConfig(sense_up_dbm=-85.0, sense_down_dbm=-80.0)
     with pytest.raises(ValueError, match="stability"):
         DetectionConfig(stability_sweeps=0)
+
+
+def test_ranges_are_filtered_like_the_rssi() -> None:
+    t = NeighbourTracker(1, DetectionConfig(debounce_s=0.0, rssi_tau_s=1.0))
+    t.update({2: est(-60.0)}, 0.0, ranges_m={2: 1.0})
+    t.update({2: est(-60.0)}, 1.0, ranges_m={2: 1.2})
+    view = t.view(2)
+    assert view is not None
+    assert view.range_m == pytest.approx(1.0 + 0.2 * (1 - math.exp(-1.0)))
