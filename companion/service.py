@@ -51,7 +51,7 @@ from companion.radio import MeshRadio
 from companion.record import SweepRecorder
 from companion.sources import SourceContext, SourceFactory
 from companion.state import CompanionState
-from companion.sweep import Sweep
+from companion.sweep import Sweep, SweepFormatError
 from gcs_rv.link import Endpoint, Identity, Link, LinkConfig, parse_endpoint
 from gcs_rv.protocol import (
     FieldValueError,
@@ -146,6 +146,9 @@ class Companion:
                     async for sweep in sweeps:
                         self.on_sweep(sweep)
                 return  # a finite source (a replay) ended
+            except SweepFormatError as exc:
+                log.error("rover %d: scan source: %s; no more sweeps", self.rover_id, exc)
+                return
             except OSError as exc:
                 log.warning("rover %d: scan source: %s; retrying", self.rover_id, exc)
                 await self._sleep(1.0)

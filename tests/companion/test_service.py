@@ -20,8 +20,10 @@ import pytest
 from mcap.reader import make_reader
 
 from companion import cli
+from companion import config as cfg
 from companion.clock import SpeedupClock
 from companion.host import build_companions
+from companion.record import SweepRecorder
 from companion.service import Companion
 from gcs_rv.link import Link, LinkConfig, PeerCodec
 from gcs_rv.protocol import load_dialect
@@ -142,3 +144,27 @@ async def test_sweeps_go_through_doa_and_the_tracker_into_the_state() -> None:
         (two,) = [v for v in state.neighbours if v.system_id == 2]
         assert math.degrees(two.bearing_rad) == pytest.approx(40.0, abs=0.5)
         assert state.graph_nodes == {1} and state.flood_round > 0
+
+
+async def test_a_recording_replays_through_the_whole_companion(tmp_path: Path) -> None:
+    path = tmp_path / "field.mcap"
+    with path.open("wb") as stream:
+        recorder = SweepRecorder(stream)
+        recorder.start()
+        for i in range(6):
+            recorder.add(sweep_of({2: 40.0, 3: -20.0}, level_dbm=-70.0), i * 500_000_000)
+        recorder.finish()
+    settings = cfg.check(cfg.combine({}, {
+        "rover_id": 1, "source": f"replay:{path}", "speedup": 10.0,
+        "gcs": f"udpout:127.0.0.1:{free_tcp_port()}", "flooding.listen": "udpin:127.0.0.1:0",
+        "flooding.peers": "udpout:127.0.0.1:9", "detection.debounce_s": 1.0}))
+    (companion,) = build_companions([settings], cli.resolve, SpeedupClock(10.0))
+    assert companion.endpoints.autopilot is None  # replayed offline: no flight controller
+    stop = asyncio.Event()
+    task = asyncio.create_task(companion.run(stop))
+    try:
+        await until(lambda: companion.sweeps == 6, 5.0, "the six recorded sweeps")
+        assert companion.state().up == {2, 3}
+    finally:
+        stop.set()
+        await asyncio.wait_for(task, 5.0)
