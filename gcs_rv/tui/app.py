@@ -109,7 +109,10 @@ class GroundStation(App[str]):
 
     def _refresh_table(self) -> None:
         table = self.table
-        rows = vehicle_rows(self.station, self._wall())
+        names = {}
+        if self.truth is not None and self.truth.frame is not None:
+            names = {int(r["id"]): str(r.get("name", "")) for r in self.truth.frame["rovers"]}
+        rows = vehicle_rows(self.station, self._wall(), names)
         keys = {str(k.value) for k in table.rows}
         for rover, cells in rows:
             key = str(rover)

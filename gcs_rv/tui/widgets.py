@@ -51,11 +51,15 @@ def _fmt(value: float | None, spec: str, unit: str = "") -> str:
     return "-" if value is None or not math.isfinite(value) else f"{value:{spec}}{unit}"
 
 
-def vehicle_rows(station: Station, now_wall_s: float) -> list[tuple[int, tuple[str | Text, ...]]]:
+def vehicle_rows(
+    station: Station, now_wall_s: float, names: Mapping[int, str] | None = None
+) -> list[tuple[int, tuple[str | Text, ...]]]:
     """One row per rover (autopilot seen or in the plan), keyed by system id.
 
-    `now_wall_s` is the link's clock (heartbeat ages are measured on it).
+    `now_wall_s` is the link's clock (heartbeat ages are measured on it); `names` are the
+    rovers' names where known (the simulator's), shown beside the system id.
     """
+    names = names or {}
     views: Mapping[int, RoverView] = {
         v.rover_id: v for v in (station.result.views if station.result else ())
     }
@@ -80,7 +84,7 @@ def vehicle_rows(station: Station, now_wall_s: float) -> list[tuple[int, tuple[s
             (
                 rover,
                 (
-                    f"R{rover}",
+                    f"{rover} {names[rover]}" if rover in names else str(rover),
                     _fmt(age, ".1f", "s") if ap else "none",
                     _fmt(ap.link.packet_loss * 100 if ap else None, ".0f", "%"),
                     (ap.mode or "?") if ap else "-",
