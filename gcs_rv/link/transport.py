@@ -13,6 +13,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import os
+import socket
 import termios
 import tty
 from collections.abc import Hashable
@@ -88,25 +89,64 @@ class Transport:
         await asyncio.sleep(0)  # let transports run their connection_lost
 
 
-class _Datagrams(asyncio.DatagramProtocol):
-    def __init__(self, owner: Transport, receiver: Receiver) -> None:
-        self._owner, self._receiver = owner, receiver
-        self.transport: asyncio.DatagramTransport | None = None
+class _UdpSocket:
+    """A UDP socket read to empty on every wakeup (asyncio's datagram transport reads one
+    datagram per turn of the loop, so a busy loop lets the kernel buffer overflow and drop).
+    It quacks like a datagram transport for `Transport.write`, `local_address` and `close`.
+    """
 
-    def connection_made(self, transport: asyncio.BaseTransport) -> None:
-        self.transport = cast(asyncio.DatagramTransport, transport)
+    MAX_PER_WAKEUP = 512  # then let the loop run other work before reading on
+    RCVBUF_BYTES = 4 << 20
 
-    def datagram_received(self, data: bytes, addr: tuple[str | int, int]) -> None:
-        if self._owner.fixed_peers:
-            peer = self._owner.fixed_peers[0]
-        else:
-            peer = addr
-            assert self.transport is not None
-            self._owner._writers.setdefault(peer, self.transport)
-        self._receiver.on_data(peer, data)
+    def __init__(
+        self, owner: Transport, receiver: Receiver, sock: socket.socket, connected: bool
+    ) -> None:
+        self._owner, self._receiver, self._sock = owner, receiver, sock
+        self._connected = connected
+        self._closed = False
+        for option in ("SO_RCVBUFFORCE", "SO_RCVBUF"):  # FORCE may exceed rmem_max (root)
+            with contextlib.suppress(OSError, AttributeError):
+                sock.setsockopt(socket.SOL_SOCKET, getattr(socket, option), self.RCVBUF_BYTES)
+                break
+        self._loop = asyncio.get_running_loop()
+        self._loop.add_reader(sock.fileno(), self._readable)
 
-    def error_received(self, exc: Exception) -> None:
-        pass  # ICMP port unreachable and the like: the peer is simply not there (yet)
+    def _readable(self) -> None:
+        for _ in range(self.MAX_PER_WAKEUP):
+            try:
+                data, addr = self._sock.recvfrom(65535)
+            except (BlockingIOError, InterruptedError):
+                return
+            except OSError:
+                return  # ICMP port unreachable and the like: the peer is not there (yet)
+            if self._owner.fixed_peers:
+                peer = self._owner.fixed_peers[0]
+            else:
+                peer = addr
+                self._owner._writers.setdefault(peer, self)  # type: ignore[arg-type]
+            self._receiver.on_data(peer, data)
+
+    def sendto(self, data: bytes, addr: object = None) -> None:
+        with contextlib.suppress(BlockingIOError, InterruptedError, OSError):
+            if self._connected or addr is None:
+                self._sock.send(data)
+            else:
+                self._sock.sendto(data, cast(tuple[str, int], addr))
+
+    def get_write_buffer_size(self) -> int:
+        return 0  # nothing is buffered: a full kernel buffer drops (UDP)
+
+    def get_extra_info(self, name: str, default: object = None) -> object:
+        return self._sock.getsockname() if name == "sockname" else default
+
+    def is_closing(self) -> bool:
+        return self._closed
+
+    def close(self) -> None:
+        if not self._closed:
+            self._closed = True
+            self._loop.remove_reader(self._sock.fileno())
+            self._sock.close()
 
 
 class _Stream(asyncio.Protocol):
@@ -129,19 +169,24 @@ class _Stream(asyncio.Protocol):
 
 async def _open_udp(ep: Endpoint, t: Transport, receiver: Receiver) -> None:
     loop = asyncio.get_running_loop()
-    proto = _Datagrams(t, receiver)
-    if ep.kind is EndpointKind.UDP_IN:
-        transport, _ = await loop.create_datagram_endpoint(
-            lambda: proto, local_addr=(ep.host, ep.port)
-        )
-    else:
+    infos = await loop.getaddrinfo(ep.host, ep.port, type=socket.SOCK_DGRAM)
+    family, _, _, _, address = infos[0]
+    sock = socket.socket(family, socket.SOCK_DGRAM)
+    try:
+        sock.setblocking(False)
+        if ep.kind is EndpointKind.UDP_IN:
+            sock.bind(address)
+        else:
+            sock.connect(address)
+    except OSError:
+        sock.close()
+        raise
+    endpoint = _UdpSocket(t, receiver, sock, connected=ep.kind is not EndpointKind.UDP_IN)
+    if ep.kind is not EndpointKind.UDP_IN:
         peer = ("udpout", ep.host, ep.port)
         t.fixed_peers.append(peer)
-        transport, _ = await loop.create_datagram_endpoint(
-            lambda: proto, remote_addr=(ep.host, ep.port)
-        )
-        t._writers[peer] = transport
-    t._closers.append(transport)
+        t._writers[peer] = endpoint  # type: ignore[assignment]
+    t._closers.append(endpoint)  # type: ignore[arg-type]
 
 
 async def _open_tcp(ep: Endpoint, t: Transport, receiver: Receiver) -> None:
