@@ -96,7 +96,8 @@ class GroundStation(App[str]):
         self.event_log.border_title = "events"
         self.table.focus()
         self.set_interval(0.25, self.refresh_view)
-        self.refresh_view()
+        # After the first layout: the event log wraps lines to its width, so it must have one.
+        self.call_after_refresh(self.refresh_view)
 
     # -- attributes down ----------------------------------------------------------------------
 

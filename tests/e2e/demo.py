@@ -3,33 +3,47 @@
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
 from typing import Any
 
-# Each test its own ports: the station's (and +1 for truth) and the simulator's base.
-_PORTS = iter(range(0, 40))
+from tests.ports import sim_base
 
 
 def ports() -> tuple[int, int]:
-    """A station port and a simulator base port, distinct per call and per xdist worker."""
-    worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0")
-    k = int(worker.removeprefix("gw") or 0) * 40 + next(_PORTS)
-    return 17000 + 2 * k, 40000 + 1000 * (k % 25)
+    """A free station port (and +1 for truth) and a free simulator base."""
+    base = sim_base()
+    return base + 950, base  # inside the base's own block: nothing else uses +950, +951
 
 
-def run_demo(tmp: Path, scenario: str, *extra: str, speedup: float = 20.0,
-             timeout_s: float = 240.0) -> tuple[int, dict[str, Any], str]:
+def run_demo(
+    tmp: Path, scenario: str, *extra: str, speedup: float = 20.0, timeout_s: float = 240.0
+) -> tuple[int, dict[str, Any], str]:
     """(exit code, summary, output) of one headless demo run."""
     port, base = ports()
     summary = tmp / "summary.json"
     cmd = [
-        sys.executable, "-m", "gcs_rv.cli", "demo", "--scenario", scenario, "--headless",
-        "--speedup", str(speedup), "--port", str(port), "--base-port", str(base),
-        "--summary-json", str(summary), "--log", str(tmp / "run.mcap"),
-        "--log-dir", str(tmp / "children"), *extra,
+        sys.executable,
+        "-m",
+        "gcs_rv.cli",
+        "demo",
+        "--scenario",
+        scenario,
+        "--headless",
+        "--speedup",
+        str(speedup),
+        "--port",
+        str(port),
+        "--base-port",
+        str(base),
+        "--summary-json",
+        str(summary),
+        "--log",
+        str(tmp / "run.mcap"),
+        "--log-dir",
+        str(tmp / "children"),
+        *extra,
     ]
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s, check=False)
     result = json.loads(summary.read_text()) if summary.exists() else {}

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import asyncio
 import math
-import random
 
 import pytest
 
@@ -21,6 +20,7 @@ from sitl.ports import SimPorts
 from sitl.scenario import paper_1
 from sitl.service import SitlConfig, run
 from tests.link.live import until
+from tests.ports import sim_base
 
 
 def test_vehicle_specs_are_checked() -> None:
@@ -32,7 +32,7 @@ def test_vehicle_specs_are_checked() -> None:
 
 
 async def test_external_vehicles_stand_in_for_the_builtin_kinematics() -> None:
-    base = 21000 + 1000 * random.randrange(20)
+    base = sim_base(extra=(700, 710, 720, 730))
     stand_in_port = base + 700
     held: dict[str, Simulation] = {}
 

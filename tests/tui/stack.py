@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import random
 import sys
 from collections.abc import AsyncIterator
 from dataclasses import dataclass
@@ -18,6 +17,7 @@ from sitl.ports import SimPorts
 from sitl.scenario import paper_1
 from sitl.service import SitlConfig, run
 from tests.link.live import until
+from tests.ports import sim_base
 
 SPEEDUP = 10.0
 
@@ -30,7 +30,7 @@ class Stack:
 
 @contextlib.asynccontextmanager
 async def fleet() -> AsyncIterator[Stack]:
-    base = 52000 + 1000 * random.randrange(12)
+    base = sim_base()
     async with Link.open(LinkConfig("udpin:127.0.0.1:0", max_peers=64)) as link:
         addr = link.local_address
         assert addr is not None

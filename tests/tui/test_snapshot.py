@@ -63,8 +63,10 @@ def test_main_screen(snap_compare: Any) -> None:
     while len(station.events) > 6:  # fewer lines than the log shows: no scroll bar to race
         station.events.popleft()
     app = GroundStation(station, truth, wall_clock=lambda: 100.0)
+
     async def settle(pilot: Any) -> None:
         await pilot.pause(0.5)  # let the event log lay out (its scroll bar) before the shot
+        app.event_log.scroll_end(animate=False, immediate=True)
         await pilot.pause()
 
     assert snap_compare(app, terminal_size=(160, 48), run_before=settle)
