@@ -25,6 +25,7 @@ from companion.neighbours import DetectionConfig
 from companion.obstacles import ObstacleConfig
 from gcs_rv.core.control import ControlConfig
 from gcs_rv.core.encounter import EncounterConfig
+from gcs_rv.core.profile import FIELD, SIM
 
 
 class ConfigError(ValueError):
@@ -252,10 +253,16 @@ def from_mapping(data: Mapping[str, Any]) -> Settings:
 
 # The numbers of the paper's field experiment and of its simulation (DESIGN sec. 5), as the
 # companion's settings; `profile` applies them under whatever the file and the flags say.
-# The station has its own profiles (gcs_rv/station/profiles.py) built from the same numbers.
+# The thresholds come from gcs_rv.core.profile, which the station's configuration uses too.
 PROFILES: dict[str, dict[str, Any]] = {
-    "field": {},  # the defaults above are the field experiment's
+    # The paper's neighbours are within R_m - epsilon (Sec. 3.2): that RSSI brings one up.
+    "field": {
+        "detection.sense_up_dbm": round(FIELD.neighbour_up_dbm, 2),
+        "detection.sense_down_dbm": round(FIELD.neighbour_up_dbm - 4.0, 2),
+    },
     "sim": {
+        "detection.sense_up_dbm": round(SIM.neighbour_up_dbm, 2),
+        "detection.sense_down_dbm": round(SIM.neighbour_up_dbm - 4.0, 2),
         "neighbour_rate_hz": 10.0,  # the simulation's 10 Hz topology update
         "detection.debounce_s": 0.5,
         "detection.stale_s": 1.5,  # three 0.5 s sweeps

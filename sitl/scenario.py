@@ -5,7 +5,7 @@ Built in (`rv-sitl --list-scenarios`): the paper's three field scenarios `paper-
 with the same fields (`load_toml`); a bad file gets a `ScenarioError` naming the field.
 
 Geometry of the field scenarios (Sec. 5.3, Fig. 5): R0 (system id 1) is the static leader,
-R1-R3 have ids 2-4. R2 is out of R0's range (67.5 m); a row of trees between R1 and R3 blocks
+R1-R3 have ids 2-4. R2 is out of R0's range (67 m); a row of trees between R1 and R3 blocks
 their line of sight; a second row keeps R0 from seeing R2 on its way to R3 in Scenario 3. The
 initial graph is R0-R1, R0-R3, R1-R2, R2-R3, as in the paper.
 """
@@ -150,8 +150,8 @@ def _field(name: str, description: str, faults: tuple[FaultSpec, ...] = ()) -> S
         description=description,
         rovers=(
             RoverSpec(R0, 0.0, 0.0, 0.0, "R0"),
-            RoverSpec(R1, 37.5, 0.0, 90.0, "R1"),
-            RoverSpec(R2, 67.5, 0.0, 180.0, "R2"),
+            RoverSpec(R1, 37.0, 0.0, 90.0, "R1"),
+            RoverSpec(R2, 67.0, 0.0, 180.0, "R2"),
             RoverSpec(R3, 33.75, 15.0, -90.0, "R3"),
         ),
         leader=R0,
