@@ -255,14 +255,16 @@ def from_mapping(data: Mapping[str, Any]) -> Settings:
 # companion's settings; `profile` applies them under whatever the file and the flags say.
 # The thresholds come from gcs_rv.core.profile, which the station's configuration uses too.
 PROFILES: dict[str, dict[str, Any]] = {
-    # The paper's neighbours are within R_m - epsilon (Sec. 3.2): that RSSI brings one up.
+    # A companion lists every rover it senses (within R_m: the RSSI there brings one up);
+    # which of them are neighbours (within R_m - epsilon, Sec. 3.2) the station decides.
+    # After a merge the paper's Prop. 1 needs only sensing: p(p(u)) is within R_m of u.
     "field": {
-        "detection.sense_up_dbm": round(FIELD.neighbour_up_dbm, 2),
-        "detection.sense_down_dbm": round(FIELD.neighbour_up_dbm - 4.0, 2),
+        "detection.sense_up_dbm": FIELD.sensing_dbm,
+        "detection.sense_down_dbm": FIELD.sensing_dbm - 3.0,
     },
     "sim": {
-        "detection.sense_up_dbm": round(SIM.neighbour_up_dbm, 2),
-        "detection.sense_down_dbm": round(SIM.neighbour_up_dbm - 4.0, 2),
+        "detection.sense_up_dbm": SIM.sensing_dbm,
+        "detection.sense_down_dbm": SIM.sensing_dbm - 3.0,
         "neighbour_rate_hz": 10.0,  # the simulation's 10 Hz topology update
         "detection.debounce_s": 0.5,
         "detection.stale_s": 1.5,  # three 0.5 s sweeps

@@ -29,6 +29,7 @@ import asyncio
 import contextlib
 import logging
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -107,6 +108,8 @@ class Companion:
         self._list_seq = 0
         self._forward = asyncio.Event()
         self.sweeps = self.lists_sent = self.obstacle_states_sent = 0
+        self._last_sweep_wall_s: float | None = None  # the scanner's heartbeat, in wall time
+        self._scanner_silent = False
 
     # -- the tasks ----------------------------------------------------------------------------
 
@@ -193,6 +196,10 @@ class Companion:
         self.clock.observe(sweep.t_end_s)
         now = self.clock()
         self.sweeps += 1
+        self._last_sweep_wall_s = time.monotonic()
+        if self._scanner_silent:
+            self._scanner_silent = False
+            log.info("rover %d: sweeps again", self.rover_id)
         estimates = doa.estimate(sweep, self.doa)
         yaw = sweep.yaw_end_rad if sweep.yaw_end_rad is not None else self.yaw_rad
         self.tracker.update(estimates, now, yaw, sweep.ranges_m)
@@ -201,10 +208,26 @@ class Companion:
         if self.settings.neighbour_rate_hz == 0:
             self.send_neighbour_list()
 
+    def scanner_silent(self) -> bool:
+        """No sweep for the detection's stale time (in wall time, whatever the simulated
+        clock says: a clock that follows the sweeps stops with them)."""
+        if self._last_sweep_wall_s is None:
+            return True
+        timeout = self.settings.detection.stale_s / self.speedup
+        return time.monotonic() - self._last_sweep_wall_s > timeout
+
     def send_neighbour_list(self) -> None:
         link = self.gcs.link
         if link is None or self.sweeps == 0:
             return  # nothing sensed yet: an empty list would claim there is nobody
+        if self.scanner_silent():
+            # The antenna (or the rover) is dead: say nothing rather than "nobody is around";
+            # the station declares the rover lost when its lists stop.
+            if not self._scanner_silent:
+                self._scanner_silent = True
+                log.warning("rover %d: no sweeps: no neighbour lists until they resume",
+                            self.rover_id)
+            return
         pages = encode_neighbour_list(self.rover_id, self.tracker.t_s, self.tracker.entries(),
                                       list_seq=self._list_seq, yaw_rad=self.tracker.yaw_rad)
         self._list_seq += 1

@@ -46,14 +46,14 @@ class Profile:
     def core_config(self, detect_faults: bool = True) -> RendezvousConfig:
         """The core's configuration for a station running with this profile."""
         period = 1.0 / self.topology_rate_hz
-        # The companions decide who is a neighbour, with their own hysteresis (up at the
-        # RSSI of R_m - epsilon, down 4 dB below it) and debounce; the station takes what
-        # both ends list, with a margin below theirs so that it does not filter twice.
+        # The companions list every rover they sense (within R_m); an edge of G, a pair of
+        # neighbours, is one both ends sense within R_m - epsilon (Sec. 3.2), held a couple
+        # of updates, and down again 4 dB below that.
         return RendezvousConfig(
             topology=TopologyConfig(
-                sense_up_dbm=self.sensing_dbm - 3.0,
-                sense_down_dbm=self.sensing_dbm - 6.0,
-                debounce_s=0.0,
+                sense_up_dbm=self.neighbour_up_dbm,
+                sense_down_dbm=self.neighbour_up_dbm - 4.0,
+                debounce_s=2.0 * period,
                 # A neighbour left out of a list goes at once; these are for silence: lists
                 # that stop coming (a lagging or dead companion).
                 stale_s=max(5.0 * period, 1.0),
