@@ -6,7 +6,7 @@ with the same fields (`load_toml`); a bad file gets a `ScenarioError` naming the
 
 Geometry of the field scenarios (Sec. 5.3, Fig. 5): R0 (system id 1) is the static leader,
 R1-R3 have ids 2-4. R2 is out of R0's range (67 m); a row of trees between R1 and R3 blocks
-their line of sight; a second row keeps R0 from seeing R2 on its way to R3 in Scenario 3. The
+their line of sight; a bollard stands on R2's way to R1, for the sonar. The
 initial graph is R0-R1, R0-R3, R1-R2, R2-R3, as in the paper.
 """
 
@@ -161,7 +161,6 @@ def _field(name: str, description: str, faults: tuple[FaultSpec, ...] = ()) -> S
         radio=FIELD_RADIO,
         obstacles=(
             _tree_row((34.0, 5.0), (40.0, 5.0)),
-            _tree_row((19.7, 3.5), (18.6, 7.3)),
             Circle((52.0, 0.6), 0.4, blocks_los=False),  # a bollard on R2's way to R1
         ),
         faults=faults,

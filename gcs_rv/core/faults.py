@@ -46,8 +46,9 @@ class Fault:
 class _Progress:
     target: RoverId
     best: float
-    best_t_s: float
+    best_t_s: float  # when it last came closer (to this or an earlier target)
     filtered: float
+    seen_t_s: float  # when it was last judged
 
 
 @dataclass(slots=True)
@@ -122,25 +123,33 @@ class FaultMonitor:
     def _check_progress(
         self, rover: RoverId, inputs: RoverInputs, stationary: set[RoverId], now_s: float
     ) -> str | None:
+        """The time without progress runs while the rover drives toward a stationary target
+        and sees it, and pauses otherwise; a new target restarts the measure of closeness but
+        not that time, so a fault cannot hide behind a tree that flaps between two parents."""
         cfg = self.config
         obs = inputs.to_target
         target = inputs.target
-        if inputs.state is not RoverState.MOVING or target is None or target not in stationary:
-            self._progress.pop(rover, None)
+        prog = self._progress.get(rover)
+        if inputs.state in STILL or inputs.state is RoverState.ARRIVED:
+            self._progress.pop(rover, None)  # it got there, or holds for its children
             return None
-        if obs is None:
-            return None
-        if inputs.avoiding:
-            # Proposition 2's caveat: with obstacle avoidance in the loop a detour is no
-            # evidence of a fault, so the window starts again after it.
-            self._progress.pop(rover, None)
+        judged = inputs.state is RoverState.MOVING and target in stationary and obs is not None
+        if not judged or inputs.avoiding or obs is None or target is None:
+            # Not judged now (and Proposition 2's caveat: with obstacle avoidance in the
+            # loop a detour is no evidence of a fault): the clock pauses.
+            if prog is not None and inputs.avoiding:
+                prog.best_t_s = now_s
             return None
         # Closeness grows as the rover closes in: minus the range, or the RSSI.
         sample = -obs.range_m if obs.range_m is not None else obs.rssi_dbm
         gain = cfg.min_range_gain_m if obs.range_m is not None else cfg.min_rssi_gain_db
-        prog = self._progress.get(rover)
-        if prog is None or prog.target != target:
-            self._progress[rover] = _Progress(target, sample, now_s, sample)
+        if prog is None:
+            self._progress[rover] = _Progress(target, sample, now_s, sample, now_s)
+            return None
+        prog.best_t_s += max(now_s - prog.seen_t_s - 1.0, 0.0)  # a pause does not count
+        prog.seen_t_s = now_s
+        if prog.target != target:
+            prog.target, prog.best, prog.filtered = target, sample, sample
             return None
         prog.filtered += cfg.rssi_smoothing * (sample - prog.filtered)
         if prog.filtered >= prog.best + gain:

@@ -118,3 +118,20 @@ def test_no_progress_is_not_judged_while_the_rover_steers_round_an_obstacle() ->
             2: RoverInputs(S.WAITING, 1, 0.0, None),
         }
         assert mon.check(inputs, float(t)) == [], t  # the window restarts when it stops
+
+
+def test_a_rover_retargeted_back_and_forth_is_still_found_faulty() -> None:
+    """A wandering rover whose link flaps, so that its parent alternates, still makes no
+    progress toward any of them: the time without progress is not reset by a new target."""
+    mon = FaultMonitor(CFG)
+    faulty_at = None
+    for t in range(30):
+        target = 1 if (t // 3) % 2 == 0 else 3  # a new target every 3 s
+        inputs = {
+            2: RoverInputs(S.MOVING, target, 0.2, seen(target, rssi=-75.0)),
+            1: RoverInputs(S.ROOT, None, 0.0, None),
+            3: RoverInputs(S.WAITING, 1, 0.0, None),
+        }
+        if mon.check(inputs, float(t)) and faulty_at is None:
+            faulty_at = t
+    assert faulty_at == 10  # the window (10 s) ran across the changes of target
