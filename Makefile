@@ -22,7 +22,7 @@ typecheck: $(STAMP)
 
 # pytest exits 5 when it collects no test: that is not a failure of the suite.
 pytest: $(STAMP)
-	$(BIN)/python -m pytest -n 2 -q; rc=$$?; [ $$rc -eq 5 ] && rc=0; exit $$rc
+	$(BIN)/python -m pytest -n 2 --dist loadgroup -q; rc=$$?; [ $$rc -eq 5 ] && rc=0; exit $$rc
 
 test: lint typecheck pytest
 

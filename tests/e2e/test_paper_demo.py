@@ -16,6 +16,9 @@ R0, R1, R2, R3 = 1, 2, 3, 4
 S_M = 0.2
 POSITION = [pytest.param((), id="positions"), pytest.param(("--no-position",), id="no-position")]
 
+# One fleet (simulator, companions, station) at a time: two on a 2-core machine starve both.
+pytestmark = pytest.mark.xdist_group("fleet")
+
 
 def common(rc: int, summary: dict[str, object], out: str) -> None:
     assert rc == 0, out[-4000:]

@@ -4,12 +4,17 @@ from __future__ import annotations
 
 import asyncio
 
+import pytest
+
 from gcs_rv.tui.app import GroundStation
 from gcs_rv.tui.screens import ConfirmScreen
 from tests.link.live import until
 from tests.tui.stack import fleet
 
 GUIDED, HOLD = 15, 4
+
+# One fleet (simulator, companions, station) at a time: two on a 2-core machine starve both.
+pytestmark = pytest.mark.xdist_group("fleet")
 
 
 async def test_start_asks_first_then_guides_and_arms_every_rover() -> None:
