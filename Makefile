@@ -1,11 +1,12 @@
 # make test: create .venv if missing, install the project with its test deps, run ruff, mypy,
-# the import contracts and pytest. make demo: see README (comes with the simulator and station).
+# the import contracts and pytest. make demo: the paper's Scenario 3 on the built-in simulator
+# (rv-sitl, one rv-companion per rover, the station's TUI), all on loopback.
 PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: test lint typecheck pytest demo clean bench
+.PHONY: test lint typecheck pytest demo demo-headless clean bench
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -25,6 +26,12 @@ pytest: $(STAMP)
 	$(BIN)/python -m pytest -n 2 --dist loadgroup -q; rc=$$?; [ $$rc -eq 5 ] && rc=0; exit $$rc
 
 test: lint typecheck pytest
+
+demo: $(STAMP)
+	$(BIN)/gcs-rv demo --scenario paper-3 --speedup 5
+
+demo-headless: $(STAMP)
+	$(BIN)/gcs-rv demo --scenario paper-3 --speedup 10 --headless
 
 clean:
 	rm -rf $(VENV) .mypy_cache .ruff_cache .pytest_cache .hypothesis
