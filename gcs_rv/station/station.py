@@ -135,6 +135,7 @@ class Station:
         self.result: StepResult | None = None
         self.record = Record()
         self.events: deque[StationEvent] = deque(maxlen=5000)
+        self.events_total = 0  # ever published (the deque keeps the last 5000)
         self.commanded: dict[int, VelocityCommand] = {}
         self._listeners: list[Callable[[StationEvent], None]] = []
         self._removers: list[Callable[[], None]] = []
@@ -198,6 +199,7 @@ class Station:
 
     def _publish(self, event: StationEvent) -> None:
         self.events.append(event)
+        self.events_total += 1
         self.recorder.event(event.t_s, dataclasses.asdict(event))
         for listener in self._listeners:
             listener(event)

@@ -161,11 +161,14 @@ class GroundStation(App[str]):
         )
 
     def _refresh_events(self) -> None:
-        log = self.event_log
-        events = list(self.station.events)
-        for event in events[self._events_shown - len(events) :] if self._events_shown else events:
-            log.write(f"{event.t_s:8.1f}  {'! ' if event.warning else ''}{event.text()}")
-        self._events_shown = len(events)
+        """Write the events published since the last refresh (the newest, if very many)."""
+        new = self.station.events_total - self._events_shown
+        if new <= 0:
+            return
+        events = list(self.station.events)[-new:]
+        for event in events:
+            self.event_log.write(f"{event.t_s:8.1f}  {'! ' if event.warning else ''}{event.text()}")
+        self._events_shown = self.station.events_total
 
     def status_text(self) -> str:
         st = self.station

@@ -62,6 +62,7 @@ def test_main_screen(snap_compare: Any) -> None:
     station, truth = field_station()
     while len(station.events) > 6:  # fewer lines than the log shows: no scroll bar to race
         station.events.popleft()
+    station.events_total = len(station.events)
     app = GroundStation(station, truth, wall_clock=lambda: 100.0)
 
     async def settle(pilot: Any) -> None:

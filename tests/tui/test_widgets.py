@@ -29,3 +29,17 @@ def test_without_positions_a_layout_is_drawn_and_an_empty_graph_says_so() -> Non
     text = draw_topology(g, {6: 5, 7: 6}, None, 30, 8).plain
     assert all(f"R{n}" in text for n in (5, 6, 7))
     assert "no rovers" in draw_topology(nx.Graph(), {}, None, 30, 8).plain
+
+
+async def test_the_event_log_writes_each_event_once() -> None:
+    from gcs_rv.tui.app import GroundStation
+    from tests.tui.test_snapshot import field_station
+
+    station, truth = field_station()
+    app = GroundStation(station, truth, wall_clock=lambda: 100.0)
+    async with app.run_test(size=(160, 48)) as pilot:
+        await pilot.pause(0.6)  # a few refreshes
+        assert len(app.event_log.lines) == station.events_total
+        station.emit("phase", detail="one more")
+        await pilot.pause(0.6)
+        assert len(app.event_log.lines) == station.events_total
