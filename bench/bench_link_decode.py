@@ -36,24 +36,35 @@ def telemetry(d: Any, rover: int, i: int) -> Any:
     if kind == 3:
         return d.MAVLink_sys_status_message(0, 0, 0, 500, 12400, -1, 80, 0, 0, 0, 0, 0, 0)
     if kind == 4:
-        return d.MAVLink_global_position_int_message(i, 473977420, 85455940, 488000, 0,
-                                                     10, 20, 0, 9000)
+        return d.MAVLink_global_position_int_message(
+            i, 473977420, 85455940, 488000, 0, 10, 20, 0, 9000
+        )
     if kind == 5:
-        entries = [p.NeighbourEntry(1 + (rover + k) % 10, math.radians(20.0 * k), -50.0 - k,
-                                    None if k % 2 else 3.0 + k, 0.8) for k in range(5)]
+        entries = [
+            p.NeighbourEntry(
+                1 + (rover + k) % 10,
+                math.radians(20.0 * k),
+                -50.0 - k,
+                None if k % 2 else 3.0 + k,
+                0.8,
+            )
+            for k in range(5)
+        ]
         return p.encode_neighbour_list(rover, i / 10.0, entries, list_seq=i)[0]
     if kind == 6:
         return p.encode_obstacle_state(p.ObstacleState(rover, i / 10.0, True, 0.3, 2.5, -0.4))
-    return p.encode_rendezvous_status(p.RendezvousStatus(
-        rover, i / 10.0, p.RendezvousState.TRACKING, 1, 1, 1, 1))
+    return p.encode_rendezvous_status(
+        p.RendezvousStatus(rover, i / 10.0, p.RendezvousState.TRACKING, 1, 1, 1, 1)
+    )
 
 
 def record(n_frames: int) -> list[bytes]:
     """n_frames frames, round-robin over the rovers, each rover with its own sequence."""
     d = p.load_dialect()
     packers = [PeerCodec(d, r, 1, datagram=True) for r in range(1, ROVERS + 1)]
-    return [packers[i % ROVERS].pack(telemetry(d, 1 + i % ROVERS, i // ROVERS))
-            for i in range(n_frames)]
+    return [
+        packers[i % ROVERS].pack(telemetry(d, 1 + i % ROVERS, i // ROVERS)) for i in range(n_frames)
+    ]
 
 
 def chunked(frames: list[bytes], size: int) -> list[bytes]:
@@ -101,14 +112,18 @@ def main() -> None:
     args = parser.parse_args()
     frames = record(args.frames)
     print(f"{len(frames)} frames, {sum(map(len, frames))} bytes, {ROVERS} rovers")
-    for label, chunks, datagram in (("datagrams (1 frame each)", frames, True),
-                                    ("stream (4 KiB reads)", chunked(frames, 4096), False)):
+    for label, chunks, datagram in (
+        ("datagrams (1 frame each)", frames, True),
+        ("stream (4 KiB reads)", chunked(frames, 4096), False),
+    ):
         t_bare, n_bare = best_of(args.repeat, functools.partial(bare, chunks))
         t_ours, n_ours = best_of(args.repeat, functools.partial(ours, chunks, datagram))
         assert n_bare == n_ours == len(frames), (n_bare, n_ours)
-        print(f"{label:26s} pymavlink parse_buffer {len(frames) / t_bare:9.0f} msg/s   "
-              f"ours (codec + registry) {len(frames) / t_ours:9.0f} msg/s   "
-              f"ratio ours/bare = {t_ours / t_bare:.2f}x")
+        print(
+            f"{label:26s} pymavlink parse_buffer {len(frames) / t_bare:9.0f} msg/s   "
+            f"ours (codec + registry) {len(frames) / t_ours:9.0f} msg/s   "
+            f"ratio ours/bare = {t_ours / t_bare:.2f}x"
+        )
 
 
 if __name__ == "__main__":

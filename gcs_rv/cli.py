@@ -233,9 +233,11 @@ async def serve(
         )
     )
     try:
-        async with Link.open(link_cfg) as link, Station(link, cfg, recorder=rec) as station:
-            station.emit("log", detail=f"recording to {path}")
-            outcome = await _operate(args, station, rec)
+        async with Link.open(link_cfg) as link:
+            async with Station(link, cfg, recorder=rec) as station:
+                station.emit("log", detail=f"recording to {path}")
+                outcome = await _operate(args, station, rec)
+            # The station no longer taps the link: its counts are those of the recording.
             result = summary(station, outcome, station.truth, scenario, seed)
             result["log"] = str(path)
             result["log_health"] = rec.health().text()

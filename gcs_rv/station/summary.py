@@ -16,6 +16,17 @@ from gcs_rv.station.truth import TruthState
 DONE_STATES = (RoverState.ARRIVED.value, RoverState.FOLLOWING.value)
 
 
+def link_counts(station: Station) -> dict[str, int]:
+    """What the link layer counted over the run, all peers together."""
+    counters = station.link.peer_counters().values()
+    return {
+        "frames_in": sum(c.frames_ok for c in counters),
+        "frames_out": sum(c.frames_out for c in counters),
+        "rejected": sum(c.rejected for c in counters),
+        "peers": len(counters),
+    }
+
+
 def summary(
     station: Station,
     outcome: str,
@@ -59,5 +70,6 @@ def summary(
         "tree_rebuilds": ctl.tree_rebuilds,
         "collisions": collisions,
         "max_commanded_speed_m_s": round(rec.max_speed_m_s, 4),
+        "link": link_counts(station),
         "rovers": rovers,
     }

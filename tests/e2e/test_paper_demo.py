@@ -67,3 +67,24 @@ def test_scenario_3_r1_off_r2_reparents_to_r3_which_waits(
     assert r3[0] == "moving" and "waiting" in r3[1:]  # R3 set off, then stopped for R2
     for r in (R2, R3):
         assert rover(s, r)["arrived"] and not rover(s, r)["faulty"]
+
+
+def test_the_run_is_recorded_whole(tmp_path: Path) -> None:
+    """Issue 7's check on a real simulated run: every channel reads back with the mcap
+    reader, and the MAVLink messages recorded are those the link layer counted."""
+    from mcap.reader import make_reader
+
+    rc, s, out = run_demo(tmp_path, "paper-1", "--timeout", "60")
+    assert rc == 1, out[-2000:]  # 60 simulated seconds: not gathered, but recorded
+    assert s["outcome"] == "timeout"
+    counts: dict[str, int] = {}
+    with (tmp_path / "run.mcap").open("rb") as f:
+        for _, channel, _ in make_reader(f).iter_messages():
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+    received = sum(n for t, n in counts.items() if t.startswith("/mavlink/in/"))
+    assert received == counts["/mavlink/raw/in"] == s["link"]["frames_in"]
+    assert counts["/mavlink/raw/out"] == sum(
+        n for t, n in counts.items() if t.startswith("/mavlink/out/")
+    )
+    for topic in ("/core/input", "/core/decision", "/station/events", "/truth/frame"):
+        assert counts.get(topic, 0) > 0, topic
