@@ -6,8 +6,11 @@ simulator withholds every position message, and the outcome must not change.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
+from typing import Any
 
+import jsonschema
 import pytest
 
 from tests.e2e.demo import rover, run_demo
@@ -71,16 +74,24 @@ def test_scenario_3_r1_off_r2_reparents_to_r3_which_waits(
 
 def test_the_run_is_recorded_whole(tmp_path: Path) -> None:
     """Issue 7's check on a real simulated run: every channel reads back with the mcap
-    reader, and the MAVLink messages recorded are those the link layer counted."""
+    reader, every JSON message validates against its channel's schema, and the MAVLink
+    messages recorded are those the link layer counted."""
     from mcap.reader import make_reader
 
     rc, s, out = run_demo(tmp_path, "paper-1", "--timeout", "60")
     assert rc == 1, out[-2000:]  # 60 simulated seconds: not gathered, but recorded
     assert s["outcome"] == "timeout"
     counts: dict[str, int] = {}
+    validators: dict[int, Any] = {}
     with (tmp_path / "run.mcap").open("rb") as f:
-        for _, channel, _ in make_reader(f).iter_messages():
+        for schema, channel, message in make_reader(f).iter_messages():
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            if channel.message_encoding != "json" or schema is None:
+                continue
+            if schema.id not in validators:
+                validators[schema.id] = jsonschema.Draft202012Validator(json.loads(schema.data))
+            validators[schema.id].validate(json.loads(message.data))
+    assert len(validators) >= 10  # one schema per MAVLink type seen, and the station's own
     received = sum(n for t, n in counts.items() if t.startswith("/mavlink/in/"))
     assert received == counts["/mavlink/raw/in"] == s["link"]["frames_in"]
     assert counts["/mavlink/raw/out"] == sum(
