@@ -48,6 +48,8 @@ class RendezvousConfig:
     goal_speed_fraction: float = 0.5  # the leader drives to a goal at this fraction of S_m
     # A rebuilt tree keeps a rover's parent unless a path this much shorter exists (relative).
     tree_keep_tolerance: float = 0.2
+    # A rover that drops out of the tree mid-plan is waited for this long (hierarchy.py).
+    unreachable_hold_s: float = 30.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -121,7 +123,9 @@ class RendezvousController:
 
     def start(self) -> None:
         if self.hierarchy is None:
-            self.hierarchy = Hierarchy(tree=Tree(self.root, {}, {}, frozenset()))
+            self.hierarchy = Hierarchy(
+                tree=Tree(self.root, {}, {}, frozenset()), hold_s=self.config.unreachable_hold_s
+            )
             self._replan_due = True
 
     def set_root(self, rover: RoverId) -> None:

@@ -11,6 +11,11 @@ Each rover other than the leader D has a *target*: at first its parent p(u) in t
   MERGED with it re-targets to that same rover -- the paper's "after encountering p(u), u
   becomes the child of p(p(u))"; they go on together.
 - Done when every rover of T other than D is ARRIVED.
+- A rover of the plan that drops out of T (UNREACHABLE: a link of G went down, the rover still
+  talks) keeps its former target holding for it for `hold_s`, as if it were still a child on
+  its way: a parent that drove off the moment a child's link flickered would leave it behind
+  for good, and "gathered" is not declared while such a rover may come back. After `hold_s`
+  (or once it is LOST or FAULTY) it no longer counts.
 
 A replan (new graph, new leader, a rover excluded) assigns each rover its new tree parent,
 except that a rover keeps what it had when that is still sound: a rover merged beside another
@@ -51,10 +56,13 @@ class Hierarchy:
     tree: Tree
     roles: dict[RoverId, _Role] = field(default_factory=dict)
     gathered: bool = False
+    hold_s: float = 30.0
+    # rovers that dropped out of T mid-plan: when, and the target that holds for them
+    dropped: dict[RoverId, tuple[float, RoverId]] = field(default_factory=dict)
 
     @classmethod
-    def start(cls, tree: Tree, t_s: float) -> tuple[Hierarchy, list[Event]]:
-        h = cls(tree=Tree(tree.root, {}, {}, frozenset()))
+    def start(cls, tree: Tree, t_s: float, hold_s: float = 30.0) -> tuple[Hierarchy, list[Event]]:
+        h = cls(tree=Tree(tree.root, {}, {}, frozenset()), hold_s=hold_s)
         return h, h.replan(tree, t_s, senses=lambda a, b: False)
 
     @property
@@ -73,6 +81,17 @@ class Hierarchy:
         """Record rovers excluded from the tree (faulty or lost); call `replan` after."""
         for rover in rovers:
             self.roles[rover] = _Role(state)
+            self.dropped.pop(rover, None)
+
+    def held_for(self, t_s: float) -> dict[RoverId, RoverId]:
+        """Dropped rovers still held for at t_s -> the rover holding for each."""
+        return {
+            rover: target
+            for rover, (since_s, target) in self.dropped.items()
+            if t_s - since_s < self.hold_s
+            and target in self.roles
+            and self.roles[target].state not in EXCLUDED | {RoverState.UNREACHABLE}
+        }
 
     # -- replanning -------------------------------------------------------------------------
 
@@ -83,7 +102,13 @@ class Hierarchy:
             self.gathered = False
         self.tree = tree
         for rover in tree.unreachable:
+            role = self.roles.get(rover)
+            if role and role.target is not None and role.state in ACTIVE | DONE:
+                self.dropped.setdefault(rover, (t_s, role.target))
             self._set(rover, RoverState.UNREACHABLE, None, t_s, events)
+        for rover in list(self.dropped):
+            if rover not in tree.unreachable:
+                del self.dropped[rover]  # back in T, or gone (lost)
         if tree.root in tree.members:
             self._set(tree.root, RoverState.ROOT, None, t_s, events)
         for rover in sorted(tree.parent):
@@ -148,7 +173,7 @@ class Hierarchy:
             if not self._settle(t_s, senses, events):
                 break
         members = [r for r in self.tree.parent if self.roles[r].state not in EXCLUDED]
-        done = bool(members) and all(self._done(r) for r in members)
+        done = bool(members) and all(self._done(r) for r in members) and not self.held_for(t_s)
         if done and not self.gathered:
             detail = f"{len(members)} rovers"
             events.append(Event(t_s, EventKind.GATHERED, self.root, detail=detail))
@@ -175,16 +200,19 @@ class Hierarchy:
             ):
                 self._set(rover, RoverState.MOVING, role.target, t_s, events, "drifted apart")
 
-    def _unmet(self) -> dict[RoverId, int]:
+    def _unmet(self, t_s: float) -> dict[RoverId, int]:
         """For each rover, how many rovers targeting it have not settled beside it yet.
 
         A rover has settled when it has met its target and all of its own children have met
-        it; a merged rover still waiting for children keeps its own target waiting too.
+        it; a merged rover still waiting for children keeps its own target waiting too. A
+        dropped rover still held for counts as a child on its way.
         """
         unmet: dict[RoverId, int] = {}
         for role in self.roles.values():
             if role.target is not None and role.state in (RoverState.MOVING, RoverState.WAITING):
                 unmet[role.target] = unmet.get(role.target, 0) + 1
+        for target in self.held_for(t_s).values():
+            unmet[target] = unmet.get(target, 0) + 1
         blocked: set[RoverId] = set()
         grew = True
         while grew:
@@ -199,7 +227,7 @@ class Hierarchy:
 
     def _settle(self, t_s: float, senses: Pairwise, events: list[Event]) -> bool:
         """One pass of the waiting rule and the departure rule; True if anything changed."""
-        unmet = self._unmet()
+        unmet = self._unmet(t_s)
         changed = False
         for rover, role in sorted(self.roles.items()):
             if role.state is RoverState.MOVING and unmet.get(rover, 0):

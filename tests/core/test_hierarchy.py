@@ -207,3 +207,64 @@ def test_a_new_leader_turns_arrived_rovers_into_followers_of_the_old_one() -> No
     assert states(h)[4] is S.ROOT
     assert h.target(1) == 3 and h.target(3) == 4
     assert states(h)[3] is S.WAITING
+
+
+def tree_with_isolated(edges: list[Pair], isolated: list[RoverId], root: RoverId = 1) -> Tree:
+    g = nx.Graph(edges)
+    g.add_nodes_from(isolated)
+    return shortest_path_tree(g, root)
+
+
+def test_a_parent_holds_for_a_child_whose_link_dropped_until_the_hold_ends() -> None:
+    """3 heads for 4; 3's link flickers out of G. 4 must not drive off and leave it behind
+    (nor may the run count as gathered) until `hold_s` has passed."""
+    sensing = Sensing()
+    h, _ = Hierarchy.start(tree_of([(1, 4), (3, 4)]), 0.0, hold_s=10.0)
+    h.step(0.0, sensing.met, sensing.senses)
+    assert states(h) == {1: S.ROOT, 3: S.MOVING, 4: S.WAITING}
+    h.replan(tree_with_isolated([(1, 4)], [3]), 5.0, sensing.senses)
+    h.step(5.0, sensing.met, sensing.senses)
+    assert states(h)[3] is S.UNREACHABLE
+    assert states(h)[4] is S.WAITING, "4 left a child whose link only flickered"
+    assert h.held_for(5.0) == {3: 4}
+    h.step(14.9, sensing.met, sensing.senses)
+    assert states(h)[4] is S.WAITING
+    h.step(15.0, sensing.met, sensing.senses)
+    assert states(h)[4] is S.MOVING and h.held_for(15.0) == {}
+    sensing.met_pairs.add((4, 1))
+    h.step(16.0, sensing.met, sensing.senses)
+    assert h.gathered  # the hold is over: the rest gather without 3
+
+
+def test_a_dropped_child_that_comes_back_finds_its_parent_waiting() -> None:
+    sensing = Sensing()
+    h, _ = Hierarchy.start(tree_of([(1, 4), (3, 4)]), 0.0, hold_s=10.0)
+    h.step(0.0, sensing.met, sensing.senses)
+    h.replan(tree_with_isolated([(1, 4)], [3]), 5.0, sensing.senses)
+    h.step(5.0, sensing.met, sensing.senses)
+    h.replan(tree_of([(1, 4), (3, 4)]), 8.0, sensing.senses)
+    h.step(8.0, sensing.met, sensing.senses)
+    assert states(h)[3] is S.MOVING and h.target(3) == 4
+    assert states(h)[4] is S.WAITING and h.held_for(8.0) == {}
+    sensing.met_pairs.add((3, 4))
+    h.step(9.0, sensing.met, sensing.senses)
+    assert states(h)[4] is S.MOVING
+
+
+def test_not_gathered_while_a_dropped_rover_is_held_for() -> None:
+    sensing = Sensing()
+    h, _ = Hierarchy.start(tree_of([(1, 2), (1, 3)]), 0.0, hold_s=10.0)
+    h.step(0.0, sensing.met, sensing.senses)
+    sensing.met_pairs.add((2, 1))
+    h.replan(tree_with_isolated([(1, 2)], [3]), 1.0, sensing.senses)
+    h.step(1.0, sensing.met, sensing.senses)
+    assert states(h)[2] is S.ARRIVED and not h.gathered
+    h.step(11.0, sensing.met, sensing.senses)
+    assert h.gathered
+    h2, _ = Hierarchy.start(tree_of([(1, 2), (1, 3)]), 0.0, hold_s=10.0)
+    h2.step(0.0, sensing.met, sensing.senses)
+    h2.replan(tree_with_isolated([(1, 2)], [3]), 1.0, sensing.senses)
+    h2.mark([3], S.LOST)  # lost for good: nobody holds for it
+    h2.replan(tree_of([(1, 2)]), 1.0, sensing.senses)
+    h2.step(1.0, sensing.met, sensing.senses)
+    assert h2.gathered
