@@ -51,8 +51,8 @@ class FaultSpec:
 
     kinds: `mobility` (the rover wanders at random or, with `ignore=true`, ignores commands,
     and still talks), `power_off` (silent everywhere), `link_cut` (the radio link between
-    `rover` and `other` is down), `gcs_link` (packet `loss` in [0, 1] and `latency_s` on every
-    rover's link to the ground station; `rover` 0 means all).
+    `rover` and `other` is down), `gcs_link` (packet `loss` in [0, 1] and `latency_s` on the
+    rover's link to the ground station, both ways, from `at_s` on; `rover` 0 means all).
     """
 
     kind: str
@@ -118,6 +118,12 @@ class Scenario:
                 raise ScenarioError(f"faults.rover: {f.rover} is not one of the rovers")
             if f.trigger and f.trigger not in ids:
                 raise ScenarioError(f"faults.trigger: {f.trigger} is not one of the rovers")
+            if not 0.0 <= f.loss <= 1.0:
+                raise ScenarioError(f"faults.loss: {f.loss} is not in [0, 1]")
+            if f.latency_s < 0.0:
+                raise ScenarioError(f"faults.latency_s: {f.latency_s} is negative")
+            if f.kind == "link_cut" and (not f.rover or not f.other or f.rover == f.other):
+                raise ScenarioError("faults.other: a link_cut needs two different rovers")
 
     def rover(self, system_id: int) -> RoverSpec:
         return next(r for r in self.rovers if r.system_id == system_id)

@@ -55,8 +55,11 @@ class SitlConfig:
 
 @dataclass(slots=True)
 class LinkFault:
+    """Loss and latency on one rover's ground-station link, from `from_s` simulated time."""
+
     loss: float = 0.0
     latency_s: float = 0.0
+    from_s: float = 0.0
 
 
 class RoverPort:
@@ -130,8 +133,12 @@ class RoverPort:
         if self.transport is not None:
             self.transport.write(peer, data)
 
-    def _lost(self) -> bool:
+    def _active(self) -> LinkFault | None:
         f = self.fault
+        return f if f is not None and self.sim.now_s >= f.from_s else None
+
+    def _lost(self) -> bool:
+        f = self._active()
         if f is None or f.loss <= 0 or self.rng is None:
             return False
         lost = bool(self.rng.random() < f.loss)
@@ -139,7 +146,8 @@ class RoverPort:
         return lost
 
     def _later(self, fn: Callable[[], None]) -> None:
-        delay = self.fault.latency_s / self.speedup if self.fault else 0.0
+        f = self._active()
+        delay = f.latency_s / self.speedup if f else 0.0
         if delay > 0:
             asyncio.get_running_loop().call_later(delay, fn)
         else:
@@ -194,10 +202,9 @@ async def run(
     stop = stop or asyncio.Event()
     sim = Simulation(cfg.scenario, load_dialect(), cfg.seed, cfg.autopilot)
     rng = np.random.default_rng(np.random.SeedSequence(cfg.seed).spawn(4)[3])
-    gcs_fault = _gcs_fault(cfg.scenario)
     gcs_ep = parse_endpoint(cfg.gcs)
     gcs_ports = [
-        RoverPort(sim, r, _instance(gcs_ep, k), gcs_fault, rng, cfg.speedup)
+        RoverPort(sim, r, _instance(gcs_ep, k), gcs_fault(cfg.scenario, r), rng, cfg.speedup)
         for k, r in enumerate(sim.rovers)
     ]
     comp_ports: list[RoverPort] = []
@@ -271,11 +278,14 @@ def _externals(
     return out
 
 
-def _gcs_fault(scenario: Scenario) -> LinkFault | None:
+def gcs_fault(scenario: Scenario, system_id: int) -> LinkFault | None:
+    """The scenario's `gcs_link` fault on this rover's link (`rover` 0: every rover), if any.
+    It starts at `at_s` (or at once); the later of two for one rover wins."""
+    found = None
     for f in scenario.faults:
-        if f.kind == "gcs_link":
-            return LinkFault(f.loss, f.latency_s)
-    return None
+        if f.kind == "gcs_link" and f.rover in (0, system_id):
+            found = LinkFault(f.loss, f.latency_s, float(f.at_s or 0.0))
+    return found
 
 
 async def _tick_loop(
