@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import logging
+import socket
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -29,6 +30,7 @@ from companion.sources import SourceContext, SourceFactory
 from companion.sources.iw import IwSource
 from companion.sources.replay import ReplaySource
 from companion.sources.sim import SimFeedSource, sim_endpoints
+from gcs_rv.cliargs import OneLineParser
 from gcs_rv.link import Endpoint, EndpointError, EndpointKind, parse_endpoint
 
 REAL_RADIO_LISTEN = "udpin:0.0.0.0:14600"
@@ -53,7 +55,7 @@ def _add(p: argparse.ArgumentParser | Any, section: str | None, cls: type[Any]) 
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = OneLineParser(
         prog="rv-companion",
         description="The rover's companion-computer service: sweeps a directional antenna, "
         "estimates each neighbour's bearing (DOA), tracks neighbours with hysteresis, reads "
@@ -158,12 +160,26 @@ def resolve(settings: Settings) -> tuple[Endpoints, SourceFactory]:
     return endpoints, source
 
 
+def check_free(key: str, ep: Endpoint) -> None:
+    """Bind a listening UDP endpoint once, so that a port in use is a one-line error at
+    start rather than a link retried for ever (it is closed again at once)."""
+    if ep.kind is not EndpointKind.UDP_IN:
+        return
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        try:
+            sock.bind((ep.host, ep.port))
+        except OSError as exc:
+            raise ConfigError(key, f"cannot listen on {ep}: {exc.strerror or exc}") from None
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         fleet = settings_from_args(args)
         for settings in fleet:
-            resolve(settings)
+            endpoints, _ = resolve(settings)
+            check_free("flooding.listen", endpoints.radio_listen)
+            check_free("gcs", parse_endpoint(endpoints.gcs))
     except ConfigError as exc:
         print(f"rv-companion: {exc}", file=sys.stderr)
         return 2

@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from gcs_rv.cliargs import OneLineParser
 from gcs_rv.link import Link, LinkConfig
 from gcs_rv.link.endpoint import EndpointError, parse_endpoint
 from gcs_rv.link.transport import LinkOpenError
@@ -101,7 +102,7 @@ def add_station_options(p: argparse.ArgumentParser) -> None:
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = OneLineParser(
         prog="gcs-rv",
         allow_abbrev=False,
         description="Ground station for coordinate-free rendezvous of ArduPilot rovers by "
@@ -224,14 +225,17 @@ async def serve(
     cfg = station_config(args)
     link_cfg = LinkConfig(args.connect, max_peers=1024)
     path = log_path(args)
-    await asyncio.to_thread(path.parent.mkdir, parents=True, exist_ok=True)
-    rec: Any = (
-        NullLog()
-        if getattr(args, "no_log", False)
-        else open_recorder(
-            path, metadata=run_metadata(cfg, scenario, seed), attachments=run_attachments(cfg)
+    try:
+        await asyncio.to_thread(path.parent.mkdir, parents=True, exist_ok=True)
+        rec: Any = (
+            NullLog()
+            if getattr(args, "no_log", False)
+            else open_recorder(
+                path, metadata=run_metadata(cfg, scenario, seed), attachments=run_attachments(cfg)
+            )
         )
-    )
+    except OSError as exc:
+        raise UsageError(f"cannot record to {path}: {exc.strerror or exc}") from None
     try:
         async with Link.open(link_cfg) as link:
             async with Station(link, cfg, recorder=rec) as station:

@@ -13,6 +13,7 @@ import json
 import sys
 from pathlib import Path
 
+from gcs_rv.cliargs import OneLineParser
 from gcs_rv.link.endpoint import EndpointError, parse_endpoint
 from gcs_rv.link.transport import LinkOpenError
 from sitl.autopilot import AutopilotConfig
@@ -23,7 +24,7 @@ from sitl.service import SitlConfig, run
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = OneLineParser(
         prog="rv-sitl",
         allow_abbrev=False,
         description="Simulated ArduPilot rovers (GUIDED velocity control, HEARTBEAT, "
@@ -160,6 +161,9 @@ def main(argv: list[str] | None = None) -> int:
         cfg = config_from_args(args)
     except (ScenarioError, EndpointError, ValueError) as exc:
         print(f"rv-sitl: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"rv-sitl: {exc.filename}: {exc.strerror or exc}", file=sys.stderr)
         return 2
     if args.describe:
         print(json.dumps(describe(cfg.scenario)))
