@@ -32,6 +32,7 @@ from companion.sources.replay import ReplaySource
 from companion.sources.sim import SimFeedSource, sim_endpoints
 from gcs_rv.cliargs import OneLineParser
 from gcs_rv.link import Endpoint, EndpointError, EndpointKind, parse_endpoint
+from gcs_rv.link.signing import SigningKeyError, load_signing
 
 REAL_RADIO_LISTEN = "udpin:0.0.0.0:14600"
 REAL_RADIO_PEERS = "udpout:255.255.255.255:14600"
@@ -140,7 +141,13 @@ def resolve(settings: Settings) -> tuple[Endpoints, SourceFactory]:
     peers_text = s.flooding.peers or (sim.air_send if sim else REAL_RADIO_PEERS)
     peers = tuple(_endpoint("flooding.peers", part.strip(), (EndpointKind.UDP_OUT,))
                   for part in peers_text.split(",") if part.strip())
-    endpoints = Endpoints(s.gcs, autopilot, listen, peers)
+    signing = None
+    if s.signing_key:
+        try:
+            signing = load_signing(Path(s.signing_key))
+        except SigningKeyError as exc:
+            raise ConfigError("signing_key", str(exc)) from None
+    endpoints = Endpoints(s.gcs, autopilot, listen, peers, signing)
     kind, _, arg = s.source.partition(":")
     source: SourceFactory
     if sim is not None:

@@ -125,6 +125,8 @@ class Settings:
     neighbour_rate_hz: float = _opt(1.0, "neighbour lists per second (0: once per sweep)")
     record: str = _opt("", "record every sweep to this MCAP file")
     log_level: str = _opt("info", "debug, info, warning or error")
+    signing_key: str = _opt("", "MAVLink 2 signing on every link (station, autopilot, radio): "
+                            "a key file (32 bytes, 64 hex digits or a passphrase); empty: off")
     profile: str = _opt("", "field or sim: the thresholds and rates of the paper's field "
                         "experiment or its simulation (as rv-sitl --describe says), under "
                         "what the file and the flags set; empty: the defaults (field)")

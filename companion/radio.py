@@ -26,7 +26,7 @@ from collections.abc import Callable
 from types import ModuleType
 from typing import Any
 
-from gcs_rv.link import Endpoint, PeerCodec
+from gcs_rv.link import Endpoint, PeerCodec, SigningConfig
 from gcs_rv.protocol import load_dialect
 
 MAX_DATAGRAM_BYTES = 1400
@@ -70,13 +70,15 @@ class MeshRadio:
         dialect: ModuleType | None = None,
         max_datagram_bytes: int = MAX_DATAGRAM_BYTES,
         prefilter: Prefilter | None = None,
+        signing: SigningConfig | None = None,
     ) -> None:
         self.listen, self.peers = listen, peers
         self.on_message = on_message
         self.prefilter = prefilter
         self.max_datagram_bytes = max_datagram_bytes
         self._dialect = dialect or load_dialect()
-        self._tx = PeerCodec(self._dialect, rover_id, component_id, datagram=True)
+        self.signing = signing
+        self._tx = PeerCodec(self._dialect, rover_id, component_id, datagram=True, signing=signing)
         self._rx: dict[tuple[str, int], PeerCodec] = {}
         self._sock: socket.socket | None = None
         self.datagrams_out = self.datagrams_in = self.send_errors = self.refused = 0
@@ -167,6 +169,7 @@ class MeshRadio:
             if len(self._rx) >= MAX_REMOTES:
                 self.refused += 1
                 return
-            codec = self._rx[addr] = PeerCodec(self._dialect, 0, 0, datagram=True)
+            codec = self._rx[addr] = PeerCodec(
+                self._dialect, 0, 0, datagram=True, signing=self.signing)
         for msg in codec.feed(data):
             self.on_message(msg)

@@ -53,7 +53,7 @@ from companion.record import SweepRecorder
 from companion.sources import SourceContext, SourceFactory
 from companion.state import CompanionState
 from companion.sweep import Sweep, SweepFormatError
-from gcs_rv.link import Endpoint, Identity, Link, LinkConfig, parse_endpoint
+from gcs_rv.link import Endpoint, Identity, Link, LinkConfig, SigningConfig, parse_endpoint
 from gcs_rv.protocol import (
     FieldValueError,
     ObstacleState,
@@ -73,6 +73,7 @@ class Endpoints:
     autopilot: str | None
     radio_listen: Endpoint
     radio_peers: tuple[Endpoint, ...]
+    signing: SigningConfig | None = None  # MAVLink 2 signing on every link, radio too
 
 
 class Companion:
@@ -136,6 +137,7 @@ class Companion:
 
     def _link_config(self, endpoint: str) -> LinkConfig:
         return LinkConfig(endpoint, identity=Identity.companion(self.rover_id),
+                          signing=self.endpoints.signing,
                           heartbeat_period_s=1.0 / self.speedup, lost_after_s=5.0 / self.speedup,
                           command_timeout_s=1.0 / self.speedup)
 
@@ -175,7 +177,8 @@ class Companion:
         ep = self.endpoints
         while True:
             radio = MeshRadio(self.rover_id, 191, ep.radio_listen, list(ep.radio_peers),
-                              self._on_radio_message, prefilter=self._known_copy)
+                              self._on_radio_message, prefilter=self._known_copy,
+                              signing=ep.signing)
             try:
                 await radio.open()
             except OSError as exc:

@@ -21,6 +21,7 @@ from typing import Any
 from gcs_rv.cliargs import OneLineParser
 from gcs_rv.link import Link, LinkConfig
 from gcs_rv.link.endpoint import EndpointError, parse_endpoint
+from gcs_rv.link.signing import SigningConfig, SigningKeyError, load_signing
 from gcs_rv.link.transport import LinkOpenError
 from gcs_rv.log import Recorder, open_recorder, run_attachments, run_metadata
 from gcs_rv.log import cli as log_cli
@@ -99,6 +100,23 @@ def add_station_options(p: argparse.ArgumentParser) -> None:
         default=None,
         help="record the run to this MCAP file (default: runs/YYYYmmdd-HHMMSS.mcap)",
     )
+    add_signing_option(p)
+
+
+def add_signing_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--signing-key",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="MAVLink 2 signing: sign every frame with this key (32 bytes, 64 hex digits or a "
+        "passphrase) and reject unsigned, wrongly signed and replayed frames",
+    )
+
+
+def signing(args: argparse.Namespace) -> SigningConfig | None:
+    path = getattr(args, "signing_key", None)
+    return None if path is None else load_signing(path)
 
 
 def parser() -> argparse.ArgumentParser:
@@ -132,6 +150,12 @@ def parser() -> argparse.ArgumentParser:
         "--scenario", default="paper-3", help="rv-sitl scenario (rv-sitl --list-scenarios)"
     )
     demo.add_argument("--rovers", type=int, default=None, help="fleet size for --scenario random")
+    demo.add_argument(
+        "--leader",
+        type=int,
+        default=None,
+        help="system id of the leader, instead of the scenario's (e.g. sim-60's second trial)",
+    )
     demo.add_argument(
         "--headless",
         action="store_true",
@@ -183,6 +207,7 @@ def parser() -> argparse.ArgumentParser:
     )
     demo.add_argument("--verbose", action="store_true", help="headless: print every event")
     demo.add_argument("--log-dir", default="runs/demo", help="where the children's output goes")
+    add_signing_option(demo)
     return p
 
 
@@ -223,7 +248,7 @@ async def serve(
 ) -> tuple[str, dict[str, Any]]:
     """Run the station on args.connect until done; returns (outcome, summary)."""
     cfg = station_config(args)
-    link_cfg = LinkConfig(args.connect, max_peers=1024)
+    link_cfg = LinkConfig(args.connect, max_peers=1024, signing=signing(args))
     path = log_path(args)
     try:
         await asyncio.to_thread(path.parent.mkdir, parents=True, exist_ok=True)
@@ -300,6 +325,7 @@ def main(argv: list[str] | None = None) -> int:
             if args.truth:
                 parse_endpoint(args.truth)
             station_config(args)
+            signing(args)
             outcome, result = asyncio.run(serve(args))
             return finish(outcome, result, args.summary_json, args.headless)
         if args.command == "demo":
@@ -307,13 +333,14 @@ def main(argv: list[str] | None = None) -> int:
 
             if args.speedup <= 0 or not 1024 <= args.port <= 65534:
                 raise UsageError("--speedup must be positive and --port 1024-65534")
+            signing(args)
             try:
                 outcome, result = run_demo(args)
             except DemoError as exc:
                 print(f"gcs-rv demo: {exc}", file=sys.stderr)
                 return 2
             return finish(outcome, result, args.summary_json, args.headless)
-    except (UsageError, EndpointError) as exc:
+    except (UsageError, EndpointError, SigningKeyError) as exc:
         print(f"gcs-rv: {exc}", file=sys.stderr)
         return 2
     except LinkOpenError as exc:

@@ -47,6 +47,8 @@ def describe(args: argparse.Namespace) -> dict[str, Any]:
     ]
     if args.rovers is not None:
         cmd += ["--rovers", str(args.rovers)]
+    if getattr(args, "leader", None) is not None:
+        cmd += ["--leader", str(args.leader)]
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=60, check=False)
     if out.returncode != 0:
         raise DemoError(
@@ -76,11 +78,18 @@ def sitl_command(args: argparse.Namespace, truth_port: int) -> list[str]:
     ]
     if args.rovers is not None:
         cmd += ["--rovers", str(args.rovers)]
+    if getattr(args, "leader", None) is not None:
+        cmd += ["--leader", str(args.leader)]
     if args.no_position:
         cmd.append("--no-position")
     if args.vehicles:
         cmd += ["--vehicles", args.vehicles]
-    return cmd
+    return cmd + _signing(args)
+
+
+def _signing(args: argparse.Namespace) -> list[str]:
+    key = getattr(args, "signing_key", None)
+    return [] if key is None else ["--signing-key", str(key)]
 
 
 def companion_commands(
@@ -105,6 +114,7 @@ def companion_commands(
             str(args.speedup),
             "--profile",
             profile,
+            *_signing(args),
         ]
         for g in groups
     ]
@@ -174,6 +184,7 @@ def station_args(args: argparse.Namespace, scenario: dict[str, Any]) -> argparse
         verbose=args.verbose,
         no_log=args.no_log,
         log=getattr(args, "log", None),
+        signing_key=getattr(args, "signing_key", None),
     )
 
 

@@ -15,11 +15,19 @@ from pathlib import Path
 
 from gcs_rv.cliargs import OneLineParser
 from gcs_rv.link.endpoint import EndpointError, parse_endpoint
+from gcs_rv.link.signing import load_signing
 from gcs_rv.link.transport import LinkOpenError
 from sitl.autopilot import AutopilotConfig
 from sitl.external import parse_vehicles
 from sitl.ports import DEFAULT_BASE_PORT, SimPorts
-from sitl.scenario import BUILT_IN, Scenario, ScenarioError, built_in, load_toml
+from sitl.scenario import (
+    BUILT_IN,
+    Scenario,
+    ScenarioError,
+    built_in,
+    load_toml,
+    with_leader,
+)
 from sitl.service import SitlConfig, run
 
 
@@ -45,6 +53,9 @@ def parser() -> argparse.ArgumentParser:
         help="print the scenario (rovers, leader, numbers) as JSON and exit",
     )
     p.add_argument("--rovers", type=int, default=None, help="fleet size for --scenario random")
+    p.add_argument(
+        "--leader", type=int, default=None, help="system id of the leader instead of the scenario's"
+    )
     p.add_argument(
         "--seed", type=int, default=0, help="seed of every random choice: a run is reproducible"
     )
@@ -90,15 +101,24 @@ def parser() -> argparse.ArgumentParser:
         help="real autopilots in place of the built-in kinematics, in scenario order: "
         "ardupilot:tcp:127.0.0.1:5760,ardupilot:tcp:127.0.0.1:5770,...",
     )
+    p.add_argument(
+        "--signing-key",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="MAVLink 2 signing on every rover's links: sign with this key, reject unsigned, "
+        "wrongly signed and replayed frames",
+    )
     return p
 
 
 def _scenario(args: argparse.Namespace) -> Scenario:
     if args.scenario_file is not None:
-        return load_toml(args.scenario_file)
-    return built_in(
+        return with_leader(load_toml(args.scenario_file), args.leader)
+    scenario = built_in(
         args.scenario, rovers=args.rovers, seed=args.seed if args.scenario == "random" else None
     )
+    return with_leader(scenario, args.leader)
 
 
 def config_from_args(args: argparse.Namespace) -> SitlConfig:
@@ -131,6 +151,7 @@ def config_from_args(args: argparse.Namespace) -> SitlConfig:
         companions=not args.no_companions,
         vehicles=args.vehicles,
         truth_rate_hz=args.truth_rate,
+        signing=None if args.signing_key is None else load_signing(args.signing_key),
     )
 
 

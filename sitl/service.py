@@ -26,6 +26,7 @@ import numpy as np
 
 from gcs_rv.link.codec import PeerCodec
 from gcs_rv.link.endpoint import Endpoint, EndpointKind, parse_endpoint
+from gcs_rv.link.signing import SigningConfig
 from gcs_rv.link.transport import LinkOpenError, PeerId, Transport, open_transport
 from gcs_rv.protocol import load_dialect
 from sitl.autopilot import AutopilotConfig
@@ -51,6 +52,7 @@ class SitlConfig:
     autopilot: AutopilotConfig | None = None
     companions: bool = True  # open the companion-side sockets
     vehicles: str | None = None  # ardupilot:tcp:HOST:PORT,... external autopilots
+    signing: SigningConfig | None = None  # MAVLink 2 signing on every rover port
 
 
 @dataclass(slots=True)
@@ -73,8 +75,10 @@ class RoverPort:
         fault: LinkFault | None = None,
         rng: np.random.Generator | None = None,
         speedup: float = 1.0,
+        signing: SigningConfig | None = None,
     ) -> None:
         self.sim, self.system_id, self.endpoint = sim, system_id, endpoint
+        self.signing = signing
         self.fault, self.rng, self.speedup = fault, rng, speedup
         self._dialect = load_dialect()
         self._codecs: dict[PeerId, PeerCodec] = {}
@@ -92,7 +96,11 @@ class RoverPort:
         codec = self._codecs.get(peer)
         if codec is None:
             codec = self._codecs[peer] = PeerCodec(
-                self._dialect, self.system_id, 1, datagram=self.endpoint.is_datagram
+                self._dialect,
+                self.system_id,
+                1,
+                datagram=self.endpoint.is_datagram,
+                signing=self.signing,
             )
         return codec
 
@@ -204,14 +212,25 @@ async def run(
     rng = np.random.default_rng(np.random.SeedSequence(cfg.seed).spawn(4)[3])
     gcs_ep = parse_endpoint(cfg.gcs)
     gcs_ports = [
-        RoverPort(sim, r, _instance(gcs_ep, k), gcs_fault(cfg.scenario, r), rng, cfg.speedup)
+        RoverPort(
+            sim,
+            r,
+            _instance(gcs_ep, k),
+            gcs_fault(cfg.scenario, r),
+            rng,
+            cfg.speedup,
+            signing=cfg.signing,
+        )
         for k, r in enumerate(sim.rovers)
     ]
     comp_ports: list[RoverPort] = []
     if cfg.companions:
         comp_ports = [
             RoverPort(
-                sim, r, Endpoint(EndpointKind.UDP_IN, cfg.ports.host, cfg.ports.autopilot_port(r))
+                sim,
+                r,
+                Endpoint(EndpointKind.UDP_IN, cfg.ports.host, cfg.ports.autopilot_port(r)),
+                signing=cfg.signing,
             )
             for r in sim.rovers
         ]

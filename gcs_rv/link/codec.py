@@ -30,6 +30,17 @@ from gcs_rv.protocol.validate import VALIDATORS
 _MAGIC = re.compile(b"[\xfd\xfe]")
 _V2, _V1 = 0xFD, 0xFE
 MAX_FRAME_LEN = 10 + 255 + 2 + 13
+REJECT_REASONS = (
+    "bad_header",
+    "unknown_id",
+    "bad_crc",
+    "truncated",
+    "bad_signature",
+    "replayed",
+    "too_old",
+    "unsigned_rejected",
+    "bad_value",
+)
 
 
 @dataclass(slots=True)
@@ -43,7 +54,9 @@ class PeerCounters:
     unknown_id: int = 0  # candidate frames with an id not in our dialect
     bad_crc: int = 0  # candidate frames that failed pymavlink's decode (CRC, unpacking)
     truncated: int = 0  # partial frames at the end of a datagram
-    bad_signature: int = 0  # signed with another key, replayed, or too old
+    bad_signature: int = 0  # signed with another key (or tampered with)
+    replayed: int = 0  # signed, but its timestamp is not newer than the last of its stream
+    too_old: int = 0  # signed, a new stream more than a minute behind our clock
     unsigned_rejected: int = 0
     unsigned_accepted: int = 0  # by the allow-lists
     bad_value: int = 0  # dialect messages with absurd fields
@@ -59,9 +72,15 @@ class PeerCounters:
             + self.bad_crc
             + self.truncated
             + self.bad_signature
+            + self.replayed
+            + self.too_old
             + self.unsigned_rejected
             + self.bad_value
         )
+
+    def rejected_by_reason(self) -> dict[str, int]:
+        """The rejected frames, by why (only the reasons that occurred)."""
+        return {name: n for name in REJECT_REASONS if (n := getattr(self, name))}
 
     def snapshot(self) -> PeerCounters:
         return replace(self)
@@ -195,7 +214,12 @@ class PeerCodec:
             if verdict is Verdict.OK:
                 msg._signed, msg._link_id = True, frame[-13]  # as pymavlink's own check does
                 return True
-            c.bad_signature += 1
+            if verdict is Verdict.REPLAY:
+                c.replayed += 1
+            elif verdict is Verdict.TOO_OLD:
+                c.too_old += 1
+            else:
+                c.bad_signature += 1
             return False
         policy = self._signing
         if (

@@ -76,6 +76,16 @@ class SigningConfig:
         return key if len(key) == 32 else SigningConfig.key_from_passphrase(text)
 
 
+def load_signing(path: Path, *, link_id: int = 0) -> SigningConfig:
+    """The signing of a program given `--signing-key FILE`: sign what we send, require
+    signatures on what we receive. SigningKeyError (one line) if the file cannot be read."""
+    try:
+        key = SigningConfig.key_from_file(path)
+    except OSError as exc:
+        raise SigningKeyError(f"signing key {path}: {exc.strerror or exc}") from None
+    return SigningConfig(key, link_id=link_id)
+
+
 class Verdict(enum.Enum):
     OK = "ok"
     BAD_SIGNATURE = "bad signature"

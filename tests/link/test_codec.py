@@ -109,7 +109,8 @@ def test_signed_frames_are_accepted_and_bad_ones_rejected_and_counted() -> None:
     assert rx.feed(other_key.pack(marked(3))) == []
     assert rx.feed(unsigned.pack(marked(4))) == []
     c = rx.counters
-    assert (c.frames_ok, c.bad_signature, c.unsigned_rejected) == (2, 2, 1)
+    assert (c.frames_ok, c.replayed, c.bad_signature, c.unsigned_rejected) == (2, 1, 1, 1)
+    assert c.rejected_by_reason() == {"replayed": 1, "bad_signature": 1, "unsigned_rejected": 1}
 
 
 def test_a_tampered_signed_frame_is_not_accepted() -> None:
@@ -134,7 +135,7 @@ def test_an_old_new_stream_is_refused() -> None:
     stale = PeerCodec(dialect(), 7, 1, datagram=True, signing=SigningConfig(KEY),
                       wall_clock=lambda: NOW - 120.0)
     assert rx.feed(stale.pack(marked(1))) == []
-    assert rx.counters.bad_signature == 1
+    assert rx.counters.too_old == 1
     assert timestamp_from_unix(1420070401.0) == 100_000
 
 
