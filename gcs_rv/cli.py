@@ -74,6 +74,13 @@ def add_station_options(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="do not mark rovers faulty (mobility-fault detection off)",
     )
+    add_leader_lost_option(p)
+    p.add_argument(
+        "--stay",
+        action="store_true",
+        help="headless: once gathered, keep the fleet (waiting, commanded) until --timeout "
+        "instead of finishing (long runs)",
+    )
     p.add_argument(
         "--vehicle-clock",
         action="store_true",
@@ -119,6 +126,18 @@ def signing(args: argparse.Namespace) -> SigningConfig | None:
     return None if path is None else load_signing(path)
 
 
+def add_leader_lost_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--on-leader-lost",
+        choices=("hold", "next"),
+        default="hold",
+        help="the leader lost mid-run (silent, left G): 'hold' -- every rover waits at zero "
+        "velocity in GUIDED, with an event and a status line, until the operator names a new "
+        "leader (TUI key l); 'next' -- the station names the next leader itself: the rover with "
+        "the most neighbours in the largest connected part of G, lowest system id on a tie",
+    )
+
+
 def parser() -> argparse.ArgumentParser:
     p = OneLineParser(
         prog="gcs-rv",
@@ -150,6 +169,13 @@ def parser() -> argparse.ArgumentParser:
         "--scenario", default="paper-3", help="rv-sitl scenario (rv-sitl --list-scenarios)"
     )
     demo.add_argument("--rovers", type=int, default=None, help="fleet size for --scenario random")
+    demo.add_argument(
+        "--scenario-file",
+        type=Path,
+        default=None,
+        help="rv-sitl scenario in TOML (overrides --scenario; faults such as gcs_link go here)",
+    )
+    add_leader_lost_option(demo)
     demo.add_argument(
         "--leader",
         type=int,
@@ -224,6 +250,8 @@ def station_config(args: argparse.Namespace) -> StationConfig:
         speedup=args.speedup,
         detect_faults=not args.no_faults,
         vehicle_clock=args.vehicle_clock,
+        on_leader_lost=getattr(args, "on_leader_lost", "hold"),
+        hold_when_gathered=not getattr(args, "stay", False),
     )
 
 

@@ -45,6 +45,7 @@ def describe(args: argparse.Namespace) -> dict[str, Any]:
         str(args.seed),
         "--describe",
     ]
+    cmd += _scenario_file(args)
     if args.rovers is not None:
         cmd += ["--rovers", str(args.rovers)]
     if getattr(args, "leader", None) is not None:
@@ -56,6 +57,11 @@ def describe(args: argparse.Namespace) -> dict[str, Any]:
         )
     result: dict[str, Any] = json.loads(out.stdout)
     return result
+
+
+def _scenario_file(args: argparse.Namespace) -> list[str]:
+    path = getattr(args, "scenario_file", None)
+    return [] if path is None else ["--scenario-file", str(path)]
 
 
 def sitl_command(args: argparse.Namespace, truth_port: int) -> list[str]:
@@ -75,6 +81,7 @@ def sitl_command(args: argparse.Namespace, truth_port: int) -> list[str]:
         f"udpout:127.0.0.1:{truth_port}",
         "--base-port",
         str(args.base_port),
+        *_scenario_file(args),
     ]
     if args.rovers is not None:
         cmd += ["--rovers", str(args.rovers)]
@@ -181,6 +188,7 @@ def station_args(args: argparse.Namespace, scenario: dict[str, Any]) -> argparse
         summary_json=args.summary_json,
         no_faults=False,
         vehicle_clock=True,
+        on_leader_lost=getattr(args, "on_leader_lost", "hold"),
         verbose=args.verbose,
         no_log=args.no_log,
         log=getattr(args, "log", None),

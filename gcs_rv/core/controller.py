@@ -89,6 +89,7 @@ class RendezvousController:
         self.tree_rebuilds = 0
         self._avoided_t_s: dict[RoverId, float] = {}  # when each last steered round something
         self.paused = False
+        self.root_lost = False  # started, and the root has left G: every rover waits
 
     # -- inputs -----------------------------------------------------------------------------
 
@@ -132,6 +133,7 @@ class RendezvousController:
         if rover != self.root:
             self.root, self.goal = rover, None
             self._replan_due = True
+            self.root_lost = False
 
     def set_goal(self, heading_rad: float, distance_m: float) -> None:
         speed = self.config.goal_speed_fraction * self.config.control.max_speed_m_s
@@ -164,6 +166,7 @@ class RendezvousController:
                 for r in sorted(self.topology.graph.nodes)
             )
             return StepResult(now_s, (), tuple(events), views, self.tree, rebuilt, False)
+        self._watch_root(now_s, events)
         events += h.step(now_s, self._met, self._senses)
         if self.config.detect_faults and not self.paused and self._check_faults(now_s, events):
             rebuilt = True
@@ -175,6 +178,15 @@ class RendezvousController:
         return StepResult(
             now_s, commands, tuple(events), tuple(h.views()), self.tree, rebuilt, h.gathered
         )
+
+    def _watch_root(self, now_s: float, events: list[Event]) -> None:
+        """The leader lost mid-run: with no root there is no tree, every rover is unreachable
+        and so waits (zero velocity); say so once, until a new leader is named or it is back."""
+        gone = self.root not in self.topology.graph
+        if gone and not self.root_lost:
+            detail = "every rover waits until a new leader is named"
+            events.append(Event(now_s, EventKind.LEADER_LOST, self.root, detail=detail))
+        self.root_lost = gone
 
     def _rebuild(self, now_s: float, events: list[Event]) -> None:
         self._replan_due = False

@@ -131,6 +131,7 @@ class EventKind(enum.StrEnum):
     GATHERED = "gathered"
     GOAL_STARTED = "goal_started"
     GOAL_REACHED = "goal_reached"
+    LEADER_LOST = "leader_lost"  # the root left G mid-run: nobody has a rendezvous point
 
 
 @dataclass(frozen=True, slots=True)

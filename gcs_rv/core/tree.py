@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import heapq
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import networkx as nx
 
@@ -31,13 +31,25 @@ _TIE_REL = 1e-9
 
 @dataclass(frozen=True, slots=True)
 class Tree:
+    """A tree is a value: `parent` and `distance` are not changed after it is built (its
+    members and children are indexed once, so that asking them is O(1) per rover)."""
+
     root: RoverId
     parent: Mapping[RoverId, RoverId]  # every reachable rover except the root
     distance: Mapping[RoverId, float]  # shortest-path length to the root, root included
     unreachable: frozenset[RoverId]
+    _members: frozenset[RoverId] = field(init=False, repr=False, compare=False)
+    _children: dict[RoverId, tuple[RoverId, ...]] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        kids: dict[RoverId, list[RoverId]] = {}
+        for c, p in self.parent.items():
+            kids.setdefault(p, []).append(c)
+        object.__setattr__(self, "_members", frozenset(self.distance))
+        object.__setattr__(self, "_children", {p: tuple(sorted(cs)) for p, cs in kids.items()})
 
     def children(self, rover: RoverId) -> tuple[RoverId, ...]:
-        return tuple(sorted(c for c, p in self.parent.items() if p == rover))
+        return self._children.get(rover, ())
 
     def path_to_root(self, rover: RoverId) -> list[RoverId]:
         path = [rover]
@@ -50,7 +62,7 @@ class Tree:
 
     @property
     def members(self) -> frozenset[RoverId]:
-        return frozenset(self.distance)
+        return self._members
 
 
 def shortest_path_tree(

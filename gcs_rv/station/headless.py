@@ -38,6 +38,8 @@ def progress_line(station: Station) -> str:
     g = station.controller.topology.graph
     parts.append(f"edges {g.number_of_edges()}")
     parts.append(f"rebuilds {station.controller.tree_rebuilds}")
+    if note := station.status_note():
+        parts.append(note)
     return "  ".join(parts)
 
 
@@ -48,6 +50,7 @@ NOTEWORTHY = frozenset(
         "encounter",
         "retargeted",
         "root_changed",
+        "leader_lost",
         "gathered",
         "goal_started",
         "goal_reached",

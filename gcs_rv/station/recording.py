@@ -70,6 +70,26 @@ def decision(result: StepResult, graph: Any = None) -> dict[str, Any]:
     }
 
 
+def report_payload(report: NeighbourReport) -> dict[str, Any]:
+    """`dataclasses.asdict(report)`, spelled out: it runs for every neighbour list received,
+    and asdict's generic deep copy cost more than the rest of the list's way into the core."""
+    return {
+        "rover_id": report.rover_id,
+        "t_s": report.t_s,
+        "neighbours": tuple(
+            {
+                "rover_id": n.rover_id,
+                "bearing_rad": n.bearing_rad,
+                "rssi_dbm": n.rssi_dbm,
+                "range_m": n.range_m,
+                "quality": n.quality,
+            }
+            for n in report.neighbours
+        ),
+        "yaw_rad": report.yaw_rad,
+    }
+
+
 class CoreFeed:
     """The controller's inputs, forwarded and recorded (the names of RendezvousController)."""
 
@@ -78,11 +98,17 @@ class CoreFeed:
         self._forwarded: dict[tuple[int, int], float] = {}
 
     def add_report(self, report: NeighbourReport) -> None:
-        self.recorder.core_input(report.t_s, "report", dataclasses.asdict(report))
+        self.recorder.core_input(report.t_s, "report", report_payload(report))
         self.controller.add_report(report)
 
     def add_telemetry(self, telemetry: Telemetry) -> None:
-        self.recorder.core_input(telemetry.t_s, "telemetry", dataclasses.asdict(telemetry))
+        payload = {
+            "rover_id": telemetry.rover_id,
+            "t_s": telemetry.t_s,
+            "ground_speed_m_s": telemetry.ground_speed_m_s,
+            "yaw_rad": telemetry.yaw_rad,
+        }
+        self.recorder.core_input(telemetry.t_s, "telemetry", payload)
         self.controller.add_telemetry(telemetry)
 
     def add_obstacle_advice(self, advice: ObstacleAdvice) -> None:

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from gcs_rv.core.controller import RendezvousController, StepResult
+from gcs_rv.core.leader import RULE, next_leader
 from gcs_rv.core.model import Event, EventKind, RoverState, VelocityCommand
 from gcs_rv.link import CommandError, Link
 from gcs_rv.link.registry import VehicleState
@@ -69,6 +70,9 @@ class StationConfig:
     ekf_origin: tuple[float, float, float] = (40.0, -86.9, 190.0)  # for GPS-less rovers
     hold_when_gathered: bool = True
     vehicle_clock: bool = False  # take time from the simulated autopilots (see clock.py)
+    # The leader lost mid-run: "hold" (every rover waits until the operator names a new
+    # leader) or "next" (the station names one itself, by gcs_rv.core.leader's rule).
+    on_leader_lost: str = "hold"
 
 
 @dataclass(frozen=True, slots=True)
@@ -254,6 +258,8 @@ class Station:
         for event in result.events:
             if event.kind is EventKind.FAULT and event.rover_id is not None:
                 self._spawn(self._hold([event.rover_id], "faulty"))
+            if event.kind is EventKind.LEADER_LOST:
+                self._leader_lost(event.rover_id)
         if result.gathered and self.phase is Phase.RUNNING:
             self.phase = Phase.GATHERED
             self.emit("phase", detail=f"gathered at R{self.controller.root}")
@@ -261,6 +267,27 @@ class Station:
                 self._spawn(self.finish(Phase.DONE))
         if self.phase is Phase.GATHERED and self.controller.goal is not None:
             self.phase = Phase.GOAL
+
+    def _leader_lost(self, lost: int | None) -> None:
+        """Every rover already waits (no root, no tree: zero velocity in GUIDED, so that a new
+        leader sets them off at once); name the next leader, or tell the operator to."""
+        if self.config.on_leader_lost == "next":
+            pick = next_leader(self.controller.topology.graph, self.controller.faulty)
+            if pick is not None:
+                self.set_leader(pick, why=f"R{lost} lost; --on-leader-lost next: {RULE}")
+                return
+        self.emit(
+            "hold",
+            lost,
+            detail="leader lost: every rover waits (zero velocity) until a new leader is named",
+            warning=True,
+        )
+
+    def status_note(self) -> str:
+        """What the operator must know now, for the status line (empty: nothing)."""
+        if self.controller.started and self.controller.root_lost:
+            return f"LEADER R{self.controller.root} LOST: every rover holds, name a new leader"
+        return ""
 
     def _send(self, result: StepResult) -> None:
         aps = self.autopilots()
@@ -361,9 +388,9 @@ class Station:
         await self._hold(sorted(self.autopilots()), phase.value)
         self.emit("phase", detail=phase.value)
 
-    def set_leader(self, rover: int) -> None:
+    def set_leader(self, rover: int, why: str = "new leader") -> None:
         self.feed.set_root(self.now_s(), rover)
-        self.emit("leader", rover, detail="new leader")
+        self.emit("leader", rover, detail=why)
         if self.phase in (Phase.GATHERED, Phase.DONE):
             self.phase = Phase.RUNNING
 
@@ -403,7 +430,7 @@ class Station:
 
 
 def _from_core(event: Event) -> StationEvent:
-    warning = event.kind in (EventKind.FAULT, EventKind.ROVER_LOST)
+    warning = event.kind in (EventKind.FAULT, EventKind.ROVER_LOST, EventKind.LEADER_LOST)
     return StationEvent(
         event.t_s, event.kind.value, event.rover_id, event.other_id, event.detail, warning
     )

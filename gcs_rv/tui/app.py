@@ -183,6 +183,7 @@ class GroundStation(App[str]):
             f" phase: {st.phase.value}   elapsed {elapsed:6.1f} s   gathered {arrived}/{total}"
             f"   leader R{st.controller.root}   rovers {len(aps)} ({lost} lost)"
             f"   edges {st.controller.topology.graph.number_of_edges()}"
+            + (f"   {note}" if (note := st.status_note()) else "")
         )
 
     # -- the selected rover -------------------------------------------------------------------

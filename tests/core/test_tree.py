@@ -114,3 +114,16 @@ def test_kept_parents_never_make_a_loop(g: nx.Graph[int], seed: int) -> None:
             r, steps = tree.parent[r], steps + 1
         assert r == root, f"no way from {rover} to the root: a loop"
         assert g.has_edge(rover, tree.parent[rover])
+
+
+@settings(max_examples=40, deadline=None)
+@given(g=graphs, data=st.data())
+def test_children_are_the_rovers_whose_parent_it_is(g: nx.Graph[int], data: st.DataObject) -> None:
+    """The tree indexes its children once; the index says what a scan of `parent` says."""
+    root = data.draw(st.sampled_from(sorted(g.nodes)))
+    tree = shortest_path_tree(g, root)
+    for rover in g.nodes:
+        scan = tuple(sorted(c for c, p in tree.parent.items() if p == rover))
+        assert tree.children(rover) == scan
+    assert tree.children(max(g.nodes) + 1) == ()
+    assert sum(len(tree.children(r)) for r in g.nodes) == len(tree.parent)
