@@ -22,7 +22,7 @@ from sitl.kinematics import RoverBody
 from sitl.radio import Radio, RadioConfig
 from sitl.scenario import FaultSpec, Scenario
 from sitl.sensors import ScanStep, Sweep, noisy_ranges, pan_order
-from sitl.world import Circle, Polygon, World
+from sitl.world import Circle, Polygon, Vec, World
 
 
 @dataclass(slots=True)
@@ -109,6 +109,12 @@ class Simulation:
         self.sense_dbm = rs.far_dbm  # RSSI at R_m: the sensing threshold
         self._obstacles_json = [_obstacle_json(o) for o in scenario.obstacles]
         self.links: dict[tuple[int, int], LinkTruth] = {}
+        # (a, b) -> (position of a, position of b, line of sight, boresight RSSI)
+        self._link_cache: dict[tuple[int, int], tuple[Vec, Vec, bool, float]] = {}
+        self._heard: dict[int, tuple[list[int], np.ndarray, np.ndarray]] = {}
+        self._by_rover: dict[int, list[tuple[int, LinkTruth]]] = {}
+        self._pans = (pan_order(scenario.scan, 0), pan_order(scenario.scan, 1))
+        self._sonar_cache: dict[int, tuple[tuple[float, ...], list[float]]] = {}
         self._update_links()
 
     # -- the world's step ---------------------------------------------------------------------
@@ -215,20 +221,61 @@ class Simulation:
     # -- radio --------------------------------------------------------------------------------
 
     def _update_links(self) -> None:
+        """Every pair within radio reach; a pair whose ends have not moved keeps its link (the
+        line-of-sight test is most of the cost, and most rovers wait while a few move)."""
         ids = [r for r, rv in self.rovers.items() if rv.powered]
         pos = {r: self.rovers[r].body.position for r in ids}
         reach = self.scenario.radio.path_loss.distance_m(self.scan_floor_dbm - 15.0)
+        xy = np.array([pos[r] for r in ids], dtype=float).reshape(-1, 2)
+        near = np.hypot(*(xy[None, :, :] - xy[:, None, :]).transpose(2, 0, 1)) <= reach + 1e-9
         links: dict[tuple[int, int], LinkTruth] = {}
+        by_rover: dict[int, list[tuple[int, LinkTruth]]] = {}
+        cache = self._link_cache
         for i, a in enumerate(ids):
-            for b in ids[i + 1 :]:
-                d = math.dist(pos[a], pos[b])
+            pa = pos[a]
+            for j in np.flatnonzero(near[i, i + 1 :]) + i + 1:
+                b = ids[j]
+                pb = pos[b]
+                d = math.dist(pa, pb)
                 if d > reach:
                     continue
-                los = self.world.line_of_sight(pos[a], pos[b])
-                rssi = self.radio.mean_rssi_dbm(a, b, d, los)
-                up = rssi >= self.sense_dbm and (a, b) not in self.cut_links
-                links[(a, b)] = LinkTruth(a, b, d, rssi, los, up)
+                key = (a, b)
+                hit = cache.get(key)
+                if hit is not None and hit[0] == pa and hit[1] == pb:
+                    los, rssi = hit[2], hit[3]
+                else:
+                    los = self.world.line_of_sight(pa, pb)
+                    rssi = self.radio.mean_rssi_dbm(a, b, d, los)
+                    cache[key] = (pa, pb, los, rssi)
+                up = rssi >= self.sense_dbm and key not in self.cut_links
+                lk = links[key] = LinkTruth(a, b, d, rssi, los, up)
+                by_rover.setdefault(a, []).append((b, lk))
+                by_rover.setdefault(b, []).append((a, lk))
         self.links = links
+        self._by_rover = by_rover
+        self._heard = {}
+
+    def _audible(self, me: int) -> tuple[list[int], np.ndarray, np.ndarray]:
+        """(others, boresight RSSI, bearing) of every link of `me` not cut, in link order;
+        positions do not change between two link updates, so this is computed once per step."""
+        got = self._heard.get(me)
+        if got is not None:
+            return got
+        rover = self.rovers[me]
+        x, y = rover.body.position
+        others: list[int] = []
+        means: list[float] = []
+        bearings: list[float] = []
+        for other, lk in self._by_rover.get(me, ()):
+            if (lk.a, lk.b) in self.cut_links:
+                continue
+            ox, oy = self.rovers[other].body.position
+            others.append(other)
+            means.append(lk.rssi_dbm)
+            bearings.append(wrap_rad(math.atan2(oy - y, ox - x) - rover.body.yaw_rad))
+        got = (others, np.array(means), np.array(bearings))
+        self._heard[me] = got
+        return got
 
     @property
     def scan_floor_dbm(self) -> float:
@@ -268,23 +315,17 @@ class Simulation:
 
     def _scan_step(self, rover: SimRover, t_s: float) -> None:
         scan = self.scenario.scan
-        pans = pan_order(scan, rover._sweep_index)
+        pans = self._pans[rover._sweep_index % 2]
         k = len(rover._sweep_steps)
         if k == 0:
             rover._sweep_start = (t_s, rover.body.yaw_rad)
         pan = pans[k]
-        readings: dict[int, float] = {}
         me = rover.system_id
-        x, y = rover.body.position
-        for (a, b), lk in self.links.items():
-            if me not in (a, b) or (a, b) in self.cut_links:
-                continue
-            other = b if a == me else a
-            ox, oy = self.rovers[other].body.position
-            bearing = wrap_rad(math.atan2(oy - y, ox - x) - rover.body.yaw_rad)
-            rssi = self.radio.sample_dbm(lk.rssi_dbm, pan - bearing)
-            if rssi >= scan.floor_dbm:
-                readings[other] = rssi
+        others, means, bearings = self._audible(me)
+        rssi = self.radio.sample_many_dbm(means, pan - bearings)
+        readings = {
+            o: float(v) for o, v in zip(others, rssi, strict=True) if v >= scan.floor_dbm
+        }
         rover._sweep_steps.append(ScanStep(t_s, pan, readings))
         if len(rover._sweep_steps) == len(pans):
             t0, yaw0 = rover._sweep_start
@@ -309,10 +350,15 @@ class Simulation:
             if r is not rover and r.powered and math.dist(r.body.position, here) < cfg.max_m + 1
         ]
         bearings = cfg.bearings_rad
-        true = [
-            max(self.world.ray(here, rover.body.yaw_rad + b, cfg.max_m, others) - radius, 0.0)
-            for b in bearings
-        ]
+        key = (*here, rover.body.yaw_rad, *(c for o in others for c in o.centre))
+        cached = self._sonar_cache.get(rover.system_id)
+        if cached is not None and cached[0] == key:
+            true = cached[1]  # nothing moved: the same rays
+        else:
+            yaw = rover.body.yaw_rad
+            rays = self.world.rays(here, [yaw + b for b in bearings], cfg.max_m, others)
+            true = [max(d - radius, 0.0) for d in rays]
+            self._sonar_cache[rover.system_id] = (key, true)
         return list(zip(bearings, noisy_ranges(true, cfg, self._noise), strict=True))
 
     def _ranged(self, a: int, b: int) -> float:

@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+import numpy.typing as npt
 
 from gcs_rv.core.model import wrap_rad
 
@@ -86,3 +87,16 @@ class Radio:
         cfg = self.config
         noise = float(self.rng.normal(0.0, cfg.noise_db)) if cfg.noise_db > 0 else 0.0
         return mean_dbm + cfg.antenna.gain_db(off_boresight_rad) + noise
+
+    def sample_many_dbm(
+        self, mean_dbm: npt.NDArray[np.float64], off_boresight_rad: npt.NDArray[np.float64]
+    ) -> npt.NDArray[np.float64]:
+        """`sample_dbm` over arrays, drawing the same noise in the same order."""
+        cfg = self.config
+        k = len(mean_dbm)
+        noise = self.rng.normal(0.0, cfg.noise_db, k) if cfg.noise_db > 0 else np.zeros(k)
+        ant = cfg.antenna
+        phi = np.remainder(off_boresight_rad + math.pi, math.tau) - math.pi
+        gain = np.maximum(-12.0 * (phi / ant.half_power_beam_rad) ** 2, -ant.front_to_back_db)
+        out: npt.NDArray[np.float64] = mean_dbm + gain + noise
+        return out

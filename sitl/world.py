@@ -21,6 +21,11 @@ class Circle:
     radius_m: float
     blocks_los: bool = True
 
+    @property
+    def bbox(self) -> tuple[float, float, float, float]:
+        (x, y), r = self.centre, self.radius_m
+        return (x - r, y - r, x + r, y + r)
+
     def contains(self, p: Vec, margin_m: float = 0.0) -> bool:
         return math.dist(p, self.centre) < self.radius_m + margin_m
 
@@ -46,10 +51,14 @@ class Circle:
 class Polygon:
     vertices: tuple[Vec, ...]
     blocks_los: bool = True
+    # (min x, min y, max x, max y): most segments and rays miss it, and say so cheaply
+    bbox: tuple[float, float, float, float] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if len(self.vertices) < 3:
             raise ValueError("a polygon needs at least 3 vertices")
+        xs, ys = [v[0] for v in self.vertices], [v[1] for v in self.vertices]
+        object.__setattr__(self, "bbox", (min(xs), min(ys), max(xs), max(ys)))
 
     @property
     def edges(self) -> Iterable[tuple[Vec, Vec]]:
@@ -67,6 +76,11 @@ class Polygon:
         return any(_segment_point_distance(a, b, p) < margin_m for a, b in self.edges)
 
     def segment_hits(self, a: Vec, b: Vec) -> bool:
+        x0, y0, x1, y1 = self.bbox
+        if max(a[0], b[0]) < x0 or min(a[0], b[0]) > x1:
+            return False
+        if max(a[1], b[1]) < y0 or min(a[1], b[1]) > y1:
+            return False
         return self.contains(a) or any(segments_cross(a, b, c, d) for c, d in self.edges)
 
     def ray_distance(self, origin: Vec, angle_rad: float) -> float:
@@ -128,7 +142,28 @@ class World:
         self, origin: Vec, angle_rad: float, max_m: float, others: Sequence[Circle] = ()
     ) -> float:
         """Distance to the first obstacle (or other rover's disc) along a ray, capped at max_m."""
-        best = max_m
-        for o in (*self.obstacles, *others):
-            best = min(best, o.ray_distance(origin, angle_rad))
-        return best
+        return self.rays(origin, (angle_rad,), max_m, others)[0]
+
+    def rays(
+        self,
+        origin: Vec,
+        angles_rad: Sequence[float],
+        max_m: float,
+        others: Sequence[Circle] = (),
+    ) -> list[float]:
+        """`ray` for several angles, from the obstacles within max_m of the origin only."""
+        near = [o for o in (*self.obstacles, *others) if _bbox_distance(o.bbox, origin) < max_m]
+        out = []
+        for angle in angles_rad:
+            best = max_m
+            for o in near:
+                best = min(best, o.ray_distance(origin, angle))
+            out.append(best)
+        return out
+
+
+def _bbox_distance(bbox: tuple[float, float, float, float], p: Vec) -> float:
+    x0, y0, x1, y1 = bbox
+    dx = max(x0 - p[0], 0.0, p[0] - x1)
+    dy = max(y0 - p[1], 0.0, p[1] - y1)
+    return math.hypot(dx, dy)

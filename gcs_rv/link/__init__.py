@@ -18,6 +18,7 @@ from gcs_rv.link.commands import (
     CommandTracker,
     MavResult,
 )
+from gcs_rv.link.conflicts import SourceConflict
 from gcs_rv.link.connection import Link, LinkConfig, Received
 from gcs_rv.link.endpoint import Endpoint, EndpointError, EndpointKind, parse_endpoint
 from gcs_rv.link.modes import UnknownModeError, rover_mode_number, rover_modes
@@ -58,6 +59,7 @@ __all__ = [
     "RegistryEvent",
     "SigningConfig",
     "SigningKeyError",
+    "SourceConflict",
     "Subscription",
     "TargetError",
     "UnknownModeError",

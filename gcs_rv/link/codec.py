@@ -40,6 +40,7 @@ REJECT_REASONS = (
     "too_old",
     "unsigned_rejected",
     "bad_value",
+    "untrusted_source",
 )
 
 
@@ -60,6 +61,7 @@ class PeerCounters:
     unsigned_rejected: int = 0
     unsigned_accepted: int = 0  # by the allow-lists
     bad_value: int = 0  # dialect messages with absurd fields
+    untrusted_source: int = 0  # a system id the operator trusts to another source
     frames_out: int = 0
     bytes_out: int = 0
     dropped_out: int = 0  # not sent: the peer's transport was congested
@@ -76,6 +78,7 @@ class PeerCounters:
             + self.too_old
             + self.unsigned_rejected
             + self.bad_value
+            + self.untrusted_source
         )
 
     def rejected_by_reason(self) -> dict[str, int]:

@@ -29,6 +29,7 @@ from gcs_rv.link.commands import (
     Expired,
     MavResult,
 )
+from gcs_rv.link.conflicts import SourceConflict, SourceConflicts, Verdict
 from gcs_rv.link.endpoint import parse_endpoint
 from gcs_rv.link.outbound import Identity, VelocityFrame
 from gcs_rv.link.registry import RegistryEvent, VehicleRegistry
@@ -96,11 +97,13 @@ class Link:
         self._handlers: dict[str, list[Handler]] = {}
         self._subs: list[tuple[frozenset[str] | None, Subscription[Received]]] = []
         self._taps: list[Callable[[str, Any], None]] = []
-        self._event_subs: list[Subscription[RegistryEvent]] = []
+        self._event_subs: list[Subscription[RegistryEvent | SourceConflict]] = []
         self._transport: Transport | None = None
         self._closing = False
         self.refused_peers = 0
         self.handler_errors = 0
+        self.sources = SourceConflicts()
+        self._conflict_listeners: list[Callable[[SourceConflict], None]] = []
 
     @classmethod
     @contextlib.asynccontextmanager
@@ -172,10 +175,13 @@ class Link:
         now_s = self._clock()
         for msg in msgs:
             src = msg._header.srcSystem
+            comp_key = (src, msg._header.srcComponent)
+            verdict = self.sources.observe(comp_key, peer)
+            if verdict is not Verdict.OK and not self._on_conflict(verdict, comp_key, p):
+                continue
             if src not in p.systems:
                 p.systems.add(src)
                 self._routes[src] = peer
-            comp_key = (src, msg._header.srcComponent)
             if self._component_routes.get(comp_key) != peer:
                 self._component_routes[comp_key] = peer
             event = self.registry.observe(msg, now_s)
@@ -186,6 +192,39 @@ class Link:
             for tap in self._taps:
                 tap("in", msg)
             self._dispatch(Received(peer, now_s, msg))
+
+    def _on_conflict(self, verdict: Verdict, key: tuple[int, int], p: _Peer) -> bool:
+        """Account for a message that is not plainly OK; True if it is still delivered."""
+        if verdict is Verdict.REFUSED:
+            p.codec.counters.untrusted_source += 1
+            p.codec.counters.frames_ok -= 1  # decoded, but not delivered
+            return False
+        self.registry.set_conflict(key, True)
+        (conflict,) = (c for c in self.sources.conflicts() if c.key == key)
+        log.warning("system id conflict: %s claimed by %s", key, conflict.peers)
+        self._publish_event(conflict)
+        for listener in self._conflict_listeners:
+            listener(conflict)
+        return True
+
+    def on_conflict(self, listener: Callable[[SourceConflict], None]) -> Callable[[], None]:
+        """Call `listener` when two sources are found to claim one (system, component)."""
+        self._conflict_listeners.append(listener)
+        return lambda: self._conflict_listeners.remove(listener)
+
+    def conflicted(self, system_id: int) -> bool:
+        """Do two sources claim (a component of) this system, unresolved?"""
+        return self.sources.conflicted(system_id)
+
+    def trust_source(self, system_id: int, component_id: int, peer: PeerId) -> None:
+        """The operator resolves a conflict: only `peer` speaks for this key from now on."""
+        key = (system_id, component_id)
+        self.sources.trust(key, peer)
+        self.registry.set_conflict(key, False)
+        if peer in self._peers:
+            self._component_routes[key] = peer
+            if not self.sources.conflicted(system_id):
+                self._routes[system_id] = peer
 
     def on_peer_gone(self, peer: PeerId) -> None:
         gone = self._peers.pop(peer, None)
@@ -208,7 +247,7 @@ class Link:
             if names is None or name in names:
                 sub.put(item)
 
-    def _publish_event(self, event: RegistryEvent) -> None:
+    def _publish_event(self, event: RegistryEvent | SourceConflict) -> None:
         for sub in self._event_subs:
             sub.put(event)
 
@@ -237,9 +276,11 @@ class Link:
         self._subs.append(entry)
         return sub
 
-    def events(self, maxsize: int = 256) -> Subscription[RegistryEvent]:
-        """A bounded queue of registry events: appeared, lost, back."""
-        sub: Subscription[RegistryEvent] = Subscription(maxsize, self._event_subs.remove)
+    def events(self, maxsize: int = 256) -> Subscription[RegistryEvent | SourceConflict]:
+        """A bounded queue of registry events: appeared, lost, back, and id conflicts."""
+        sub: Subscription[RegistryEvent | SourceConflict] = Subscription(
+            maxsize, self._event_subs.remove
+        )
         self._event_subs.append(sub)
         return sub
 

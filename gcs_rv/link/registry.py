@@ -42,6 +42,7 @@ class VehicleState:
     ground_speed_m_s: float | None
     link: LinkQuality
     lost: bool
+    conflict: bool = False  # two sources claim this (system, component): see conflicts.py
 
 
 @dataclass(frozen=True, slots=True)
@@ -73,6 +74,7 @@ class _Track:
         "autopilot",
         "battery_remaining",
         "battery_v",
+        "conflict",
         "custom_mode",
         "last_hb_s",
         "last_seq",
@@ -99,6 +101,7 @@ class _Track:
         self.win_got = self.win_gaps = 0
         self.quality = LinkQuality(0.0, 0.0)
         self.lost = False
+        self.conflict = False
 
 
 def _finite_or_none(value: float) -> float | None:
@@ -154,6 +157,12 @@ class VehicleRegistry:
         if handler is not None:
             handler(track, msg)
         return None
+
+    def set_conflict(self, key: VehicleKey, conflict: bool) -> None:
+        """Flag (or clear) a vehicle that two sources claim (no-op if not a vehicle yet)."""
+        track = self._tracks.get(key)
+        if track is not None:
+            track.conflict = conflict
 
     def check(self, now_s: float) -> list[RegistryEvent]:
         """Mark vehicles silent for lost_after_s as lost; returns the VehicleLost events."""
@@ -218,4 +227,5 @@ class VehicleRegistry:
             ground_speed_m_s=t.speed,
             link=t.quality,
             lost=t.lost,
+            conflict=t.conflict,
         )

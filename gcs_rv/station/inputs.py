@@ -8,6 +8,7 @@ own clocks are not ours. Position messages are never read here.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -20,7 +21,9 @@ from gcs_rv.protocol import (
     NeighbourListAssembler,
     decode_obstacle_state,
 )
+from gcs_rv.station import screening
 from gcs_rv.station.recording import CoreFeed
+from gcs_rv.station.screening import Drops
 
 COMPANION = 191
 AUTOPILOT = 1
@@ -38,15 +41,26 @@ class RoverInputs:
 
 
 class Inbound:
-    """Feeds the controller; `handle(msg, now_s)` never raises on bad input."""
+    """Feeds the controller; `handle(msg, now_s)` never raises on bad input.
 
-    def __init__(self, feed: CoreFeed, max_age_s: float = 30.0) -> None:
+    `trusted(system_id)` says whether lists sent from that system id may be believed (the
+    link says no while two sources claim it); what is dropped is counted in `drops` by reason
+    (see screening.py), pages the assembler dropped in `lists.stats` and `adverts.stats`.
+    """
+
+    def __init__(
+        self,
+        feed: CoreFeed,
+        max_age_s: float = 30.0,
+        trusted: Callable[[int], bool] = lambda system_id: True,
+    ) -> None:
         self.controller = feed
+        self.trusted = trusted
+        self.drops = Drops()
         self.lists = NeighbourListAssembler()
         self.adverts = LinkStateAssembler()
         self.flooded = LinkStateDb(LISTENER_ID, max_age_s=max_age_s, refresh_s=max_age_s / 3)
         self.rovers: dict[int, RoverInputs] = {}
-        self.dropped = 0
         self._handlers: dict[str, Callable[[Any, float], None]] = {
             "GCSRV_NEIGHBOUR_LIST": self._neighbour_page,
             "GCSRV_OBSTACLE_STATE": self._obstacle,
@@ -62,14 +76,29 @@ class Inbound:
         try:
             handler(msg, now_s)
         except (FieldValueError, ValueError):
-            self.dropped += 1
+            self.drops[screening.BAD_PAGE] += 1
+
+    @property
+    def dropped(self) -> int:
+        return sum(self.drops.values())
 
     def rover(self, system_id: int) -> RoverInputs:
         return self.rovers.setdefault(system_id, RoverInputs())
 
     def _neighbour_page(self, msg: Any, now_s: float) -> None:
+        sender = msg.get_srcSystem()
+        if msg.rover_id != sender:
+            self.drops[screening.WRONG_SOURCE] += 1
+            return
+        if not self.trusted(sender):
+            self.drops[screening.UNTRUSTED_SOURCE] += 1
+            return
         done = self.lists.add(msg, now_s)
         if done is None:
+            return
+        fault = screening.list_fault(done)
+        if fault is not None:
+            self.drops[fault] += 1
             return
         neighbours = tuple(
             Neighbour(e.system_id, e.bearing_rad, e.rssi_dbm, e.range_m, e.quality)
@@ -88,8 +117,14 @@ class Inbound:
         )
 
     def _link_state(self, msg: Any, now_s: float) -> None:
+        if not self.trusted(msg.get_srcSystem()):
+            self.drops[screening.UNTRUSTED_SOURCE] += 1
+            return
         advert = self.adverts.add(msg, now_s)
         if advert is None:
+            return
+        if any(e.neighbour_id == advert.origin for e in advert.edges):
+            self.drops[screening.LISTS_ITSELF] += 1
             return
         edges = tuple((e.neighbour_id, e.weight) for e in advert.edges)
         self.flooded.receive(LinkStateAdvert(advert.origin, advert.seq, advert.age_s, edges), now_s)
@@ -101,12 +136,18 @@ class Inbound:
 
     def _attitude(self, msg: Any, now_s: float) -> None:
         if msg.get_srcComponent() == AUTOPILOT:
+            if not math.isfinite(msg.yaw):
+                self.drops[screening.ABSURD_TELEMETRY] += 1
+                return
             inputs = self.rover(msg.get_srcSystem())
             inputs.yaw_rad = float(msg.yaw)
             self._telemetry(msg.get_srcSystem(), inputs, now_s)
 
     def _vfr_hud(self, msg: Any, now_s: float) -> None:
         if msg.get_srcComponent() == AUTOPILOT:
+            if not (math.isfinite(msg.groundspeed) and msg.groundspeed >= 0.0):
+                self.drops[screening.ABSURD_TELEMETRY] += 1
+                return
             inputs = self.rover(msg.get_srcSystem())
             inputs.ground_speed_m_s = float(msg.groundspeed)
             self._telemetry(msg.get_srcSystem(), inputs, now_s)

@@ -25,8 +25,9 @@ from typing import Any
 from gcs_rv.core.controller import RendezvousController, StepResult
 from gcs_rv.core.leader import RULE, next_leader
 from gcs_rv.core.model import Event, EventKind, RoverState, VelocityCommand
-from gcs_rv.link import CommandError, Link
+from gcs_rv.link import CommandError, Link, SourceConflict
 from gcs_rv.link.registry import VehicleState
+from gcs_rv.link.transport import PeerId
 from gcs_rv.protocol import RendezvousStatus, encode_rendezvous_status
 from gcs_rv.station.clock import VehicleClock
 from gcs_rv.station.inputs import AUTOPILOT, COMPANION, Inbound
@@ -134,7 +135,7 @@ class Station:
             config.root, config.profile.core_config(config.detect_faults)
         )
         self.feed = CoreFeed(self.controller, self.recorder)
-        self.inbound = Inbound(self.feed)
+        self.inbound = Inbound(self.feed, trusted=lambda system: not link.conflicted(system))
         self.phase = Phase.WAITING
         self.result: StepResult | None = None
         self.record = Record()
@@ -155,6 +156,7 @@ class Station:
                 self.link.on(name, lambda item: self.inbound.handle(item.msg, self.now_s()))
             )
         self._removers.append(self.link.add_tap(self._tap))
+        self._removers.append(self.link.on_conflict(self._on_conflict))
         self._tasks = [
             asyncio.create_task(self._ticks(), name="station-ticks"),
             asyncio.create_task(self._statuses(), name="station-statuses"),
@@ -177,6 +179,25 @@ class Station:
         ):
             self.vehicle_clock.observe(msg.time_boot_ms / 1000.0, msg.get_srcSystem())
         self.recorder.mavlink(self.now_s(), direction, msg)
+
+    def _on_conflict(self, conflict: SourceConflict) -> None:
+        system, component = conflict.key
+        self.emit(
+            "id_conflict",
+            system,
+            detail=f"component {component} claimed by {len(conflict.peers)} sources "
+            f"{list(conflict.peers)}: its lists are ignored and it is not driven until "
+            "one source is trusted",
+            warning=True,
+        )
+
+    def trust_source(self, system_id: int, peer: PeerId) -> None:
+        """The operator resolves an id conflict: `peer` is the real one, for every
+        component of `system_id` in conflict; the other sources are refused from now on."""
+        for conflict in self.link.sources.conflicts():
+            if conflict.key[0] == system_id:
+                self.link.trust_source(system_id, conflict.key[1], peer)
+        self.emit("id_conflict_resolved", system_id, detail=f"trusting {peer}")
 
     def now_s(self) -> float:
         """Station time in the simulated time scale."""
@@ -294,6 +315,8 @@ class Station:
         for cmd in result.commands:
             if cmd.rover_id in self._held or cmd.rover_id not in aps:
                 continue
+            if self.link.conflicted(cmd.rover_id):
+                continue  # who would it reach? (the rover stops by itself, Rover's 3 s)
             self.link.send_velocity(cmd.rover_id, cmd.vx_m_s, cmd.vy_m_s)
             self.commanded[cmd.rover_id] = cmd
             self.record.max_speed_m_s = max(self.record.max_speed_m_s, cmd.speed_m_s)

@@ -1,0 +1,48 @@
+"""Which neighbour lists the station believes, and why it drops the others (pure).
+
+Why this exists: the link layer drops what is not MAVLink or not our dialect's ranges (see
+gcs_rv.link.codec and gcs_rv.protocol.validate); a frame can pass both and still be a lie or
+a bug: a rover listing itself, the same neighbour twice, an RSSI no radio receives, a list
+sent from one system id about another, or a list from a system id two sources claim. Such a
+list is dropped whole, never in part: an entry that is absurd says the rest is not to be
+trusted either, so no edge of the core's graph ever comes from a malformed list. Every drop
+is counted by its reason, for the summary and the tests.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+
+from gcs_rv.protocol.model import NeighbourList
+
+# What any Wi-Fi receiver can report: below the thermal floor nothing is heard, and no legal
+# transmitter (30 dBm EIRP at most) arrives stronger than it left.
+MIN_PLAUSIBLE_RSSI_DBM = -130.0
+MAX_PLAUSIBLE_RSSI_DBM = 30.0
+
+# the reasons, as counted in `Drops`
+BAD_PAGE = "bad_page"  # a field out of range (FieldValueError from the decoder)
+WRONG_SOURCE = "wrong_source"  # rover_id is not the sender's system id
+UNTRUSTED_SOURCE = "untrusted_source"  # the sender's system id is in conflict (two sources)
+LISTS_ITSELF = "lists_itself"
+DUPLICATE_NEIGHBOUR = "duplicate_neighbour"
+ABSURD_RSSI = "absurd_rssi"
+ABSURD_TELEMETRY = "absurd_telemetry"  # a NaN or infinite yaw, a NaN or negative speed
+
+
+class Drops(Counter[str]):
+    """Messages the station dropped, by reason (only ever grows)."""
+
+
+def list_fault(done: NeighbourList) -> str | None:
+    """Why a complete neighbour list must not reach the core, or None if it may."""
+    seen: set[int] = set()
+    for n in done.neighbours:
+        if n.system_id == done.rover_id:
+            return LISTS_ITSELF
+        if n.system_id in seen:
+            return DUPLICATE_NEIGHBOUR
+        seen.add(n.system_id)
+        if not MIN_PLAUSIBLE_RSSI_DBM <= n.rssi_dbm <= MAX_PLAUSIBLE_RSSI_DBM:
+            return ABSURD_RSSI
+    return None
