@@ -64,9 +64,11 @@ NOTEWORTHY = frozenset(
 )
 
 
-def _say_event(say: Callable[[str], None], event: StationEvent, verbose: bool) -> None:
+def _say_event(
+    say: Callable[[str], None], event: StationEvent, verbose: bool, names: dict[int, str]
+) -> None:
     if verbose or event.kind in NOTEWORTHY:
-        say(f"  {event.t_s:8.1f}s  {'! ' if event.warning else ''}{event.text()}")
+        say(f"  {event.t_s:8.1f}s  {'! ' if event.warning else ''}{event.text(names)}")
 
 
 def connected(station: Station, rovers: list[int]) -> bool:
@@ -99,7 +101,7 @@ async def run_headless(
     say: Callable[[str], None] = print,
 ) -> str:
     """Returns the outcome; the caller builds the summary from the station."""
-    station.on_event(lambda e: _say_event(say, e, cfg.verbose))
+    station.on_event(lambda e: _say_event(say, e, cfg.verbose, station.names()))
     say(f"waiting for the fleet (expect {cfg.expect or 'any'}) ...")
     fleet = await wait_for_fleet(station, cfg)
     station.phase = Phase.READY if fleet else Phase.WAITING

@@ -18,7 +18,7 @@ import enum
 import math
 import time
 from collections import deque
-from collections.abc import Callable, Coroutine
+from collections.abc import Callable, Coroutine, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -87,10 +87,17 @@ class StationEvent:
     detail: str = ""
     warning: bool = False
 
-    def text(self) -> str:
-        who = "" if self.rover_id is None else f"R{self.rover_id} "
-        other = "" if self.other_id is None else f"-> {self.other_id} "
+    def text(self, names: Mapping[int, str] | None = None) -> str:
+        who = "" if self.rover_id is None else f"{rover_label(self.rover_id, names)} "
+        other = "" if self.other_id is None else f"-> {rover_label(self.other_id, names)} "
         return f"{who}{self.kind.replace('_', ' ')} {other}{self.detail}".strip()
+
+
+def rover_label(rover_id: int, names: Mapping[int, str] | None = None) -> str:
+    """A rover as the operator reads it: its system id, after its name where one is known
+    (the simulator calls the paper's rovers R0-R3, system ids 1-4): `R1#2`, else `#2`."""
+    name = (names or {}).get(rover_id, "")
+    return f"{name}#{rover_id}" if name else f"#{rover_id}"
 
 
 @dataclass(slots=True)
@@ -179,6 +186,10 @@ class Station:
         ):
             self.vehicle_clock.observe(msg.time_boot_ms / 1000.0, msg.get_srcSystem())
         self.recorder.mavlink(self.now_s(), direction, msg)
+
+    def names(self) -> dict[int, str]:
+        """Rovers' names where the simulator's ground truth gives them (display only)."""
+        return self.truth.names() if self.truth is not None else {}
 
     def _on_conflict(self, conflict: SourceConflict) -> None:
         system, component = conflict.key

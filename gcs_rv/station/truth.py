@@ -36,6 +36,12 @@ class TruthState:
             return {}
         return {int(r["id"]): (float(r["x_m"]), float(r["y_m"])) for r in self.frame["rovers"]}
 
+    def names(self) -> dict[int, str]:
+        """The simulator's names of the rovers, by system id."""
+        if self.frame is None:
+            return {}
+        return {int(r["id"]): str(r.get("name") or "") for r in self.frame["rovers"]}
+
     def rover(self, system_id: int) -> dict[str, Any] | None:
         if self.frame is None:
             return None

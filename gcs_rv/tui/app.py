@@ -17,7 +17,7 @@ from textual.containers import Horizontal, Vertical
 from textual.screen import Screen
 from textual.widgets import DataTable, Footer, Header, RichLog, Static, Tree
 
-from gcs_rv.station.station import DRIVING, Phase, Station, StationEvent
+from gcs_rv.station.station import DRIVING, Phase, Station, StationEvent, rover_label
 from gcs_rv.station.truth import TruthState
 from gcs_rv.tui.screens import ConfirmScreen, GoalScreen, HelpScreen, ModeScreen
 from gcs_rv.tui.widgets import COLUMNS, draw_topology, tree_lines, vehicle_rows
@@ -108,12 +108,13 @@ class GroundStation(App[str]):
         self._refresh_events()
         self.status_bar.update(self.status_text())
 
+    def _names(self) -> dict[int, str]:
+        """The rovers' names from the simulator's ground truth, where there is one."""
+        return self.truth.names() if self.truth is not None else self.station.names()
+
     def _refresh_table(self) -> None:
         table = self.table
-        names = {}
-        if self.truth is not None and self.truth.frame is not None:
-            names = {int(r["id"]): str(r.get("name", "")) for r in self.truth.frame["rovers"]}
-        rows = vehicle_rows(self.station, self._wall(), names)
+        rows = vehicle_rows(self.station, self._wall(), self._names())
         keys = {str(k.value) for k in table.rows}
         for rover, cells in rows:
             key = str(rover)
@@ -132,11 +133,14 @@ class GroundStation(App[str]):
         widget._shape = shape  # type: ignore[attr-defined]
         widget.clear()
         roots = kids.get(None, [])
-        widget.root.set_label(f"leader R{roots[0]}" if roots else "no tree yet")
+        names = self._names()
+        widget.root.set_label(
+            f"leader {rover_label(roots[0], names)}" if roots else "no tree yet"
+        )
 
         def add(node: object, rover: int) -> None:
             for child in kids.get(rover, []):
-                sub = node.add(f"R{child}", expand=True)  # type: ignore[attr-defined]
+                sub = node.add(rover_label(child, names), expand=True)  # type: ignore[attr-defined]
                 add(sub, child)
 
         if roots:
@@ -157,6 +161,7 @@ class GroundStation(App[str]):
                 size.width,
                 size.height,
                 self.station.controller.root,
+                self._names(),
             )
         )
 
@@ -166,8 +171,10 @@ class GroundStation(App[str]):
         if new <= 0:
             return
         events = list(self.station.events)[-new:]
+        names = self._names()
         for event in events:
-            self.event_log.write(f"{event.t_s:8.1f}  {'! ' if event.warning else ''}{event.text()}")
+            line = f"{event.t_s:8.1f}  {'! ' if event.warning else ''}{event.text(names)}"
+            self.event_log.write(line)
         self._events_shown = self.station.events_total
 
     def status_text(self) -> str:
@@ -322,4 +329,4 @@ async def run_tui(
 
 def _wake(app: GroundStation, event: StationEvent) -> None:
     if event.warning and app.is_running:
-        app.notify(event.text(), severity="warning", timeout=4)
+        app.notify(event.text(app._names()), severity="warning", timeout=4)

@@ -98,9 +98,9 @@ def vehicle_rows(
                     ),
                     _fmt(ap.ground_speed_m_s if ap else None, ".2f"),
                     Text(state.value, style=STATE_STYLE[state]),
-                    f"R{v.target_id}" if v and v.target_id else "-",
-                    f"R{v.parent_id}" if v and v.parent_id else "-",
-                    " ".join(f"R{c}" for c in v.children) if v and v.children else "-",
+                    f"#{v.target_id}" if v and v.target_id else "-",
+                    f"#{v.parent_id}" if v and v.parent_id else "-",
+                    " ".join(f"#{c}" for c in v.children) if v and v.children else "-",
                     _fmt(math.degrees(seen.bearing_rad) if seen else None, "+.0f", "°"),
                     _fmt(seen.rssi_dbm if seen else None, ".0f"),
                     _fmt(cmd.speed_m_s if cmd else None, ".2f"),
@@ -132,8 +132,10 @@ def draw_topology(
     width: int,
     height: int,
     root: int | None = None,
+    names: Mapping[int, str] | None = None,
 ) -> Text:
-    """A character drawing of G: rovers as labels, edges as dots, tree edges as lines.
+    """A character drawing of G: rovers as labels (their names where known, else `#id`),
+    edges as dots, tree edges as lines.
 
     Positions are ground truth from the simulator when it gives them (display only), else a
     spring layout of the graph (seeded, so the drawing is stable).
@@ -170,7 +172,7 @@ def draw_topology(
                 styles[(r, c)] = "blue" if is_tree else "dim"
     for n in nodes:
         c, r = cell(n)
-        label = f"R{n}"
+        label = (names or {}).get(n) or f"#{n}"
         for i, ch in enumerate(label):
             if 0 <= r < height and 0 <= c + i < width:
                 grid[r][c + i] = ch

@@ -107,4 +107,5 @@ def test_a_killed_companion_loses_its_rover_and_the_rest_gather(tmp_path: Path) 
     for r in (R1, R3):
         assert rover(s, r)["arrived"] and not rover(s, r)["faulty"]
     assert s["collisions"] == 0
-    assert any("R3" in ln and "lost" in ln for ln in lines), out[-3000:]  # the operator was told
+    # the operator was told, by the simulator's name and the system id
+    assert any("R2#3" in ln and "lost" in ln for ln in lines), out[-3000:]
