@@ -35,19 +35,11 @@ from dataclasses import dataclass
 from typing import Any
 
 from companion import config as cfgmod
-from companion import doa
 from companion.clock import Clock
 from companion.config import Settings
+from companion.core import CompanionCore
 from companion.flooding import LINK_STATE_MSG_ID, Flooder
 from companion.links import LinkHolder, keep_link
-from companion.neighbours import NeighbourTracker
-from companion.obstacles import (
-    DistanceSensors,
-    RateLimiter,
-    TargetBearing,
-    obstacle_state,
-    sectors_from_obstacle_distance,
-)
 from companion.radio import MeshRadio
 from companion.record import SweepRecorder
 from companion.sources import SourceContext, SourceFactory
@@ -92,25 +84,33 @@ class Companion:
         self.clock = clock
         self.speedup = settings.speedup
         self.recorder = recorder
-        self.doa = cfgmod.doa_config(settings)
-        self.obstacles = cfgmod.obstacle_config(settings)
-        self.tracker = NeighbourTracker(self.rover_id, cfgmod.detection_config(settings))
+        self.core = CompanionCore(self.rover_id, cfgmod.doa_config(settings),
+                                  cfgmod.detection_config(settings),
+                                  cfgmod.obstacle_config(settings))
+        self.tracker = self.core.tracker
         self.flooder = Flooder(self.rover_id, cfgmod.flood_config(settings))
         self.gcs = LinkHolder()
         self.autopilot = LinkHolder()
         self.radio: MeshRadio | None = None
         self._source = source(SourceContext(self.rover_id, clock, self.speedup,
                                             lambda: self.yaw_rad, self.command))
-        self.yaw_rad: float | None = None
-        self.target_id: int | None = None
-        self.obstacle: ObstacleState | None = None
-        self._sensors = DistanceSensors(self.obstacles.sensor_timeout_s)
-        self._obstacle_gate = RateLimiter(self.obstacles.max_rate_hz)
         self._list_seq = 0
         self._forward = asyncio.Event()
         self.sweeps = self.lists_sent = self.obstacle_states_sent = 0
         self._last_sweep_wall_s: float | None = None  # the scanner's heartbeat, in wall time
         self._scanner_silent = False
+
+    @property
+    def yaw_rad(self) -> float | None:
+        return self.core.yaw_rad
+
+    @property
+    def target_id(self) -> int | None:
+        return self.core.target_id
+
+    @property
+    def obstacle(self) -> ObstacleState | None:
+        return self.core.obstacle
 
     # -- the tasks ----------------------------------------------------------------------------
 
@@ -203,9 +203,7 @@ class Companion:
         if self._scanner_silent:
             self._scanner_silent = False
             log.info("rover %d: sweeps again", self.rover_id)
-        estimates = doa.estimate(sweep, self.doa)
-        yaw = sweep.yaw_end_rad if sweep.yaw_end_rad is not None else self.yaw_rad
-        self.tracker.update(estimates, now, yaw, sweep.ranges_m)
+        self.core.on_sweep(sweep, now)
         if self.recorder is not None:
             self.recorder.add(sweep, round(now * 1e9))
         if self.settings.neighbour_rate_hz == 0:
@@ -279,7 +277,7 @@ class Companion:
         except FieldValueError:
             return
         if status.rover_id == self.rover_id:
-            self.target_id = status.target_id
+            self.core.target_id = status.target_id
 
     def _on_autopilot_open(self, link: Link) -> None:
         link.on("ATTITUDE", lambda r: self._from_autopilot(r.msg, self._on_attitude))
@@ -292,46 +290,20 @@ class Companion:
 
     def _on_attitude(self, msg: Any) -> None:
         self.clock.observe(msg.time_boot_ms / 1000.0)
-        if math.isfinite(msg.yaw):
-            self.yaw_rad = float(msg.yaw)
+        self.core.on_yaw(msg.yaw)
 
     def _on_proximity(self, msg: Any) -> None:
         self.clock.observe(msg.time_usec / 1e6)
-        sectors = sectors_from_obstacle_distance(msg, self.yaw_rad)
-        if sectors:
-            self._publish_obstacle(sectors, msg.max_distance / 100.0, msg.time_usec / 1e6)
+        self._publish_obstacle(self.core.on_obstacle_distance(msg, self.clock()))
 
     def _on_range(self, msg: Any) -> None:
-        now = self.clock()
-        self._sensors.add(msg, now)
-        sectors = self._sensors.sectors(now)
-        if sectors:
-            self._publish_obstacle(sectors, msg.max_distance / 100.0, msg.time_boot_ms / 1e3)
+        self._publish_obstacle(self.core.on_distance_sensor(msg, self.clock()))
 
-    def _publish_obstacle(
-        self, sectors: tuple[tuple[float, float], ...], max_m: float, sensor_t_s: float
-    ) -> None:
-        """One obstacle state per sonar reading, at most obstacles.max_rate_hz of the sensor's
-        own time (so a burst of readings delayed on the way still counts at its rate)."""
-        now = self.clock()
-        if not self._obstacle_gate.ready(sensor_t_s if sensor_t_s > 0 else now):
-            return
-        state = obstacle_state(self.rover_id, now, sectors, self.obstacles, self._target(),
-                               self.yaw_rad, max_m)
-        self.obstacle = state
+    def _publish_obstacle(self, state: ObstacleState | None) -> None:
         link = self.gcs.link
-        if link is not None:
+        if state is not None and link is not None:
             link.send(encode_obstacle_state(state))
             self.obstacle_states_sent += 1
-
-    def _target(self) -> TargetBearing | None:
-        """The current target's bearing as this companion senses it (its own DOA)."""
-        if self.target_id is None:
-            return None
-        view = self.tracker.view(self.target_id)
-        if view is None:
-            return None
-        return TargetBearing(view.bearing_rad, self.tracker.yaw_rad, view.range_m)
 
     async def command(self, request: Any) -> Any:
         """COMMAND_LONG to the flight controller, awaiting its ack (for the servo)."""

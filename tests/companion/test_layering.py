@@ -19,7 +19,7 @@ from pathlib import Path
 COMPANION = Path(__file__).resolve().parents[2] / "companion"
 PURE = ("companion.sweep", "companion.doa", "companion.pattern", "companion.neighbours",
         "companion.obstacles", "companion.config", "companion.flooding", "companion.state",
-        "companion.sources.iw_parse")
+        "companion.sources.iw_parse", "companion.core")
 FORBIDDEN = ("asyncio", "mcap", "sitl", "textual", "gcs_rv.link", "gcs_rv.station",
              "gcs_rv.tui", "gcs_rv.log", "companion.service", "companion.host",
              "companion.radio", "companion.links", "companion.cli", "companion.sources.sim")
