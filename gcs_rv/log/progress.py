@@ -2,7 +2,8 @@
 
 Why this exists: a report or rerun of a long run reads a large file; a short one should print
 nothing. Called as `progress(done, total)` by the reader (bytes of the file), it draws one
-line at most ten times a second and ends it with a newline on `close()`.
+line at most ten times a second and ends it with a newline on `close()`. On stderr that is not
+a terminal (a CI log, a file) it redraws nothing: one line at `close()` says how long it took.
 """
 
 from __future__ import annotations
@@ -27,10 +28,16 @@ class ProgressBar:
         self._delay_s = delay_s
         self._next_draw = self._t0 + delay_s
         self.drawn = False
+        self._redraw = stream is not None or sys.stderr.isatty()
+        self._last = (0, 0)
 
     def __call__(self, done: int, total: int) -> None:
         now = self._clock()
+        self._last = (done, total)
         if now < self._next_draw:
+            return
+        if not self._redraw:
+            self.drawn = True
             return
         self._next_draw = now + 0.1
         frac = min(done / total, 1.0) if total > 0 else 0.0
@@ -44,5 +51,9 @@ class ProgressBar:
         self.drawn = True
 
     def close(self) -> None:
-        if self.drawn:
+        if self.drawn and not self._redraw:
+            done = self._last[0]
+            took_s = self._clock() - self._t0
+            sys.stderr.write(f"{self.label}: {done / 1e6:.1f} MB in {took_s:.0f} s\n")
+        elif self.drawn:
             (self._stream or sys.stderr).write("\n")

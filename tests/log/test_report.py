@@ -101,3 +101,16 @@ def test_the_progress_bar_shows_only_after_a_second() -> None:
     assert "report [" in out.getvalue() and "60%" in out.getvalue()
     bar.close()
     assert out.getvalue().endswith("\n")
+
+
+def test_off_a_terminal_the_progress_bar_says_one_line_at_the_end(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    now = [0.0]
+    bar = ProgressBar("report", clock=lambda: now[0])  # stderr, captured: not a terminal
+    for k in range(1, 40):
+        now[0] = k * 0.1
+        bar(k * 100_000, 4_000_000)
+    assert capsys.readouterr().err == ""  # no carriage-return redraws in a log file
+    bar.close()
+    assert capsys.readouterr().err == "report: 3.9 MB in 4 s\n"
