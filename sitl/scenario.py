@@ -296,6 +296,11 @@ BUILT_IN = {
 }
 
 
+def with_leader(scenario: Scenario, leader: int | None) -> Scenario:
+    """The scenario with another leader (checked like any scenario), or as it is."""
+    return scenario if leader is None else replace(scenario, leader=leader)
+
+
 def built_in(name: str, rovers: int | None = None, seed: int | None = None) -> Scenario:
     if name not in BUILT_IN:
         raise ScenarioError(f"scenario: {name!r} is not one of {', '.join(BUILT_IN)}")

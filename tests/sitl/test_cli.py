@@ -36,3 +36,12 @@ def test_bad_input_is_one_line_and_exit_2(
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
     assert message in err.lower() or message in err
+
+
+def test_leader_flag_picks_another_leader_and_is_checked(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    assert main(["--scenario", "sim-60", "--leader", "30", "--describe"]) == 0
+    assert json.loads(capsys.readouterr().out)["leader"] == 30
+    assert main(["--scenario", "sim-60", "--leader", "61", "--describe"]) == 2
+    assert "leader: 61 is not one of the rovers" in capsys.readouterr().err
