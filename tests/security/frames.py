@@ -91,3 +91,18 @@ class Bench:
             for reason, n in counters.rejected_by_reason().items():
                 total[reason] = total.get(reason, 0) + n
         return total
+
+
+def raw_advert(origin: int, edges: Sequence[tuple[int, float]], *, seq: int = 1) -> Any:
+    """One link-state page exactly as given (up to 49 edges), no check applied."""
+    pad = 49 - len(edges)
+    return dialect().MAVLink_gcsrv_link_state_message(
+        seq=seq,
+        age=0,
+        origin=origin,
+        page=0,
+        page_count=1,
+        count=len(edges),
+        neighbour_id=[e[0] for e in edges] + [0] * pad,
+        weight=[e[1] for e in edges] + [0.0] * pad,
+    )
