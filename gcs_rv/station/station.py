@@ -306,7 +306,8 @@ class Station:
         if self.config.on_leader_lost == "next":
             pick = next_leader(self.controller.topology.graph, self.controller.faulty)
             if pick is not None:
-                self.set_leader(pick, why=f"R{lost} lost; --on-leader-lost next: {RULE}")
+                gone = "the leader" if lost is None else rover_label(lost, self.names())
+                self.set_leader(pick, why=f"{gone} lost; --on-leader-lost next: {RULE}")
                 return
         self.emit(
             "hold",
@@ -318,7 +319,8 @@ class Station:
     def status_note(self) -> str:
         """What the operator must know now, for the status line (empty: nothing)."""
         if self.controller.started and self.controller.root_lost:
-            return f"LEADER R{self.controller.root} LOST: every rover holds, name a new leader"
+            root = rover_label(self.controller.root, self.names())
+            return f"LEADER {root} LOST: every rover holds, name a new leader"
         return ""
 
     def _send(self, result: StepResult) -> None:

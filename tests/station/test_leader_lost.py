@@ -66,8 +66,8 @@ def test_hold_every_rover_waits_and_the_operator_is_told_until_a_new_leader() ->
     kinds = [(e.kind, e.rover_id, e.warning) for e in st.events]
     assert ("leader_lost", 1, True) in kinds  # the core's event
     assert ("hold", 1, True) in kinds  # and the station's: what it does about it
-    assert "LEADER R1 LOST" in st.status_note()
-    assert "LEADER R1 LOST" in progress_line(st)
+    assert "LEADER #1 LOST" in st.status_note()
+    assert "LEADER #1 LOST" in progress_line(st)
     assert st.controller.root == 1 and st.phase is Phase.RUNNING
     assert st.result.commands and all(c.speed_m_s == 0.0 for c in st.result.commands)
     assert {c.rover_id for c in st.result.commands} == {2, 3, 4}  # each one held, not dropped
