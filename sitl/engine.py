@@ -114,6 +114,7 @@ class Simulation:
         self._heard: dict[int, tuple[list[int], np.ndarray, np.ndarray]] = {}
         self._by_rover: dict[int, list[tuple[int, LinkTruth]]] = {}
         self._pans = (pan_order(scenario.scan, 0), pan_order(scenario.scan, 1))
+        self._scan_step_s = scenario.scan.step_s
         self._sonar_cache: dict[int, tuple[tuple[float, ...], list[float]]] = {}
         self._update_links()
 
@@ -291,10 +292,9 @@ class Simulation:
     # -- sensors ------------------------------------------------------------------------------
 
     def _sense(self, rover: SimRover) -> None:
-        scan = self.scenario.scan
         while rover._next_scan_s <= self.now_s:
             self._scan_step(rover, rover._next_scan_s)
-            rover._next_scan_s = round(rover._next_scan_s + scan.step_s, 9)
+            rover._next_scan_s = round(rover._next_scan_s + self._scan_step_s, 9)
         if rover._next_sonar_s <= self.now_s:
             sonar = self.scenario.sonar
             rover._next_sonar_s = round(rover._next_sonar_s + 1.0 / sonar.rate_hz, 9)
