@@ -63,7 +63,10 @@ def to_wire(advert: core.LinkStateAdvert) -> LinkStateAdvert:
 
 
 def from_wire(advert: LinkStateAdvert) -> core.LinkStateAdvert | None:
-    """The core's advert (edges sorted by id); None if the edges repeat a neighbour."""
+    """The core's advert (edges sorted by id); None if the edges repeat a neighbour or
+    list the origin itself (a malformed list is dropped whole: no edge of it is believed)."""
+    if any(e.neighbour_id == advert.origin for e in advert.edges):
+        return None
     edges = tuple(sorted((e.neighbour_id, float(e.weight)) for e in advert.edges))
     try:
         return core.LinkStateAdvert(advert.origin, advert.seq, advert.age_s, edges)
