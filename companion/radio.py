@@ -27,6 +27,7 @@ from types import ModuleType
 from typing import Any
 
 from gcs_rv.link import Endpoint, PeerCodec, SigningConfig
+from gcs_rv.link.signing import SignatureChecker
 from gcs_rv.protocol import load_dialect
 
 MAX_DATAGRAM_BYTES = 1400
@@ -78,6 +79,7 @@ class MeshRadio:
         self.max_datagram_bytes = max_datagram_bytes
         self._dialect = dialect or load_dialect()
         self.signing = signing
+        self._checker = None if signing is None else SignatureChecker(signing.key)
         self._tx = PeerCodec(self._dialect, rover_id, component_id, datagram=True, signing=signing)
         self._rx: dict[tuple[str, int], PeerCodec] = {}
         self._sock: socket.socket | None = None
@@ -170,6 +172,6 @@ class MeshRadio:
                 self.refused += 1
                 return
             codec = self._rx[addr] = PeerCodec(
-                self._dialect, 0, 0, datagram=True, signing=self.signing)
+                self._dialect, 0, 0, datagram=True, signing=self.signing, checker=self._checker)
         for msg in codec.feed(data):
             self.on_message(msg)

@@ -26,7 +26,7 @@ import numpy as np
 
 from gcs_rv.link.codec import PeerCodec
 from gcs_rv.link.endpoint import Endpoint, EndpointKind, parse_endpoint
-from gcs_rv.link.signing import SigningConfig
+from gcs_rv.link.signing import SignatureChecker, SigningConfig
 from gcs_rv.link.transport import LinkOpenError, PeerId, Transport, open_transport
 from gcs_rv.protocol import load_dialect
 from sitl.autopilot import AutopilotConfig
@@ -79,6 +79,9 @@ class RoverPort:
     ) -> None:
         self.sim, self.system_id, self.endpoint = sim, system_id, endpoint
         self.signing = signing
+        # one signature checker for every peer: a frame replayed from another address is a
+        # replay too
+        self._checker = None if signing is None else SignatureChecker(signing.key)
         self.fault, self.rng, self.speedup = fault, rng, speedup
         self._dialect = load_dialect()
         self._codecs: dict[PeerId, PeerCodec] = {}
@@ -101,6 +104,7 @@ class RoverPort:
                 1,
                 datagram=self.endpoint.is_datagram,
                 signing=self.signing,
+                checker=self._checker,
             )
         return codec
 

@@ -102,6 +102,7 @@ class PeerCodec:
         signing: SigningConfig | None = None,
         wall_clock: Callable[[], float] = time.time,
         validators: Mapping[int, Callable[[Any], object]] = VALIDATORS,
+        checker: SignatureChecker | None = None,
     ) -> None:
         self._rx = dialect.MAVLink(None)
         self._tx = dialect.MAVLink(None, src_system, src_component)
@@ -113,7 +114,9 @@ class PeerCodec:
         self._signing = signing
         self._checker: SignatureChecker | None = None
         if signing is not None:
-            self._checker = SignatureChecker(signing.key)
+            # one checker for every peer of a link: a signed frame replayed from another
+            # address is then a replay too (pymavlink keeps one per connection)
+            self._checker = checker or SignatureChecker(signing.key)
             if signing.sign_outgoing:
                 self._tx.signing.secret_key = signing.key
                 self._tx.signing.link_id = signing.link_id

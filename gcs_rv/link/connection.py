@@ -33,7 +33,7 @@ from gcs_rv.link.conflicts import SourceConflict, SourceConflicts, Verdict
 from gcs_rv.link.endpoint import parse_endpoint
 from gcs_rv.link.outbound import Identity, VelocityFrame
 from gcs_rv.link.registry import RegistryEvent, VehicleRegistry
-from gcs_rv.link.signing import SigningConfig
+from gcs_rv.link.signing import SignatureChecker, SigningConfig
 from gcs_rv.link.subscription import Subscription
 from gcs_rv.link.transport import PeerId, Transport, open_transport
 from gcs_rv.protocol import load_dialect
@@ -103,6 +103,8 @@ class Link:
         self.refused_peers = 0
         self.handler_errors = 0
         self.sources = SourceConflicts()
+        signing = config.signing
+        self._checker = None if signing is None else SignatureChecker(signing.key)
         self._conflict_listeners: list[Callable[[SourceConflict], None]] = []
 
     @classmethod
@@ -155,6 +157,7 @@ class Link:
                 datagram=transport.datagram,
                 signing=self.config.signing,
                 wall_clock=self._wall_clock,
+                checker=self._checker,
             )
             p = self._peers[peer] = _Peer(codec)
         return p
