@@ -50,6 +50,9 @@ class _Sense(enum.Enum):
     UP = 2
 
 
+_DOWN, _PENDING, _UP = _Sense.DOWN, _Sense.PENDING, _Sense.UP
+
+
 @dataclass(slots=True)
 class _Directed:
     """What rover a knows of rover b: the hysteresis state and the last sample."""
@@ -96,6 +99,13 @@ class Topology:
     _forwarded: dict[tuple[RoverId, RoverId], float] = field(default_factory=dict)
     _reported_t_s: dict[RoverId, float] = field(default_factory=dict)
     _heard: dict[RoverId, set[RoverId]] = field(default_factory=dict)  # a -> b's a has sensed
+    _edge_data: dict[tuple[RoverId, RoverId], dict[str, object]] = field(
+        default_factory=dict, init=False, repr=False
+    )
+
+    def __post_init__(self) -> None:
+        for a, b in self.graph.edges:
+            self._edge_data[(min(a, b), max(a, b))] = self.graph.adj[a][b]
 
     def note_alive(self, rover_id: RoverId, t_s: float) -> None:
         """A sign of life that is not a neighbour list (a heartbeat)."""
@@ -107,25 +117,27 @@ class Topology:
         self._forwarded = edges
 
     def add_report(self, report: NeighbourReport) -> None:
-        self.note_alive(report.rover_id, report.t_s)
-        if report.t_s > self._reported_t_s.get(report.rover_id, -math.inf):
-            self._reported_t_s[report.rover_id] = report.t_s
+        a, t_s = report.rover_id, report.t_s
+        self.note_alive(a, t_s)
+        if t_s > self._reported_t_s.get(a, -math.inf):
+            self._reported_t_s[a] = t_s
         listed = set()
         for n in report.neighbours:
-            if _valid(n, report.rover_id):
-                self._sample(report.rover_id, n, report.t_s)
+            if _valid(n, a):
+                self._sample(a, n, t_s)
                 listed.add(n.rover_id)
         # A list is whole (its pages are reassembled first): a neighbour left out of a newer
         # list is not sensed any more, at once; silence is what `stale_s` is for.
-        for b in self._heard.get(report.rover_id, set()) - listed:
-            link = self._links.get((report.rover_id, b))
-            if link is not None and link.last_seen_t_s < report.t_s:
-                link.state, link.omitted = _Sense.DOWN, True
-        self._heard[report.rover_id] = listed | {
-            b
-            for b in self._heard.get(report.rover_id, set())
-            if (report.rover_id, b) in self._links
-        }
+        before = self._heard.get(a)
+        if before is None:
+            self._heard[a] = listed
+            return
+        links = self._links
+        for b in before - listed:
+            link = links.get((a, b))
+            if link is not None and link.last_seen_t_s < t_s:
+                link.state, link.omitted = _DOWN, True
+        self._heard[a] = listed | {b for b in before if (a, b) in links}
 
     def _sample(self, a: RoverId, n: Neighbour, t_s: float) -> None:
         cfg = self.config
@@ -136,18 +148,22 @@ class Topology:
             return  # an older sample arriving late changes nothing
         link.last, link.last_seen_t_s, link.omitted = n, t_s, False
         if n.rssi_dbm >= cfg.sense_up_dbm:
-            if link.state is _Sense.DOWN:
-                link.state, link.since_t_s = _Sense.PENDING, t_s
-        elif n.rssi_dbm < cfg.sense_down_dbm or link.state is _Sense.PENDING:
-            link.state = _Sense.DOWN
+            if link.state is _DOWN:
+                link.state, link.since_t_s = _PENDING, t_s
+        elif n.rssi_dbm < cfg.sense_down_dbm or link.state is _PENDING:
+            link.state = _DOWN
 
     def _direction_up(self, link: _Directed, now_s: float) -> bool:
+        """Advance one direction's machine to now_s (staleness, debounce); is it UP?
+
+        (`_advance` in `update` is the same, inlined: it runs for every directed link.)
+        """
         cfg = self.config
         if now_s - link.last_seen_t_s > cfg.stale_s:
-            link.state = _Sense.DOWN
-        elif link.state is _Sense.PENDING and link.last_seen_t_s - link.since_t_s >= cfg.debounce_s:
-            link.state = _Sense.UP
-        return link.state is _Sense.UP
+            link.state = _DOWN
+        elif link.state is _PENDING and link.last_seen_t_s - link.since_t_s >= cfg.debounce_s:
+            link.state = _UP
+        return link.state is _UP
 
     def sensed(self, a: RoverId, b: RoverId, now_s: float) -> Neighbour | None:
         """What `a` last sensed of `b`, if that sample is younger than `stale_s`."""
@@ -159,10 +175,70 @@ class Topology:
     def update(self, now_s: float) -> TopologyChange:
         """Advance the hysteresis to `now_s`, rebuild G and say what changed."""
         self.now_s = now_s
-        alive = {r for r, t in self._alive_t_s.items() if now_s - t <= self.config.lost_s}
+        cfg = self.config
+        alive = {r for r, t in self._alive_t_s.items() if now_s - t <= cfg.lost_s}
         for rover in [r for r in self._alive_t_s if r not in alive]:
             del self._alive_t_s[rover]
             self._reported_t_s.pop(rover, None)
+        # Every link's source has a `_heard` entry; with no silent source among them there is
+        # nothing to delete, and the links are walked in place (the usual tick).
+        if any(s and a not in alive for a, s in self._heard.items()):
+            edges = self._walk_deleting(alive, now_s)
+        else:
+            edges = self._walk(alive, now_s)
+        heard = {r for r, t in self._reported_t_s.items() if now_s - t <= cfg.stale_s}
+        for (a, b), weight in self._forwarded.items():
+            if a in alive and b in alive and not (a in heard and b in heard):
+                edges.setdefault((a, b), weight)
+        return self._apply(alive, edges)
+
+    def _walk(self, alive: set[RoverId], now_s: float) -> dict[tuple[RoverId, RoverId], float]:
+        """Each pair's edge: both directions UP. `_direction_up` inlined, called exactly
+        where `_walk_deleting` calls it (a direction whose reverse is not UP is not advanced:
+        the order of advances and samples decides the machine, so it must not change)."""
+        links = self._links
+        get = links.get
+        stale_s, debounce_s = self.config.stale_s, self.config.debounce_s
+        up, pending, down = _UP, _PENDING, _DOWN
+        edges: dict[tuple[RoverId, RoverId], float] = {}
+        for key, link in links.items():
+            a, b = key
+            if a < b:
+                if b not in alive:
+                    continue
+                seen = link.last_seen_t_s
+                if now_s - seen > stale_s:
+                    link.state = down
+                    continue
+                if link.state is pending and seen - link.since_t_s >= debounce_s:
+                    link.state = up
+                elif link.state is not up:
+                    continue
+                back = get((b, a))
+                if back is None:
+                    continue
+                seen = back.last_seen_t_s
+                if now_s - seen > stale_s:
+                    back.state = down
+                    continue
+                if back.state is pending and seen - back.since_t_s >= debounce_s:
+                    back.state = up
+                elif back.state is not up:
+                    continue
+                r_ab, r_ba = link.last.range_m, back.last.range_m
+                edges[key] = 1.0 if r_ab is None or r_ba is None else (r_ab + r_ba) / 2.0
+            elif (b, a) not in links:  # keep its state current for `sensed`
+                seen = link.last_seen_t_s
+                if now_s - seen > stale_s:
+                    link.state = down
+                elif link.state is pending and seen - link.since_t_s >= debounce_s:
+                    link.state = up
+        return edges
+
+    def _walk_deleting(
+        self, alive: set[RoverId], now_s: float
+    ) -> dict[tuple[RoverId, RoverId], float]:
+        """`_walk`, forgetting the links of silent rovers as it goes (in iteration order)."""
         edges: dict[tuple[RoverId, RoverId], float] = {}
         for (a, b), link in list(self._links.items()):
             if a not in alive:
@@ -175,31 +251,36 @@ class Topology:
                     edges[(a, b)] = _weight(link.last, back.last)
             elif a > b and (b, a) not in self._links:
                 self._direction_up(link, now_s)  # keep its state current for `sensed`
-        heard = {r for r, t in self._reported_t_s.items() if now_s - t <= self.config.stale_s}
-        for (a, b), weight in self._forwarded.items():
-            if a in alive and b in alive and not (a in heard and b in heard):
-                edges.setdefault((a, b), weight)
-        return self._apply(alive, edges)
+        return edges
 
     def _apply(
         self, alive: set[RoverId], edges: dict[tuple[RoverId, RoverId], float]
     ) -> TopologyChange:
+        """Bring G to `alive` and `edges`. G's edges are mirrored in `_edge_data` (a < b ->
+        the edge's own attribute dict), so that a tick touches networkx only for what changed
+        and writes the weights straight into the edges' dicts."""
         g = self.graph
-        joined = tuple(sorted(alive - set(g.nodes)))
-        lost = tuple(sorted(set(g.nodes) - alive))
-        old = {(min(a, b), max(a, b)) for a, b in g.edges}
+        mirror = self._edge_data
+        nodes = g.nodes
+        joined = tuple(sorted(r for r in alive if r not in nodes))
+        lost = tuple(sorted(set(nodes) - alive)) if len(nodes) + len(joined) > len(alive) else ()
         g.remove_nodes_from(lost)
         g.add_nodes_from(joined)
-        up = tuple(sorted(set(edges) - old))
-        down = tuple(sorted(e for e in old - set(edges) if e[0] in alive and e[1] in alive))
+        up = tuple(sorted(e for e in edges if e not in mirror))
+        gone = [e for e in mirror if e not in edges]
+        down = tuple(sorted(e for e in gone if e[0] in alive and e[1] in alive))
         g.remove_edges_from(down)
-        adj = g.adj
-        for (a, b), w in edges.items():
-            if b in adj[a]:
-                adj[a][b]["weight"] = w
-            else:
+        lost_edges = tuple(sorted(e for e in gone if not (e[0] in alive and e[1] in alive)))
+        for e in gone:
+            del mirror[e]
+        for e, w in edges.items():
+            data = mirror.get(e)
+            if data is None:
+                a, b = e
                 g.add_edge(a, b, weight=w)
-        lost_edges = tuple(sorted(e for e in old - set(edges) if e not in down))
+                mirror[e] = g.adj[a][b]
+            else:
+                data["weight"] = w
         return TopologyChange(edges_up=up, edges_down=down + lost_edges, joined=joined, lost=lost)
 
 

@@ -1,0 +1,122 @@
+"""The topology agrees with its plain reference implementation, tick by tick.
+
+gcs_rv/core/topology.py is written for speed (the station runs it every tick over every
+directed link of the fleet); tests/core/topology_reference.py is the same machine written
+plainly. Random fleets send random lists -- rovers falling silent and coming back, neighbours
+left out, RSSI either side of both thresholds, late (older) lists, unknown ranges, flooded
+edges -- and after every update both must say the same: the change, G with its weights, what
+each rover senses of each other, and every link's hysteresis state.
+"""
+
+from __future__ import annotations
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from gcs_rv.core.model import Neighbour, NeighbourReport
+from gcs_rv.core.topology import Topology, TopologyConfig
+from tests.core import topology_reference as ref
+
+CFG = dict(sense_up_dbm=-70.0, sense_down_dbm=-80.0, debounce_s=0.3, stale_s=0.5, lost_s=0.8)
+ROVERS = range(1, 8)
+RSSI = st.sampled_from([-60.0, -69.9, -70.0, -75.0, -80.0, -80.1, -90.0])
+
+sighting = st.tuples(
+    st.sampled_from(ROVERS), RSSI, st.one_of(st.none(), st.sampled_from([0.5, 2.0, 7.5]))
+)
+# one tick: which rovers send a list (and what it holds, how late), which edges are flooded
+tick = st.tuples(
+    st.dictionaries(
+        st.sampled_from(ROVERS),
+        st.tuples(st.lists(sighting, max_size=5), st.sampled_from([0.0, 0.0, 0.0, -0.25])),
+        max_size=len(ROVERS),
+    ),
+    st.dictionaries(
+        st.tuples(st.sampled_from(ROVERS), st.sampled_from(ROVERS)).filter(lambda e: e[0] < e[1]),
+        st.sampled_from([1.0, 3.5]),
+        max_size=3,
+    ),
+    st.sets(st.sampled_from(ROVERS), max_size=2),  # heartbeats only
+)
+
+
+def state(topo: Topology | ref.Topology, now_s: float) -> object:
+    g = topo.graph
+    return (
+        sorted(g.nodes),
+        sorted((min(a, b), max(a, b), d["weight"]) for a, b, d in g.edges(data=True)),
+        {
+            k: (v.state.value, v.since_t_s, v.last_seen_t_s, v.omitted)
+            for k, v in topo._links.items()
+        },
+        {(a, b): topo.sensed(a, b, now_s) for a in ROVERS for b in ROVERS},
+        {a: sorted(s) for a, s in topo._heard.items()},
+        dict(topo._alive_t_s),
+        dict(topo._reported_t_s),
+    )
+
+
+Tick = tuple[
+    dict[int, tuple[list[tuple[int, float, float | None]], float]],
+    dict[tuple[int, int], float],
+    set[int],
+]
+
+
+def run_both(ticks: list[Tick], period: float) -> None:
+    fast, plain = Topology(TopologyConfig(**CFG)), ref.Topology(ref.TopologyConfig(**CFG))
+    for i, (lists, flooded, beats) in enumerate(ticks):
+        now = i * period
+        for rover, (seen, late) in sorted(lists.items()):
+            neighbours = tuple(Neighbour(b, 0.25, rssi, r) for b, rssi, r in seen)
+            report = NeighbourReport(rover, now + late, neighbours)
+            fast.add_report(report)
+            plain.add_report(report)
+        for rover in sorted(beats):
+            fast.note_alive(rover, now)
+            plain.note_alive(rover, now)
+        if flooded:
+            fast.set_forwarded(dict(flooded))
+            plain.set_forwarded(dict(flooded))
+        change, expected = fast.update(now), plain.update(now)
+        assert (change.edges_up, change.edges_down, change.joined, change.lost) == (
+            expected.edges_up,
+            expected.edges_down,
+            expected.joined,
+            expected.lost,
+        ), f"tick {i}"
+        assert state(fast, now) == state(plain, now), f"tick {i}"
+
+
+@settings(max_examples=300, deadline=None)
+@given(ticks=st.lists(tick, min_size=1, max_size=25), period=st.sampled_from([0.1, 0.25]))
+def test_fast_topology_says_what_the_reference_says(ticks: list[Tick], period: float) -> None:
+    run_both(ticks, period)
+
+
+def test_a_silent_end_goes_down_even_while_its_peer_still_hears_it() -> None:
+    """1 and 2 are up; 2 falls silent (heartbeats only) past stale_s while 1 still lists it:
+    2's direction goes DOWN, and a sample between the thresholds does not bring it back."""
+
+    def tick(rssi_2: float | None, beats: set[int]) -> Tick:
+        lists: dict[int, tuple[list[tuple[int, float, float | None]], float]] = {
+            1: ([(2, -60.0, None)], 0.0)
+        }
+        if rssi_2 is not None:
+            lists[2] = ([(1, rssi_2, None)], 0.0)
+        return (lists, {}, beats)
+
+    ticks = [tick(-60.0, set())] * 5 + [tick(None, {2})] * 7 + [tick(-75.0, set())] * 3
+    run_both(ticks, 0.1)
+    fast = Topology(TopologyConfig(**CFG))
+    for i, (lists, _, beats) in enumerate(ticks):
+        for rover, (seen, _late) in lists.items():
+            fast.add_report(
+                NeighbourReport(rover, i * 0.1, tuple(Neighbour(b, 0.25, r) for b, r, _ in seen))
+            )
+        for rover in beats:
+            fast.note_alive(rover, i * 0.1)
+        fast.update(i * 0.1)
+        if i == 4:
+            assert fast.graph.has_edge(1, 2)
+    assert not fast.graph.has_edge(1, 2)
