@@ -111,7 +111,12 @@ async def _signed_sim() -> AsyncIterator[tuple[Link, Simulation, SimPorts]]:
         sims: list[Simulation] = []
         cfg = SitlConfig(paper_1(), gcs=f"udpout:127.0.0.1:{address[1]}", speedup=5.0,
                          ports=ports, duration_s=600.0, signing=SigningConfig(KEY))
-        task = asyncio.create_task(run(cfg, stop, on_tick=lambda s: sims or sims.append(s)))
+
+        def keep(sim: Simulation) -> None:
+            if not sims:
+                sims.append(sim)
+
+        task = asyncio.create_task(run(cfg, stop, on_tick=keep))
         try:
             await until(lambda: len(station.registry.vehicles()) == 4 and bool(sims), 5.0)
             yield station, sims[0], ports
