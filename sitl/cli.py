@@ -3,6 +3,7 @@
 rv-sitl --scenario paper-3 --speedup 10
 rv-sitl --scenario random --rovers 20 --seed 4 --gcs udpout:127.0.0.1:14550
 rv-sitl --list-scenarios
+rv-sitl sweep --rovers 60 --runs 100 --jobs 2     (many fleets in process: sitl/sweep/cli.py)
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ def parser() -> argparse.ArgumentParser:
         description="Simulated ArduPilot rovers (GUIDED velocity control, HEARTBEAT, "
         "telemetry) in a world with radio links and obstacles, for gcs-rv and any other "
         "ground station. Each rover is its own MAVLink system id on its own socket.",
+        epilog="rv-sitl sweep --help: many seeded random fleets in process, to a CSV and plots.",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     p.add_argument(
@@ -172,6 +174,11 @@ def describe(s: Scenario) -> dict[str, object]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["sweep"]:
+        from sitl.sweep.cli import main as sweep_main
+
+        return sweep_main(argv[1:])
     args = parser().parse_args(argv)
     if args.list_scenarios:
         for name in BUILT_IN:
