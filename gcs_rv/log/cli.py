@@ -67,7 +67,9 @@ def dispatch(args: argparse.Namespace) -> int | None:
             return cmd_rerun(args.file) if args.rerun else cmd_replay(args.file, args.speed)
         return cmd_report(args.file, args.out)
     except (LogError, RerunError) as exc:
-        print(f"gcs-rv: {exc}", file=sys.stderr)
+        text = " ".join(str(exc).split())
+        named = text if str(args.file) in text else f"{args.file}: {text}"
+        print(f"gcs-rv: {named}", file=sys.stderr)
         return 2
     except OSError as exc:
         print(f"gcs-rv: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
@@ -75,6 +77,8 @@ def dispatch(args: argparse.Namespace) -> int | None:
 
 
 def _exists(path: Path) -> None:
+    if path.is_dir():
+        raise LogError(f"{path}: is a directory, not an MCAP file")
     if not path.is_file():
         raise LogError(f"{path}: no such file")
 
