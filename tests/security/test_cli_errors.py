@@ -10,7 +10,6 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
-from mcap.writer import Writer
 
 PROGRAMS = {"gcs-rv": "gcs_rv.cli", "rv-sitl": "sitl.cli", "rv-companion": "companion.cli"}
 
@@ -30,13 +29,10 @@ def _one_line_error(out: subprocess.CompletedProcess[str], program: str, needle:
     assert needle in err, err
 
 
-def _mcap(path: Path, keep_bytes: int | None = None) -> Path:
-    with path.open("wb") as f:
-        w = Writer(f)
-        w.start()
-        w.finish()
-    if keep_bytes is not None:
-        path.write_bytes(path.read_bytes()[:keep_bytes])
+def _mcap(path: Path, keep_bytes: int) -> Path:
+    """An MCAP file cut short: the magic and the start of its header record."""
+    header = b"\x01" + (20).to_bytes(8, "little") + (6).to_bytes(4, "little") + b"gcs-rv"
+    path.write_bytes((b"\x89MCAP0\r\n" + header)[:keep_bytes])
     return path
 
 
