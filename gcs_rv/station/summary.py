@@ -16,13 +16,21 @@ from gcs_rv.station.truth import TruthState
 DONE_STATES = (RoverState.ARRIVED.value, RoverState.FOLLOWING.value)
 
 
-def link_counts(station: Station) -> dict[str, int]:
-    """What the link layer counted over the run, all peers together."""
+def link_counts(station: Station) -> dict[str, Any]:
+    """What the link layer counted over the run, all peers together; what it rejected and
+    what the station dropped of what got through, by reason."""
     counters = station.link.peer_counters().values()
+    by_reason: dict[str, int] = {}
+    for c in counters:
+        for reason, n in c.rejected_by_reason().items():
+            by_reason[reason] = by_reason.get(reason, 0) + n
     return {
         "frames_in": sum(c.frames_ok for c in counters),
         "frames_out": sum(c.frames_out for c in counters),
         "rejected": sum(c.rejected for c in counters),
+        "rejected_by_reason": dict(sorted(by_reason.items())),
+        "junk_bytes": sum(c.junk_bytes for c in counters),
+        "dropped_by_station": dict(sorted(station.inbound.drops.items())),
         "peers": len(counters),
     }
 
