@@ -23,6 +23,7 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass, field
+from math import isfinite
 
 import networkx as nx
 
@@ -78,15 +79,6 @@ class TopologyChange:
         return bool(self.edges_up or self.edges_down or self.joined or self.lost)
 
 
-def _valid(n: Neighbour, reporter: RoverId) -> bool:
-    return (
-        n.rover_id != reporter
-        and math.isfinite(n.rssi_dbm)
-        and math.isfinite(n.bearing_rad)
-        and (n.range_m is None or (math.isfinite(n.range_m) and n.range_m >= 0.0))
-    )
-
-
 @dataclass(slots=True)
 class Topology:
     """G from neighbour reports, with hysteresis; call `update(now_s)` once per tick."""
@@ -122,36 +114,39 @@ class Topology:
         if t_s > self._reported_t_s.get(a, -math.inf):
             self._reported_t_s[a] = t_s
         listed = set()
-        for n in report.neighbours:
-            if _valid(n, a):
-                self._sample(a, n, t_s)
-                listed.add(n.rover_id)
+        links = self._links
+        up_dbm, down_dbm = self.config.sense_up_dbm, self.config.sense_down_dbm
+        for n in report.neighbours:  # runs for every entry of every list: kept inline
+            b, rssi, r = n.rover_id, n.rssi_dbm, n.range_m
+            if b == a or not (
+                isfinite(rssi)
+                and isfinite(n.bearing_rad)
+                and (r is None or (isfinite(r) and r >= 0.0))
+            ):
+                continue
+            listed.add(b)
+            link = links.get((a, b))
+            if link is None:
+                link = links[(a, b)] = _Directed(last=n, last_seen_t_s=t_s)
+            elif t_s < link.last_seen_t_s:
+                continue  # an older sample arriving late changes nothing
+            link.last, link.last_seen_t_s, link.omitted = n, t_s, False
+            if rssi >= up_dbm:
+                if link.state is _DOWN:
+                    link.state, link.since_t_s = _PENDING, t_s
+            elif rssi < down_dbm or link.state is _PENDING:
+                link.state = _DOWN
         # A list is whole (its pages are reassembled first): a neighbour left out of a newer
         # list is not sensed any more, at once; silence is what `stale_s` is for.
         before = self._heard.get(a)
         if before is None:
             self._heard[a] = listed
             return
-        links = self._links
         for b in before - listed:
             link = links.get((a, b))
             if link is not None and link.last_seen_t_s < t_s:
                 link.state, link.omitted = _DOWN, True
         self._heard[a] = listed | {b for b in before if (a, b) in links}
-
-    def _sample(self, a: RoverId, n: Neighbour, t_s: float) -> None:
-        cfg = self.config
-        link = self._links.get((a, n.rover_id))
-        if link is None:
-            link = self._links[(a, n.rover_id)] = _Directed(last=n, last_seen_t_s=t_s)
-        elif t_s < link.last_seen_t_s:
-            return  # an older sample arriving late changes nothing
-        link.last, link.last_seen_t_s, link.omitted = n, t_s, False
-        if n.rssi_dbm >= cfg.sense_up_dbm:
-            if link.state is _DOWN:
-                link.state, link.since_t_s = _PENDING, t_s
-        elif n.rssi_dbm < cfg.sense_down_dbm or link.state is _PENDING:
-            link.state = _DOWN
 
     def _direction_up(self, link: _Directed, now_s: float) -> bool:
         """Advance one direction's machine to now_s (staleness, debounce); is it UP?

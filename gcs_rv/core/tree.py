@@ -103,15 +103,17 @@ def _dijkstra(
     parent: dict[RoverId, RoverId] = {}
     done: set[RoverId] = set()
     heap: list[tuple[float, RoverId]] = [(0.0, root)]
+    adj = graph.adj
     while heap:
         d_u, u = heapq.heappop(heap)
         if u in done:
             continue
         done.add(u)
-        for v in graph.adj[u]:
+        for v, data in adj[u].items():
             if v in excluded or v in done:
                 continue
-            d_v = d_u + _weight(graph, u, v)
+            w = float(data.get("weight", 1.0))  # _weight, inlined: this runs for every edge
+            d_v = d_u + (w if w > MIN_WEIGHT else MIN_WEIGHT)
             best = dist.get(v)
             if best is None or d_v < best - _TIE_REL * best:
                 dist[v], parent[v] = d_v, u

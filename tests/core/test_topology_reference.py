@@ -10,6 +10,8 @@ each rover senses of each other, and every link's hysteresis state.
 
 from __future__ import annotations
 
+import math
+
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -19,10 +21,12 @@ from tests.core import topology_reference as ref
 
 CFG = dict(sense_up_dbm=-70.0, sense_down_dbm=-80.0, debounce_s=0.3, stale_s=0.5, lost_s=0.8)
 ROVERS = range(1, 8)
-RSSI = st.sampled_from([-60.0, -69.9, -70.0, -75.0, -80.0, -80.1, -90.0])
+RSSI = st.sampled_from([-60.0, -69.9, -70.0, -75.0, -80.0, -80.1, -90.0, math.nan, math.inf])
 
 sighting = st.tuples(
-    st.sampled_from(ROVERS), RSSI, st.one_of(st.none(), st.sampled_from([0.5, 2.0, 7.5]))
+    st.sampled_from(ROVERS),
+    RSSI,
+    st.one_of(st.none(), st.sampled_from([0.5, 2.0, 7.5, -1.0, math.nan])),
 )
 # one tick: which rovers send a list (and what it holds, how late), which edges are flooded
 tick = st.tuples(
