@@ -1,0 +1,402 @@
+"""Station scale: one control tick of the ground station at N = 10 ... 1000 rovers.
+
+Why this exists: the station must keep up at the simulation profile's 10 Hz (Sec. 7) however
+big the fleet. One tick here is what `Station.tick` and the link's receive callback do between
+two ticks: each rover's neighbour list (one GCSRV_NEIGHBOUR_LIST frame per rover, packed by
+the rover's own codec) goes through `Link.on_data` (our codec, the vehicle registry, the
+dispatch table) into the station's `Inbound` (page reassembly, the core's inputs) and the
+`CoreFeed`; then the tick itself: flooded-graph expiry, `RendezvousController.step` (topology
+with hysteresis, the tree rebuilt when G changed, Algorithm 1, the control law), the station's
+event publication and run record, and every rover's SET_POSITION_TARGET_LOCAL_NED built and
+packed by the link (`Link.send_velocity`). Sockets are replaced by an in-memory transport:
+syscalls are not counted. The baseline is bare pymavlink `parse_buffer` on the same frames,
+timed in the same tick, so the ratio is what a whole tick costs over merely decoding it.
+
+The fleet is a seeded random geometric graph (profile "sim": neighbours within R_m = 5 m,
+ranges known, so the tree is Dijkstra's) whose square is sized for a mean degree of about 6.
+The rovers creep (a random walk at `--creep` m/s) so the lists change every tick and edges
+cross the thresholds now and then, as in a real run; then they hold still, so that ticks
+without a rebuild are measured too, and one edge is dropped to force a rebuild. Ticks are
+classed by whether the tree was rebuilt.
+
+MAVLink system ids are 8-bit (1-250 for vehicles; the dialect's neighbour ids are uint8), so
+one link addresses at most 250 rovers. Beyond that the bench runs ceil(N/250) links, one per
+250 rovers, into one core, and maps their ids to the core's (the id map is counted in ours).
+
+Run: .venv/bin/python bench/bench_station_tick.py [--rovers 10,60,250,1000] [--ticks T]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import os
+import statistics
+import time
+from collections.abc import Callable, Hashable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from gcs_rv.core.model import Neighbour, NeighbourReport, ObstacleAdvice, Telemetry
+from gcs_rv.core.profile import SIM
+from gcs_rv.link import Link, LinkConfig, PeerCodec, Received
+from gcs_rv.protocol import NeighbourEntry, encode_neighbour_list, load_dialect
+from gcs_rv.station.inputs import AUTOPILOT, COMPANION, Inbound
+from gcs_rv.station.recording import CoreFeed, NullRecorder
+from gcs_rv.station.station import INBOUND, Record, _from_core
+
+D = load_dialect()
+PER_LINK = 250  # vehicle system ids 1-250
+RATE_HZ = 10.0
+DT_S = 1.0 / RATE_HZ
+MEAN_DEGREE = 6.0
+RSSI_SIGMA_DB = 0.5
+
+
+class MemoryTransport:
+    """The link's transport without sockets: writes are counted, never sent."""
+
+    datagram = True
+
+    def __init__(self) -> None:
+        self.fixed_peers: list[Hashable] = []
+        self.frames = 0
+        self.bytes = 0
+
+    def write(self, peer: Hashable, data: bytes) -> bool:
+        self.frames += 1
+        self.bytes += len(data)
+        return True
+
+
+def split(rover: int) -> tuple[int, int]:
+    """The core's rover id -> (link index, system id on that link)."""
+    return (rover - 1) // PER_LINK, (rover - 1) % PER_LINK + 1
+
+
+class IdMap:
+    """One link's view of the core feed: its system ids -> the core's rover ids.
+
+    A neighbour id on the wire is a system id of the same link only when one link carries the
+    fleet; beyond 250 rovers the wire cannot say which link a neighbour is on, so the lists
+    carry stand-in ids (distinct, not the sender's: the same bytes, and the station's
+    screening passes them) and the core's ids come from the bench's own table, in order.
+    """
+
+    def __init__(self, feed: CoreFeed, base: int, sent: dict[int, list[int]]) -> None:
+        self.feed, self.base, self.sent = feed, base, sent
+
+    def add_report(self, report: NeighbourReport) -> None:
+        rover = self.base + report.rover_id
+        ids = self.sent[rover]
+        neighbours = tuple(
+            Neighbour(i, n.bearing_rad, n.rssi_dbm, n.range_m, n.quality)
+            for i, n in zip(ids, report.neighbours, strict=True)
+        )
+        self.feed.add_report(NeighbourReport(rover, report.t_s, neighbours, report.yaw_rad))
+
+    def add_telemetry(self, telemetry: Telemetry) -> None:
+        tel = dataclasses.replace(telemetry, rover_id=self.base + telemetry.rover_id)
+        self.feed.add_telemetry(tel)
+
+    def add_obstacle_advice(self, advice: ObstacleAdvice) -> None:
+        adv = dataclasses.replace(advice, rover_id=self.base + advice.rover_id)
+        self.feed.add_obstacle_advice(adv)
+
+    def set_forwarded_edges(self, t_s: float, edges: dict[tuple[int, int], float]) -> None:
+        mapped = {(self.base + a, self.base + b): w for (a, b), w in edges.items()}
+        self.feed.set_forwarded_edges(t_s, mapped)
+
+
+@dataclass(slots=True)
+class Fleet:
+    """Seeded rover positions (m) in a square, creeping by a random walk."""
+
+    positions_m: np.ndarray[Any, np.dtype[np.float64]]
+    side_m: float
+    rng: np.random.Generator
+    heading_rad: np.ndarray[Any, np.dtype[np.float64]] = field(default_factory=lambda: np.zeros(0))
+
+    @staticmethod
+    def random(n: int, seed: int) -> Fleet:
+        rng = np.random.default_rng(seed)
+        unit = rng.uniform(0.0, 1.0, (n, 2))
+        up_m = SIM.sensing_range_m - SIM.encounter_m
+        lo, hi = 1.0, 1000.0  # the side whose layout has the mean degree wanted
+        for _ in range(40):
+            mid = math.sqrt(lo * hi)
+            degree = 2.0 * len(pairs_within(unit * mid, up_m)[0]) / n
+            lo, hi = (mid, hi) if degree > MEAN_DEGREE else (lo, mid)
+        side = math.sqrt(lo * hi)
+        return Fleet(unit * side, side, rng, rng.uniform(-math.pi, math.pi, n))
+
+    def creep(self, speed_m_s: float) -> None:
+        if speed_m_s <= 0.0:
+            return
+        n = len(self.positions_m)
+        self.heading_rad += self.rng.normal(0.0, 0.3, n)
+        step = speed_m_s * DT_S
+        self.positions_m[:, 0] += step * np.cos(self.heading_rad)
+        self.positions_m[:, 1] += step * np.sin(self.heading_rad)
+        np.clip(self.positions_m, 0.0, self.side_m, out=self.positions_m)
+
+
+def pairs_within(
+    pos: np.ndarray[Any, np.dtype[np.float64]], range_m: float
+) -> tuple[np.ndarray[Any, np.dtype[np.intp]], np.ndarray[Any, np.dtype[np.intp]]]:
+    diff = pos[:, None, :] - pos[None, :, :]
+    dist = np.hypot(diff[..., 0], diff[..., 1])
+    i, j = np.nonzero(np.triu(dist <= range_m, k=1))
+    return i, j
+
+
+def neighbour_lists(
+    fleet: Fleet, rng: np.random.Generator, drop: tuple[int, int] | None
+) -> dict[int, list[NeighbourEntry]]:
+    """What each rover's companion lists (every rover within R_m), by the core's ids."""
+    pos = fleet.positions_m
+    n = len(pos)
+    diff = pos[None, :, :] - pos[:, None, :]  # [a, b] = b - a
+    dist = np.hypot(diff[..., 0], diff[..., 1])
+    np.fill_diagonal(dist, np.inf)
+    bearing = np.arctan2(diff[..., 1], diff[..., 0])  # yaw 0: x forward, y right
+    noise = rng.normal(0.0, RSSI_SIGMA_DB, (n, n))
+    lists: dict[int, list[NeighbourEntry]] = {}
+    for a in range(n):
+        near = np.nonzero(dist[a] <= SIM.sensing_range_m)[0]
+        entries = []
+        for b in near:
+            if drop is not None and (a, int(b)) == drop:
+                continue
+            d = float(dist[a, b])
+            rssi = max(SIM.rssi_at(d) + float(noise[a, b]), -120.0)
+            entries.append(NeighbourEntry(int(b) + 1, float(bearing[a, b]), rssi, d, 1.0))
+        lists[a + 1] = entries
+    return lists
+
+
+class StationTick:
+    """The station's receive path and tick over `links` links, as Station runs them."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.controller_feed = self._feed()
+        nets = (n + PER_LINK - 1) // PER_LINK
+        self.transports = [MemoryTransport() for _ in range(nets)]
+        self.links: list[Link] = []
+        self.inbounds: list[Inbound] = []
+        self.sent: dict[int, list[int]] = {}
+        self.now_s = 0.0
+        for k, transport in enumerate(self.transports):
+            link = Link(LinkConfig("udpin:0.0.0.0:14550", max_peers=1024), self.clock, time.time)
+            link._transport = transport  # type: ignore[assignment]  # no socket in a bench
+            feed: Any = (
+                self.controller_feed
+                if nets == 1
+                else IdMap(self.controller_feed, k * PER_LINK, self.sent)
+            )
+            inbound = Inbound(feed)
+            for name in INBOUND:
+                link.on(name, self._handler(inbound))
+            self.links.append(link)
+            self.inbounds.append(inbound)
+        self.record = Record()
+        self.recorder = NullRecorder()
+        self.stages_s = (0.0, 0.0, 0.0, 0.0)
+        # each rover's autopilot and companion, each its own peer, with its own codec
+        self.companions = {
+            r: PeerCodec(D, split(r)[1], COMPANION, datagram=True) for r in self.rovers
+        }
+        autopilots = {r: PeerCodec(D, split(r)[1], AUTOPILOT, datagram=True) for r in self.rovers}
+        for r, codec in autopilots.items():
+            beat = D.MAVLink_heartbeat_message(10, 3, 129, 15, 4, 3)  # GROUND_ROVER, GUIDED
+            self.links[split(r)[0]].on_data(("autopilot", r), codec.pack(beat))
+
+    def _handler(self, inbound: Inbound) -> Callable[[Received], None]:
+        return lambda item: inbound.handle(item.msg, self.now_s)  # as Station.__aenter__
+
+    @staticmethod
+    def _feed() -> CoreFeed:
+        from gcs_rv.core.controller import RendezvousController
+
+        return CoreFeed(RendezvousController(1, SIM.core_config()), NullRecorder())
+
+    @property
+    def rovers(self) -> range:
+        return range(1, self.n + 1)
+
+    def clock(self) -> float:
+        return self.now_s
+
+    def frames(
+        self, lists: dict[int, list[NeighbourEntry]], seq: int
+    ) -> list[tuple[int, Any, bytes]]:
+        """Each rover's list as the datagrams its companion sends: (link, peer, bytes)."""
+        out = []
+        for r, entries in lists.items():
+            k, sysid = split(r)
+            self.sent[r] = [e.system_id for e in entries]
+            if len(self.links) == 1:
+                wire = entries
+            else:  # the core's ids come from `sent`; on the wire, distinct ids not its own
+                ids = [i for i in range(1, len(entries) + 2) if i != sysid][: len(entries)]
+                wire = [
+                    dataclasses.replace(e, system_id=i) for e, i in zip(entries, ids, strict=True)
+                ]
+            for page in encode_neighbour_list(sysid, self.now_s, wire, list_seq=seq, yaw_rad=0.0):
+                out.append((k, ("companion", r), self.companions[r].pack(page)))
+        return out
+
+    def tick(self, datagrams: list[tuple[int, Any, bytes]]) -> Any:
+        """One tick; `stages_s` says where its time went (receive, step, station, send)."""
+        t0 = time.perf_counter()
+        links = self.links
+        for k, peer, data in datagrams:
+            links[k].on_data(peer, data)
+        now = self.now_s
+        t1 = time.perf_counter()
+        for inbound in self.inbounds:  # Station.tick from here on
+            inbound.expire(now)
+        result = self.controller_feed.step(now)
+        t2 = time.perf_counter()
+        for event in result.events:
+            self.recorder.event(event.t_s, dataclasses.asdict(_from_core(event)))
+        self.record.note(result)
+        t3 = time.perf_counter()
+        aps = [
+            {v.system_id for v in link.registry.vehicles() if v.component_id == AUTOPILOT}
+            for link in links
+        ]
+        for cmd in result.commands:
+            k, sysid = split(cmd.rover_id)
+            if sysid in aps[k]:
+                links[k].send_velocity(sysid, cmd.vx_m_s, cmd.vy_m_s)
+        t4 = time.perf_counter()
+        self.stages_s = (t1 - t0, t2 - t1, t3 - t2, t4 - t3)
+        return result
+
+
+def bare(datagrams: list[tuple[int, Any, bytes]], mav: Any) -> int:
+    n = 0
+    for _, _, data in datagrams:
+        msgs = mav.parse_buffer(data)
+        if msgs:
+            n += len(msgs)
+    return n
+
+
+@dataclass(slots=True)
+class Timing:
+    ours_s: float
+    bare_s: float
+    rebuilt: bool
+    phase: str
+    edges: int
+    stages_s: tuple[float, float, float, float]  # receive, step, station, send
+
+
+def run(n: int, ticks: int, creep_m_s: float, seed: int) -> tuple[list[Timing], int]:
+    fleet = Fleet.random(n, seed)
+    rng = np.random.default_rng(seed + 1)
+    station = StationTick(n)
+    mav = D.MAVLink(None)
+    graph = station.controller_feed.controller.topology.graph
+    out: list[Timing] = []
+    plan = [("warm", 0.0)] * 5 + [("creep", creep_m_s)] * ticks + [("still", 0.0)] * ticks
+    drop_at = 5 + ticks + ticks // 2  # one edge left out of one list: a forced rebuild
+    for i, (phase, speed) in enumerate(plan):
+        if i == 5:
+            station.controller_feed.start(station.now_s)
+        fleet.creep(speed)
+        drop = None
+        if i == drop_at:
+            g_edges = sorted(graph.edges)
+            if g_edges:
+                a, b = g_edges[len(g_edges) // 2]
+                drop = (a - 1, b - 1)
+        datagrams = station.frames(neighbour_lists(fleet, rng, drop), seq=i)
+        t0 = time.perf_counter()
+        result = station.tick(datagrams)
+        t1 = time.perf_counter()
+        got = bare(datagrams, mav)
+        t2 = time.perf_counter()
+        assert got == len(datagrams)
+        if phase != "warm":
+            out.append(
+                Timing(
+                    t1 - t0,
+                    t2 - t1,
+                    result.rebuilt,
+                    phase,
+                    graph.number_of_edges(),
+                    station.stages_s,
+                )
+            )
+        station.now_s += DT_S
+    sent = sum(t.frames for t in station.transports)
+    assert sent >= n * (len(plan) - 5), (sent, n)  # every rover got a setpoint every tick
+    return out, station.controller_feed.controller.tree_rebuilds
+
+
+def median_ms(values: list[float]) -> float:
+    return 1000.0 * statistics.median(values) if values else math.nan
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rovers", default="10,60,250,1000")
+    parser.add_argument("--ticks", type=int, default=30, help="ticks per phase (creep, still)")
+    parser.add_argument("--creep", type=float, default=0.05, help="creep speed, m/s")
+    parser.add_argument("--seed", type=int, default=1)
+    args = parser.parse_args()
+    sizes = [int(s) for s in args.rovers.split(",")]
+    print(
+        f"one station tick; profile sim (R_m {SIM.sensing_range_m} m, ranges), mean degree "
+        f"~{MEAN_DEGREE:.0f}, creep {args.creep} m/s, {args.ticks} ticks creeping + "
+        f"{args.ticks} still; ms per tick (median); % core = share of one core at "
+        f"{RATE_HZ:.0f} Hz; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores"
+    )
+    header = (
+        f"{'N':>5} {'E':>5} {'rebuilt':>8}  {'ours creep':>10} {'ours still':>10} "
+        f"{'ours rebuild':>12} {'bare':>7} {'ratio':>6} {'% core':>7}"
+    )
+    print(header)
+    rows = []
+    split_rows = []
+    for n in sizes:
+        timings, _ = run(n, args.ticks, args.creep, args.seed)
+        creep = [t for t in timings if t.phase == "creep"]
+        still = [t.ours_s for t in timings if t.phase == "still" and not t.rebuilt]
+        rebuild = [t.ours_s for t in timings if t.rebuilt]
+        ours = median_ms([t.ours_s for t in creep])
+        bare_ms = median_ms([t.bare_s for t in creep])
+        edges = statistics.mean(t.edges for t in creep)
+        rows.append((n, edges, ours, median_ms(rebuild)))
+        stages = [
+            1000.0 * n_ms / n
+            for n_ms in (median_ms([t.stages_s[i] for t in creep]) for i in range(4))
+        ]
+        split_rows.append(
+            f"{n:5d} " + " ".join(f"{us:9.1f}" for us in stages) + f" {1000.0 * ours / n:9.1f}"
+        )
+        print(
+            f"{n:5d} {edges:5.0f} {sum(t.rebuilt for t in creep):3d}/{len(creep):<4d}  "
+            f"{ours:10.2f} {median_ms(still):10.2f} {median_ms(rebuild):12.2f} "
+            f"{bare_ms:7.2f} {ours / bare_ms:5.1f}x {ours * RATE_HZ / 10.0:6.1f}%"
+        )
+    print("where a creeping tick goes, us per rover (medians):")
+    print(f"{'N':>5} {'receive':>9} {'step':>9} {'station':>9} {'send':>9} {'tick':>9}")
+    print("\n".join(split_rows))
+    if len(rows) >= 2:
+        x = np.log([e * math.log(n) for n, e, _, _ in rows])
+        for label, col in (("creep tick", 2), ("rebuild tick", 3)):
+            y = np.log([r[col] for r in rows])
+            slope = float(np.polyfit(x, y, 1)[0])
+            print(f"growth exponent of the {label} against E*log V: {slope:.2f} (1.0 = O(E log V))")
+
+
+if __name__ == "__main__":
+    main()
