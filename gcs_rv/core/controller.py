@@ -36,6 +36,33 @@ from gcs_rv.core.topology import Topology, TopologyChange, TopologyConfig
 from gcs_rv.core.tree import Tree, shortest_path_tree
 
 DRIVEN = frozenset({RoverState.MOVING, RoverState.FOLLOWING})
+_WITH_LEADER = frozenset({RoverState.MOVING, RoverState.MERGED})
+
+
+@dataclass(frozen=True, slots=True)
+class EarlyDeparture:
+    """A variant of Algorithm 1 (off by default): a waiting parent whose children are all on
+    their way and near it (range <= near_range_m, else RSSI >= near_rssi_dbm) sets off toward
+    its own target instead of holding still until they have met it.
+
+    Its pace: `speed_fraction` of S_m, and at most `pace_fraction` of its slowest such
+    child's own ground speed (a child that stops, to turn, stops it too). Each child adds
+    that pace to what the control law gives it toward the parent (capped at S_m), so it
+    still closes in as fast as it would on a parent at rest, and its last metres -- where
+    the law slows it down -- overlap with the parent's drive. Why the tree's edges hold: see
+    `Hierarchy.leading`."""
+
+    enabled: bool = False
+    near_range_m: float = 4.0
+    near_rssi_dbm: float = -75.0
+    speed_fraction: float = 0.5
+    pace_fraction: float = 0.9
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.speed_fraction < 1.0 or not 0.0 < self.pace_fraction < 1.0:
+            raise ValueError(
+                "speed_fraction and pace_fraction must be in (0, 1): children must gain on it"
+            )
 
 
 @dataclass(frozen=True, slots=True)
@@ -50,6 +77,7 @@ class RendezvousConfig:
     tree_keep_tolerance: float = 0.2
     # A rover that drops out of the tree mid-plan is waited for this long (hierarchy.py).
     unreachable_hold_s: float = 30.0
+    early_departure: EarlyDeparture = field(default_factory=EarlyDeparture)
 
 
 @dataclass(frozen=True, slots=True)
@@ -89,6 +117,7 @@ class RendezvousController:
         self.tree_rebuilds = 0
         self._avoided_t_s: dict[RoverId, float] = {}  # when each last steered round something
         self.paused = False
+        self._leading: dict[RoverId, tuple[RoverId, ...]] = {}  # early departures this tick
         self.root_lost = False  # started, and the root has left G: every rover waits
 
     # -- inputs -----------------------------------------------------------------------------
@@ -168,8 +197,10 @@ class RendezvousController:
             return StepResult(now_s, (), tuple(events), views, self.tree, rebuilt, False)
         self._watch_root(now_s, events)
         events += h.step(now_s, self._met, self._senses)
+        self._lead(h, now_s)
         if self.config.detect_faults and not self.paused and self._check_faults(now_s, events):
             rebuilt = True
+            self._lead(h, now_s)  # the plan changed
         events += self._drive_goal(now_s)
         commands = tuple(self._command(v, now_s) for v in h.views() if _commanded(v.state))
         for cmd in commands:
@@ -230,9 +261,9 @@ class RendezvousController:
             speed = tel.ground_speed_m_s if tel is not None else None
             avoided = self._avoided_t_s.get(view.rover_id, -math.inf)
             avoiding = now_s - avoided <= self.config.faults.still_window_s
-            inputs[view.rover_id] = RoverInputs(
-                view.state, view.target_id, speed, to_target, avoiding
-            )
+            # a rover that sets off early is judged as a moving one (it makes progress)
+            state = RoverState.MOVING if view.rover_id in self._leading else view.state
+            inputs[view.rover_id] = RoverInputs(state, view.target_id, speed, to_target, avoiding)
         faults = [f for f in self.monitor.check(inputs, now_s) if f.rover_id != self.root]
         if not faults:
             return False
@@ -270,7 +301,10 @@ class RendezvousController:
                 return self.goal.command(rover, tel.yaw_rad if tel else None)
             return stop(rover)
         target = view.target_id
-        if view.state not in DRIVEN or target is None:
+        pace = self._pace(rover) if view.state is RoverState.WAITING else None
+        # on its way to (or merged beside) a parent that sets off early: keeps up with it
+        lead = self._pace(target) if view.state in _WITH_LEADER and target is not None else None
+        if (view.state not in DRIVEN and pace is None and lead is None) or target is None:
             return stop(rover)
         obs = self._sensed(rover, target, now_s)
         if obs is None or (view.state is RoverState.FOLLOWING and self._met(rover, target)):
@@ -286,6 +320,10 @@ class RendezvousController:
         fresh = scan is not None and now_s - scan.t_s <= self.config.topology.stale_s
         sectors = scan.sectors if scan is not None and fresh else ()
         speed = speed_toward(obs.range_m, obs.rssi_dbm, cfg)
+        if pace is not None:
+            speed = min(speed, pace)
+        elif lead is not None:
+            speed = min(speed + lead, cfg.max_speed_m_s)
         detour = None if sectors else self._advised_detour(rover, now_s)
         if detour is not None:
             cmd = velocity(rover, detour, speed, cfg)
@@ -299,6 +337,23 @@ class RendezvousController:
             return None
         return advice.safe_bearing_rad
 
+    def _lead(self, h: Hierarchy, now_s: float) -> None:
+        enabled = self.config.early_departure.enabled
+        self._leading = h.leading(now_s, self._near) if enabled else {}
+
+    def _pace(self, rover: RoverId) -> float | None:
+        """An early departure's speed (see EarlyDeparture); None if it does not lead."""
+        children = self._leading.get(rover)
+        if not children:
+            return None
+        speeds = []
+        for child in children:
+            tel = self._latest.telemetry.get(child)
+            speeds.append(tel.ground_speed_m_s if tel is not None else 0.0)
+        cfg = self.config.early_departure
+        top = cfg.speed_fraction * self.config.control.max_speed_m_s
+        return min(top, cfg.pace_fraction * min(speeds))
+
     # -- predicates handed to the hierarchy ---------------------------------------------------
 
     def _sensed(self, a: RoverId, b: RoverId | None, now_s: float) -> Neighbour | None:
@@ -306,6 +361,16 @@ class RendezvousController:
 
     def _senses(self, a: RoverId, b: RoverId) -> bool:
         return self.topology.sensed(a, b, self._now) is not None
+
+    def _near(self, a: RoverId, b: RoverId) -> bool:
+        """Close enough for an early departure, from either end's sensing."""
+        cfg = self.config.early_departure
+        obs = self._sensed(a, b, self._now) or self._sensed(b, a, self._now)
+        if obs is None:
+            return False
+        if obs.range_m is not None:
+            return obs.range_m <= cfg.near_range_m
+        return obs.rssi_dbm >= cfg.near_rssi_dbm
 
     def _met(self, a: RoverId, b: RoverId) -> bool:
         return self.encounters.met(a, b, lambda x, y: self.topology.sensed(x, y, self._now))

@@ -225,6 +225,39 @@ class Hierarchy:
                         grew = True
         return unmet
 
+    def leading(self, t_s: float, near: Pairwise) -> dict[RoverId, tuple[RoverId, ...]]:
+        """Waiting rovers that may set off before their children have met them (the paper's
+        future work; the controller's `EarlyDeparture`, off by default) -> the children that
+        pace each.
+
+        A waiting rover p qualifies when every rover still on its way to it is MOVING toward
+        it -- none waits for children of its own, none merged beside it is held up, no
+        dropped rover is held for -- and each is `near(p, child)`. Then p may drive toward
+        its own target no faster than a fraction of its slowest such child, and each child
+        (and each rover merged beside p) adds p's pace to its own: every edge from a child
+        to p still shrinks (the child gains on p), and p's edge to its own target shrinks as
+        p drives along it; p's target, having p unmet, holds still, and no rover targeting p
+        is left standing. Only one rover of a chain leads at a time: its parent sees it
+        WAITING, which is not a child on its way.
+        """
+        unmet = self._unmet(t_s)
+        on_way: dict[RoverId, list[RoverId]] = {}
+        for rover, role in self.roles.items():
+            if role.state is RoverState.MOVING and role.target is not None:
+                on_way.setdefault(role.target, []).append(rover)
+        out: dict[RoverId, tuple[RoverId, ...]] = {}
+        for rover, role in sorted(self.roles.items()):
+            if role.state is not RoverState.WAITING or role.target is None:
+                continue
+            children = on_way.get(rover, [])
+            if (
+                children
+                and unmet.get(rover, 0) == len(children)
+                and all(near(rover, c) for c in children)
+            ):
+                out[rover] = tuple(sorted(children))
+        return out
+
     def _settle(self, t_s: float, senses: Pairwise, events: list[Event]) -> bool:
         """One pass of the waiting rule and the departure rule; True if anything changed."""
         unmet = self._unmet(t_s)

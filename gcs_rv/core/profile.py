@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 
 from gcs_rv.core.control import ControlConfig
-from gcs_rv.core.controller import RendezvousConfig
+from gcs_rv.core.controller import EarlyDeparture, RendezvousConfig
 from gcs_rv.core.encounter import EncounterConfig
 from gcs_rv.core.faults import FaultConfig
 from gcs_rv.core.topology import TopologyConfig
@@ -42,6 +42,14 @@ class Profile:
     def neighbour_up_dbm(self) -> float:
         """A neighbour comes up here: the RSSI at R_m - epsilon."""
         return self.rssi_at(self.sensing_range_m - self.encounter_m)
+
+    def early_departure(
+        self, near_fraction: float = 0.8, speed_fraction: float = 0.5
+    ) -> EarlyDeparture:
+        """The variant of Algorithm 1 that lets a parent set off once its children are all
+        within `near_fraction` of R_m (by range, else by the RSSI there); see controller.py."""
+        near_m = near_fraction * self.sensing_range_m
+        return EarlyDeparture(True, near_m, self.rssi_at(near_m), speed_fraction)
 
     def core_config(self, detect_faults: bool = True) -> RendezvousConfig:
         """The core's configuration for a station running with this profile."""
