@@ -27,6 +27,7 @@ import argparse
 import dataclasses
 import statistics
 import time
+from collections.abc import Callable
 
 from gcs_rv.core.controller import RendezvousConfig
 from gcs_rv.core.profile import SIM
@@ -104,6 +105,18 @@ def paired(results: dict[str, list[Done]]) -> str:
     )
 
 
+def _progress(name: str) -> Callable[[Done], None]:
+    def show(d: Done) -> None:
+        r = d.row
+        print(
+            f"  {name}: seed {r.seed} {r.outcome} T={r.T_s} T_lb={r.T_lb_s} "
+            f"violations={r.connectivity_violations} ({r.wall_s:.0f} s)",
+            flush=True,
+        )
+
+    return show
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--runs", type=int, default=100)
@@ -123,14 +136,7 @@ def main() -> None:
             dt_s=args.dt,
             core=core,
         )
-        results[name] = sweep(
-            cfg,
-            lambda d, n=name: print(
-                f"  {n}: seed {d.row.seed} {d.row.outcome} T={d.row.T_s} T_lb={d.row.T_lb_s} "
-                f"violations={d.row.connectivity_violations} ({d.row.wall_s:.0f} s)",
-                flush=True,
-            ),
-        )
+        results[name] = sweep(cfg, _progress(name))
     print(
         f"\n{args.runs} seeded random fleets of {args.rovers} rovers (seeds {args.seed}-"
         f"{args.seed + args.runs - 1}), sim profile, tick {args.dt} s, "
