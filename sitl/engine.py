@@ -232,6 +232,8 @@ class Simulation:
         links: dict[tuple[int, int], LinkTruth] = {}
         by_rover: dict[int, list[tuple[int, LinkTruth]]] = {}
         cache = self._link_cache
+        pairs: list[tuple[int, int, float]] = []
+        misses: list[int] = []
         for i, a in enumerate(ids):
             pa = pos[a]
             for j in np.flatnonzero(near[i, i + 1 :]) + i + 1:
@@ -240,18 +242,24 @@ class Simulation:
                 d = math.dist(pa, pb)
                 if d > reach:
                     continue
-                key = (a, b)
-                hit = cache.get(key)
-                if hit is not None and hit[0] == pa and hit[1] == pb:
-                    los, rssi = hit[2], hit[3]
-                else:
-                    los = self.world.line_of_sight(pa, pb)
-                    rssi = self.radio.mean_rssi_dbm(a, b, d, los)
-                    cache[key] = (pa, pb, los, rssi)
-                up = rssi >= self.sense_dbm and key not in self.cut_links
-                lk = links[key] = LinkTruth(a, b, d, rssi, los, up)
-                by_rover.setdefault(a, []).append((b, lk))
-                by_rover.setdefault(b, []).append((a, lk))
+                hit = cache.get((a, b))
+                if hit is None or hit[0] != pa or hit[1] != pb:
+                    misses.append(len(pairs))
+                pairs.append((a, b, d))
+        if misses:  # line of sight for every pair that moved, in one go
+            ends = np.array([(*pos[pairs[k][0]], *pos[pairs[k][1]]) for k in misses])
+            clear = self.world.line_of_sight_many(ends[:, :2], ends[:, 2:])
+            for k, los in zip(misses, clear, strict=True):
+                a, b, d = pairs[k]
+                rssi = self.radio.mean_rssi_dbm(a, b, d, bool(los))
+                cache[(a, b)] = (pos[a], pos[b], bool(los), rssi)
+        for a, b, d in pairs:
+            key = (a, b)
+            _, _, los, rssi = cache[key]
+            up = rssi >= self.sense_dbm and key not in self.cut_links
+            lk = links[key] = LinkTruth(a, b, d, rssi, los, up)
+            by_rover.setdefault(a, []).append((b, lk))
+            by_rover.setdefault(b, []).append((a, lk))
         self.links = links
         self._by_rover = by_rover
         self._heard = {}

@@ -12,7 +12,11 @@ import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
+import numpy as np
+import numpy.typing as npt
+
 Vec = tuple[float, float]
+FloatArray = npt.NDArray[np.float64]
 
 
 @dataclass(frozen=True, slots=True)
@@ -135,6 +139,15 @@ class World:
     def line_of_sight(self, a: Vec, b: Vec) -> bool:
         return not any(o.blocks_los and o.segment_hits(a, b) for o in self.obstacles)
 
+    def line_of_sight_many(self, a: FloatArray, b: FloatArray) -> npt.NDArray[np.bool_]:
+        """`line_of_sight` for n segments at once (a, b: n x 2 arrays of end points)."""
+        clear = np.ones(len(a), dtype=bool)
+        for o in self.obstacles:
+            if o.blocks_los and len(a):
+                hits = _circle_hits(a, b, o) if isinstance(o, Circle) else _polygon_hits(a, b, o)
+                clear &= ~hits
+        return clear
+
     def collides(self, p: Vec, radius_m: float) -> bool:
         return any(o.contains(p, radius_m) for o in self.obstacles)
 
@@ -153,13 +166,94 @@ class World:
     ) -> list[float]:
         """`ray` for several angles, from the obstacles within max_m of the origin only."""
         near = [o for o in (*self.obstacles, *others) if _bbox_distance(o.bbox, origin) < max_m]
-        out = []
-        for angle in angles_rad:
-            best = max_m
-            for o in near:
-                best = min(best, o.ray_distance(origin, angle))
-            out.append(best)
-        return out
+        angles = np.asarray(angles_rad, dtype=float)
+        best = np.full(len(angles), max_m)
+        circles = [o for o in near if isinstance(o, Circle)]
+        if circles:
+            best = np.minimum(best, _circle_rays(origin, angles, circles))
+        for o in near:
+            if isinstance(o, Polygon):
+                best = np.minimum(best, _polygon_rays(origin, angles, o))
+        return [float(d) for d in best]
+
+
+def _circle_hits(a: FloatArray, b: FloatArray, circle: Circle) -> npt.NDArray[np.bool_]:
+    """Circle.segment_hits over arrays of segments."""
+    cx, cy = circle.centre
+    dx, dy = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
+    length2 = dx * dx + dy * dy
+    safe = np.where(length2 == 0, 1.0, length2)
+    t = np.where(length2 == 0, 0.0, ((cx - a[:, 0]) * dx + (cy - a[:, 1]) * dy) / safe)
+    t = np.clip(t, 0.0, 1.0)
+    hits: npt.NDArray[np.bool_] = (
+        np.hypot(cx - (a[:, 0] + t * dx), cy - (a[:, 1] + t * dy)) < circle.radius_m
+    )
+    return hits
+
+
+def _polygon_hits(a: FloatArray, b: FloatArray, poly: Polygon) -> npt.NDArray[np.bool_]:
+    """Polygon.segment_hits over arrays of segments: a inside, or an edge properly crossed."""
+    x0, y0, x1, y1 = poly.bbox
+    hits = np.zeros(len(a), dtype=bool)
+    maybe = ~(
+        (np.maximum(a[:, 0], b[:, 0]) < x0)
+        | (np.minimum(a[:, 0], b[:, 0]) > x1)
+        | (np.maximum(a[:, 1], b[:, 1]) < y0)
+        | (np.minimum(a[:, 1], b[:, 1]) > y1)
+    )
+    if not maybe.any():
+        return hits
+    pa, pb = a[maybe], b[maybe]
+    ax, ay, bx, by = pa[:, 0], pa[:, 1], pb[:, 0], pb[:, 1]
+    inside = np.zeros(len(pa), dtype=bool)
+    crossed = np.zeros(len(pa), dtype=bool)
+    for (ex1, ey1), (ex2, ey2) in poly.edges:
+        straddles = (ey1 > ay) != (ey2 > ay)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            at_x = (ex2 - ex1) * (ay - ey1) / (ey2 - ey1) + ex1
+        inside ^= straddles & (ax < at_x)
+        d1 = (ex2 - ex1) * (ay - ey1) - (ey2 - ey1) * (ax - ex1)
+        d2 = (ex2 - ex1) * (by - ey1) - (ey2 - ey1) * (bx - ex1)
+        d3 = (bx - ax) * (ey1 - ay) - (by - ay) * (ex1 - ax)
+        d4 = (bx - ax) * (ey2 - ay) - (by - ay) * (ex2 - ax)
+        crossed |= (d1 * d2 < 0) & (d3 * d4 < 0)
+    hits[maybe] = inside | crossed
+    return hits
+
+
+def _circle_rays(origin: Vec, angles: FloatArray, circles: Sequence[Circle]) -> FloatArray:
+    """Circle.ray_distance over every (angle, circle) pair at once; the nearest per angle."""
+    dx, dy = np.cos(angles)[:, None], np.sin(angles)[:, None]
+    centres = np.array([c.centre for c in circles], dtype=float)
+    radii = np.array([c.radius_m for c in circles], dtype=float)
+    ox, oy = origin[0] - centres[:, 0], origin[1] - centres[:, 1]
+    b = ox * dx + oy * dy
+    c = ox * ox + oy * oy - radii**2
+    disc = b * b - c
+    root = np.sqrt(np.maximum(disc, 0.0))
+    near, far = -b - root, -b + root
+    t = np.where(near >= 0, near, np.where(far >= 0, far, np.inf))
+    t = np.where(disc < 0, np.inf, t)
+    nearest: FloatArray = t.min(axis=1)
+    return nearest
+
+
+def _polygon_rays(origin: Vec, angles: FloatArray, poly: Polygon) -> FloatArray:
+    """Polygon.ray_distance for every angle at once."""
+    rx, ry = (1e6 * np.cos(angles))[:, None], (1e6 * np.sin(angles))[:, None]
+    edges = list(poly.edges)
+    c = np.array([e[0] for e in edges], dtype=float)
+    d = np.array([e[1] for e in edges], dtype=float)
+    sx, sy = d[:, 0] - c[:, 0], d[:, 1] - c[:, 1]
+    qx, qy = c[:, 0] - origin[0], c[:, 1] - origin[1]
+    denom = rx * sy - ry * sx
+    ok = np.abs(denom) >= 1e-15
+    safe = np.where(ok, denom, 1.0)
+    t = (qx * sy - qy * sx) / safe
+    u = (qx * ry - qy * rx) / safe
+    hit = ok & (t >= 0.0) & (t <= 1.0) & (u >= 0.0) & (u <= 1.0)
+    nearest: FloatArray = np.where(hit, t * 1e6, np.inf).min(axis=1)
+    return nearest
 
 
 def _bbox_distance(bbox: tuple[float, float, float, float], p: Vec) -> float:
