@@ -16,7 +16,6 @@ from typing import Any
 
 import numpy as np
 
-from gcs_rv.core.model import wrap_rad
 from sitl.autopilot import GUIDED, Autopilot, AutopilotConfig
 from sitl.kinematics import RoverBody
 from sitl.radio import Radio, RadioConfig
@@ -113,6 +112,7 @@ class Simulation:
         self._link_cache: dict[tuple[int, int], tuple[Vec, Vec, bool, float]] = {}
         self._heard: dict[int, tuple[list[int], np.ndarray, np.ndarray]] = {}
         self._by_rover: dict[int, list[tuple[int, LinkTruth]]] = {}
+        self._bearings_world: dict[tuple[int, int], float] = {}
         self._pans = (pan_order(scenario.scan, 0), pan_order(scenario.scan, 1))
         self._scan_step_s = scenario.scan.step_s
         self._sonar_cache: dict[int, tuple[tuple[float, ...], list[float]]] = {}
@@ -263,6 +263,22 @@ class Simulation:
         self.links = links
         self._by_rover = by_rover
         self._heard = {}
+        self._bearings_world = self._link_angles(pairs, pos)
+
+    def _link_angles(
+        self, pairs: list[tuple[int, int, float]], pos: dict[int, Vec]
+    ) -> dict[tuple[int, int], float]:
+        """(from, to) -> the world direction from one end of each link to the other."""
+        if not pairs:
+            return {}
+        ends = np.array([(*pos[a], *pos[b]) for a, b, _ in pairs])
+        dx, dy = ends[:, 2] - ends[:, 0], ends[:, 3] - ends[:, 1]
+        ab, ba = np.arctan2(dy, dx).tolist(), np.arctan2(-dy, -dx).tolist()
+        out: dict[tuple[int, int], float] = {}
+        for (a, b, _), fwd, back in zip(pairs, ab, ba, strict=True):
+            out[(a, b)] = fwd
+            out[(b, a)] = back
+        return out
 
     def _audible(self, me: int) -> tuple[list[int], np.ndarray, np.ndarray]:
         """(others, boresight RSSI, bearing) of every link of `me` not cut, in link order;
@@ -270,19 +286,18 @@ class Simulation:
         got = self._heard.get(me)
         if got is not None:
             return got
-        rover = self.rovers[me]
-        x, y = rover.body.position
+        yaw = self.rovers[me].body.yaw_rad
+        angles = self._bearings_world
         others: list[int] = []
         means: list[float] = []
         bearings: list[float] = []
         for other, lk in self._by_rover.get(me, ()):
-            if (lk.a, lk.b) in self.cut_links:
+            if self.cut_links and (lk.a, lk.b) in self.cut_links:
                 continue
-            ox, oy = self.rovers[other].body.position
             others.append(other)
             means.append(lk.rssi_dbm)
-            bearings.append(wrap_rad(math.atan2(oy - y, ox - x) - rover.body.yaw_rad))
-        got = (others, np.array(means), np.array(bearings))
+            bearings.append(angles[(me, other)])
+        got = (others, np.array(means), np.array(bearings) - yaw)
         self._heard[me] = got
         return got
 
@@ -331,9 +346,7 @@ class Simulation:
         me = rover.system_id
         others, means, bearings = self._audible(me)
         rssi = self.radio.sample_many_dbm(means, pan - bearings)
-        readings = {
-            o: float(v) for o, v in zip(others, rssi, strict=True) if v >= scan.floor_dbm
-        }
+        readings = {others[i]: float(rssi[i]) for i in np.flatnonzero(rssi >= scan.floor_dbm)}
         rover._sweep_steps.append(ScanStep(t_s, pan, readings))
         if len(rover._sweep_steps) == len(pans):
             t0, yaw0 = rover._sweep_start
