@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import asyncio
 import enum
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -21,7 +22,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from gcs_rv.link import PeerCodec
-from tests.security.frames import UP_RSSI_CDBM, Bench, raw_page, sender
+from tests.security.frames import UP_RSSI_CDBM, Bench, dialect, raw_page, sender
 
 
 class Bad(enum.Enum):
@@ -169,3 +170,64 @@ def test_every_kind_of_bad_list_once() -> None:
     """Each malformation at least once whatever hypothesis draws (and a quick failure)."""
     for bad in Bad:
         asyncio.run(_run(bad, list(range(8)), [1] * 8))
+
+
+u8, i16, u16 = st.integers(0, 255), st.integers(-32768, 32767), st.integers(0, 65535)
+floats = st.floats(allow_nan=True, allow_infinity=True, width=32)
+
+
+@st.composite
+def any_message(draw: st.DrawFn) -> tuple[int, int, Any]:
+    """(system id, component id, message) with every field drawn from its whole wire range."""
+    d = dialect()
+    kind = draw(st.sampled_from(["list", "advert", "obstacle", "status", "attitude", "hud"]))
+    system, component = draw(u8), draw(st.sampled_from([1, 191, 0, 255]))
+    if kind == "list":
+        n = draw(st.integers(0, 30))
+        msg = raw_page(draw(u8), [(draw(u8), draw(i16), draw(i16)) for _ in range(n)],
+                       list_seq=draw(u16), page=draw(u8), page_count=draw(u8),
+                       count=draw(st.one_of(st.just(n), u8)))
+    elif kind == "advert":
+        n = draw(st.integers(0, 49))
+        msg = d.MAVLink_gcsrv_link_state_message(
+            draw(st.integers(0, 2**32 - 1)), draw(u16), draw(u8), draw(u8), draw(u8),
+            draw(st.one_of(st.just(n), u8)),
+            [draw(u8) for _ in range(n)] + [0] * (49 - n),
+            [draw(floats) for _ in range(n)] + [0.0] * (49 - n))
+    elif kind == "obstacle":
+        msg = d.MAVLink_gcsrv_obstacle_state_message(draw(u16), draw(u8), draw(u8), draw(i16),
+                                                     draw(u16), draw(i16))
+    elif kind == "status":
+        msg = d.MAVLink_gcsrv_rendezvous_status_message(draw(u16), draw(u8), draw(u8), draw(u8),
+                                                        draw(u8), draw(u8), draw(u8))
+    elif kind == "attitude":
+        msg = d.MAVLink_attitude_message(draw(u16), *(draw(floats) for _ in range(6)))
+    else:
+        msg = d.MAVLink_vfr_hud_message(draw(floats), draw(floats), draw(i16), draw(u16),
+                                        draw(floats), draw(floats))
+    return system, component, msg
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(script=st.lists(any_message(), min_size=1, max_size=40))
+def test_any_field_values_never_break_the_station(script: list[tuple[int, int, Any]]) -> None:
+    asyncio.run(_any(script))
+
+
+async def _any(script: list[tuple[int, int, Any]]) -> None:
+    bench = Bench()
+    codecs: dict[tuple[int, int], PeerCodec] = {}
+    async with bench:
+        for k, (system, component, msg) in enumerate(script):
+            bench.t_s = k * 0.25
+            codec = codecs.setdefault((system, component), sender(system, component))
+            bench.datagram(_peer(system), codec.pack(msg))
+            bench.step()
+        assert bench.link.handler_errors == 0
+        graph = bench.station.controller.topology.graph
+        assert all(1 <= r <= 250 for r in graph.nodes)
+        assert all(a != b and math.isfinite(w) for a, b, w in graph.edges(data="weight"))
+        inputs = bench.station.inbound.rovers.values()
+        assert all(i.yaw_rad is None or math.isfinite(i.yaw_rad) for i in inputs)
+        assert all(i.ground_speed_m_s is None or math.isfinite(i.ground_speed_m_s)
+                   for i in inputs)
