@@ -226,7 +226,8 @@ async def _any(script: list[tuple[int, int, Any]]) -> None:
         assert bench.link.handler_errors == 0
         graph = bench.station.controller.topology.graph
         assert all(1 <= r <= 250 for r in graph.nodes)
-        assert all(a != b and math.isfinite(w) for a, b, w in graph.edges(data="weight"))
+        for a, b, data in graph.edges(data=True):
+            assert a != b and math.isfinite(float(data["weight"]))
         inputs = bench.station.inbound.rovers.values()
         assert all(i.yaw_rad is None or math.isfinite(i.yaw_rad) for i in inputs)
         assert all(i.ground_speed_m_s is None or math.isfinite(i.ground_speed_m_s)
