@@ -21,9 +21,11 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(BIN)/mypy
 
-# pytest exits 5 when it collects no test: that is not a failure of the suite.
+# pytest exits 5 when it collects no test: that is not a failure of the suite. The fleet
+# tests (tests/conftest.py) run after the rest, one at a time, with both cores to themselves.
 pytest: $(STAMP)
-	$(BIN)/python -m pytest -n 2 --dist loadgroup -q; rc=$$?; [ $$rc -eq 5 ] && rc=0; exit $$rc
+	$(BIN)/python -m pytest -n 2 -m "not fleet" -q; rc=$$?; [ $$rc -eq 5 ] && rc=0; [ $$rc -eq 0 ] || exit $$rc; \
+	$(BIN)/python -m pytest -m fleet -q --durations=5; rc=$$?; [ $$rc -eq 5 ] && rc=0; exit $$rc
 
 test: lint typecheck pytest
 
