@@ -106,6 +106,10 @@ class NeighbourTracker:
         self._encountered: set[int] = set()
         self.yaw_rad: float | None = None  # the rover's yaw at the end of the latest sweep
         self.t_s: float = 0.0  # when the latest sweep was taken in
+        # estimates not taken in: an id that is no rover's (outside 1-250), a non-finite
+        # bearing or RSSI (a scan source's bug or a hostile feed; once tracked, such an entry
+        # could not be sent, and every neighbour list after it would fail)
+        self.ignored = 0
 
     def update(
         self,
@@ -118,8 +122,16 @@ class NeighbourTracker:
         ranges = ranges_m or {}
         self.yaw_rad, self.t_s = yaw_rad, now_s
         for neighbour, est in estimates.items():
-            if neighbour != self.rover_id and math.isfinite(est.rssi_dbm):
-                self._sample(neighbour, est, now_s, yaw_rad, ranges.get(neighbour))
+            if neighbour == self.rover_id:
+                continue
+            if not (1 <= neighbour <= 250 and math.isfinite(est.rssi_dbm)
+                    and math.isfinite(est.bearing_rad)):
+                self.ignored += 1
+                continue
+            range_m = ranges.get(neighbour)
+            if range_m is not None and not (math.isfinite(range_m) and range_m >= 0.0):
+                range_m = None  # a range sensor's nonsense: the range is unknown
+            self._sample(neighbour, est, now_s, yaw_rad, range_m)
         for neighbour, track in self._tracks.items():
             track.heard.append(neighbour in estimates)
             while len(track.heard) > self.config.stability_sweeps:

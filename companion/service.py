@@ -44,7 +44,7 @@ from companion.radio import MeshRadio
 from companion.record import SweepRecorder
 from companion.sources import SourceContext, SourceFactory
 from companion.state import CompanionState
-from companion.sweep import Sweep, SweepFormatError
+from companion.sweep import Sweep, SweepFormatError, sane
 from gcs_rv.link import Endpoint, Identity, Link, LinkConfig, SigningConfig, parse_endpoint
 from gcs_rv.protocol import (
     FieldValueError,
@@ -96,7 +96,8 @@ class Companion:
                                             lambda: self.yaw_rad, self.command))
         self._list_seq = 0
         self._forward = asyncio.Event()
-        self.sweeps = self.lists_sent = self.obstacle_states_sent = 0
+        self.sweeps = self.lists_sent = self.obstacle_states_sent = self.lists_unsendable = 0
+        self.readings_dropped = 0  # readings of a sweep no estimator can use (see sane())
         self._last_sweep_wall_s: float | None = None  # the scanner's heartbeat, in wall time
         self._scanner_silent = False
 
@@ -196,6 +197,10 @@ class Companion:
     # -- what happens (called from the tasks and the links' handlers) -------------------------
 
     def on_sweep(self, sweep: Sweep) -> None:
+        sweep, dropped = sane(sweep)
+        self.readings_dropped += dropped
+        if not sweep.steps:
+            return
         self.clock.observe(sweep.t_end_s)
         now = self.clock()
         self.sweeps += 1
@@ -229,8 +234,14 @@ class Companion:
                 log.warning("rover %d: no sweeps: no neighbour lists until they resume",
                             self.rover_id)
             return
-        pages = encode_neighbour_list(self.rover_id, self.tracker.t_s, self.tracker.entries(),
-                                      list_seq=self._list_seq, yaw_rad=self.tracker.yaw_rad)
+        try:
+            pages = encode_neighbour_list(self.rover_id, self.tracker.t_s,
+                                          self.tracker.entries(), list_seq=self._list_seq,
+                                          yaw_rad=self.tracker.yaw_rad)
+        except FieldValueError as exc:  # a value no list can carry: say nothing, not die
+            self.lists_unsendable += 1
+            log.error("rover %d: neighbour list not sent: %s", self.rover_id, exc)
+            return
         self._list_seq += 1
         for page in pages:
             link.send(page)

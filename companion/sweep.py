@@ -61,6 +61,31 @@ class Sweep:
         return pans[-1] - pans[0] + step >= math.tau - 1e-3
 
 
+def sane(sweep: Sweep) -> tuple[Sweep, int]:
+    """The sweep without the readings no estimator can use, and how many were dropped: ids
+    that are no rover's (outside 1-250), non-finite RSSI, steps at a non-finite pan or time
+    (a scan source's bug or a hostile feed: one NaN makes the DOA's arrays NaN throughout)."""
+    if not (math.isfinite(sweep.t_start_s) and math.isfinite(sweep.t_end_s)):
+        n = sum(max(len(s.rssi_dbm), 1) for s in sweep.steps)
+        return Sweep(sweep.rover_id, 0.0, 0.0, ()), n
+    dropped = 0
+    steps = []
+    for step in sweep.steps:
+        if not (math.isfinite(step.pan_rad) and math.isfinite(step.t_s)):
+            dropped += max(len(step.rssi_dbm), 1)
+            continue
+        kept = {n: v for n, v in step.rssi_dbm.items() if 1 <= n <= 250 and math.isfinite(v)}
+        dropped += len(step.rssi_dbm) - len(kept)
+        steps.append(step if len(kept) == len(step.rssi_dbm) else SweepStep(
+            step.t_s, step.pan_rad, kept))
+    yaws = [y if y is None or math.isfinite(y) else None
+            for y in (sweep.yaw_start_rad, sweep.yaw_end_rad)]
+    if not dropped and yaws == [sweep.yaw_start_rad, sweep.yaw_end_rad]:
+        return sweep, 0
+    return Sweep(sweep.rover_id, sweep.t_start_s, sweep.t_end_s, tuple(steps), yaws[0], yaws[1],
+                 sweep.ranges_m), dropped
+
+
 def _wrap(angle_rad: float) -> float:
     wrapped = math.remainder(angle_rad, math.tau)
     return math.pi if wrapped == -math.pi else wrapped

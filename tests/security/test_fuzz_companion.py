@@ -141,3 +141,49 @@ def test_only_a_valid_role_for_this_rover_sets_its_target(
     link.on_data(("127.0.0.1", 14550), station.pack(_status(rover_id, target_id)))
     valid = rover_id == ME and 0 <= target_id <= 250
     assert comp.target_id == (target_id or None if valid else None)
+
+
+readings = st.dictionaries(
+    st.integers(-5, 1000),
+    st.one_of(st.floats(-100.0, -20.0), st.sampled_from([NAN, INF, -INF, 0.0, 100.0])),
+    max_size=6,
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    sweeps=st.lists(
+        st.tuples(st.lists(readings, min_size=1, max_size=19),
+                  st.dictionaries(st.integers(0, 300), st.sampled_from([NAN, INF, -1.0, 3.5]),
+                                  max_size=3)),
+        min_size=1, max_size=12),
+)
+def test_any_sweep_never_stops_the_neighbour_lists(
+    sweeps: list[tuple[list[dict[int, float]], dict[int, float]]],
+) -> None:
+    """Whatever a scan source delivers (ids that are no rover's, NaN or infinite levels,
+    nonsense ranges), the companion keeps sending neighbour lists, each a valid one."""
+    from companion.sweep import Sweep, SweepStep
+    from gcs_rv.protocol.validate import validate
+
+    now = _Now()
+    comp, _ = _companion(now)
+    link = _station_link(comp)
+    comp.gcs.link = link
+    sent: list[Any] = []
+    link.add_tap(lambda direction, msg: sent.append(msg) if direction == "out" else None)
+    for k, (steps, ranges) in enumerate(sweeps * 3):
+        now.t_s = float(k)
+        n = len(steps)
+        sweep = Sweep(ME, now.t_s - 0.9, now.t_s,
+                      tuple(SweepStep(0.9 * i / max(n - 1, 1), -1.5 + 3.0 * i / max(n - 1, 1),
+                                      r) for i, r in enumerate(steps)),
+                      0.0, 0.0, ranges)
+        comp.on_sweep(sweep)
+        comp._last_sweep_wall_s = time.monotonic()
+        comp.send_neighbour_list()
+    assert comp.lists_unsendable == 0
+    assert comp.lists_sent == 3 * len(sweeps)
+    for msg in sent:
+        if msg.get_type() == "GCSRV_NEIGHBOUR_LIST":
+            validate(msg)
