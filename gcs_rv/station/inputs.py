@@ -111,6 +111,13 @@ class Inbound:
         self.controller.add_report(NeighbourReport(done.rover_id, now_s, neighbours, done.yaw_rad))
 
     def _obstacle(self, msg: Any, now_s: float) -> None:
+        sender = msg.get_srcSystem()
+        if msg.rover_id != sender:  # advice steers a rover: only its own companion's
+            self.drops[screening.WRONG_SOURCE] += 1
+            return
+        if not self.trusted(sender):
+            self.drops[screening.UNTRUSTED_SOURCE] += 1
+            return
         state = decode_obstacle_state(msg)
         self.controller.add_obstacle_advice(
             ObstacleAdvice(state.rover_id, now_s, state.safe, state.safe_bearing_rad)

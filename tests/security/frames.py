@@ -16,6 +16,7 @@ from typing import Any
 from gcs_rv import protocol as p
 from gcs_rv.link import Link, LinkConfig, PeerCodec
 from gcs_rv.link.transport import Transport
+from gcs_rv.station.recording import NullRecorder
 from gcs_rv.station.station import Station, StationConfig
 
 COMPANION = 191
@@ -58,6 +59,19 @@ def sender(system_id: int, component_id: int = COMPANION) -> PeerCodec:
     return PeerCodec(dialect(), system_id, component_id, datagram=True)
 
 
+class CoreInputs(NullRecorder):
+    """What reached the core, as the station records it: (kind, payload) in order."""
+
+    def __init__(self) -> None:
+        self.seen: list[tuple[str, dict[str, Any]]] = []
+
+    def core_input(self, t_s: float, kind: str, payload: dict[str, Any]) -> None:
+        self.seen.append((kind, payload))
+
+    def of(self, kind: str) -> list[dict[str, Any]]:
+        return [p for k, p in self.seen if k == kind]
+
+
 class Bench:
     """A real `Link` whose transport callback is fed by hand (no socket) and a real
     `Station` on it, on a fake clock; use inside a running loop: `async with bench:`."""
@@ -66,7 +80,9 @@ class Bench:
         self.t_s = 0.0
         self.link = Link(LinkConfig("udpin:127.0.0.1:0"), lambda: self.t_s, time.time)
         self.link._transport = Transport(datagram=True, write_limit_bytes=1 << 16)
-        self.station = Station(self.link, config or StationConfig(), clock=lambda: self.t_s)
+        self.inputs = CoreInputs()
+        self.station = Station(self.link, config or StationConfig(), clock=lambda: self.t_s,
+                               recorder=self.inputs)
 
     async def __aenter__(self) -> Bench:
         await self.station.__aenter__()  # the station's handlers on the link

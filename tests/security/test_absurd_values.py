@@ -71,3 +71,19 @@ async def test_heartbeats_from_system_ids_0_and_255_are_not_rovers() -> None:
         for system_id in (0, 255, 3):
             _send(bench, sender(system_id, 1), [d.MAVLink_heartbeat_message(10, 3, 1, 15, 4, 3)])
         assert sorted(bench.station.autopilots()) == [3]
+
+
+async def test_obstacle_advice_only_from_the_rovers_own_companion() -> None:
+    from gcs_rv.protocol import ObstacleState, encode_obstacle_state
+
+    bench = Bench()
+    async with bench:
+        advice = encode_obstacle_state(ObstacleState(rover_id=3, t_s=1.0, safe=False,
+                                                     safe_bearing_rad=1.0, nearest_m=0.5,
+                                                     nearest_bearing_rad=0.0))
+        _send(bench, sender(5), [advice])  # rover 5's companion speaking for rover 3
+        assert bench.station.inbound.drops["wrong_source"] == 1
+        assert bench.inputs.of("advice") == []
+        _send(bench, sender(3), [advice])
+        (taken,) = bench.inputs.of("advice")
+        assert taken["rover_id"] == 3 and taken["safe"] is False
