@@ -84,10 +84,10 @@ def _exists(path: Path) -> None:
 
 
 def cmd_check(path: Path, out: Path | None) -> int:
+    _exists(path)
     from gcs_rv.log.check import check, describe
     from gcs_rv.log.progress import ProgressBar
 
-    _exists(path)
     bar = ProgressBar("checking")
     try:
         result = check(path, out, bar)
@@ -98,10 +98,10 @@ def cmd_check(path: Path, out: Path | None) -> int:
 
 
 def cmd_rerun(path: Path) -> int:
+    _exists(path)
     from gcs_rv.log.progress import ProgressBar
     from gcs_rv.log.rerun import rerun_log
 
-    _exists(path)
     bar = ProgressBar("rerunning")
     try:
         result = rerun_log(path, progress=bar)
@@ -115,11 +115,11 @@ def cmd_rerun(path: Path) -> int:
 
 
 def cmd_replay(path: Path, speed: float) -> int:
+    _exists(path)
     from gcs_rv.log.progress import ProgressBar
     from gcs_rv.log.replay_app import ReplayApp
     from gcs_rv.log.timeline import load
 
-    _exists(path)
     bar = ProgressBar("loading")
     try:
         timeline = load(path, bar)
@@ -132,10 +132,10 @@ def cmd_replay(path: Path, speed: float) -> int:
 
 
 def cmd_report(path: Path, out: Path) -> int:
+    _exists(path)
     from gcs_rv.log.progress import ProgressBar
     from gcs_rv.log.report import write_report
 
-    _exists(path)
     bar = ProgressBar("report")
     try:
         report = write_report(path, out, bar)

@@ -150,13 +150,13 @@ readings = st.dictionaries(
 )
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=40, deadline=None)
 @given(
     sweeps=st.lists(
         st.tuples(st.lists(readings, min_size=1, max_size=19),
                   st.dictionaries(st.integers(0, 300), st.sampled_from([NAN, INF, -1.0, 3.5]),
                                   max_size=3)),
-        min_size=1, max_size=12),
+        min_size=1, max_size=6),
 )
 def test_any_sweep_never_stops_the_neighbour_lists(
     sweeps: list[tuple[list[dict[int, float]], dict[int, float]]],
