@@ -141,6 +141,11 @@ class World:
 
     def line_of_sight_many(self, a: FloatArray, b: FloatArray) -> npt.NDArray[np.bool_]:
         """`line_of_sight` for n segments at once (a, b: n x 2 arrays of end points)."""
+        if len(a) < 24:  # numpy's overhead outweighs a few segments
+            return np.array(
+                [self.line_of_sight((p[0], p[1]), (q[0], q[1])) for p, q in zip(a, b, strict=True)],
+                dtype=bool,
+            )
         clear = np.ones(len(a), dtype=bool)
         for o in self.obstacles:
             if o.blocks_los and len(a):

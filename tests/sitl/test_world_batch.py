@@ -24,17 +24,19 @@ def test_line_of_sight_many_matches_line_of_sight() -> None:
     rng = np.random.default_rng(7)
     a = rng.uniform(-6.0, 6.0, (3000, 2))
     b = rng.uniform(-6.0, 6.0, (3000, 2))
-    batch = WORLD.line_of_sight_many(a, b)
     one = [WORLD.line_of_sight(tuple(p), tuple(q)) for p, q in zip(a, b, strict=True)]
-    assert batch.tolist() == one
+    assert WORLD.line_of_sight_many(a, b).tolist() == one  # in numpy
+    assert WORLD.line_of_sight_many(a[:10], b[:10]).tolist() == one[:10]  # a few: one by one
     assert 0 < sum(one) < len(one)  # some blocked, some clear
 
 
 def test_rays_match_one_ray_at_a_time() -> None:
     rng = np.random.default_rng(8)
-    others = [Circle((0.5, 0.5), 0.05, blocks_los=False)]
-    for origin in rng.uniform(-5.0, 5.0, (200, 2)):
+    crowd = [Circle((float(x), float(y)), 0.3, blocks_los=False)
+             for x, y in rng.uniform(-4.0, 4.0, (12, 2))]
+    for k, origin in enumerate(rng.uniform(-5.0, 5.0, (200, 2))):
         o = (float(origin[0]), float(origin[1]))
+        others = crowd if k % 2 else crowd[:1]
         angles = [float(x) for x in rng.uniform(-math.pi, math.pi, 19)]
         batch = WORLD.rays(o, angles, 6.0, others)
         for angle, got in zip(angles, batch, strict=True):
