@@ -27,11 +27,11 @@ import argparse
 import dataclasses
 import statistics
 import time
-from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
 
 from gcs_rv.core.controller import RendezvousConfig
 from gcs_rv.core.profile import SIM
-from sitl.sweep.runner import Done, SweepConfig, sweep
+from sitl.sweep.runner import Done, SweepConfig, run_one
 
 
 def variants() -> list[tuple[str, RendezvousConfig]]:
@@ -105,16 +105,32 @@ def paired(results: dict[str, list[Done]]) -> str:
     )
 
 
-def _progress(name: str) -> Callable[[Done], None]:
-    def show(d: Done) -> None:
-        r = d.row
-        print(
-            f"  {name}: seed {r.seed} {r.outcome} T={r.T_s} T_lb={r.T_lb_s} "
-            f"violations={r.connectivity_violations} ({r.wall_s:.0f} s)",
-            flush=True,
+def run_all(args: argparse.Namespace) -> dict[str, list[Done]]:
+    """Every (variant, seed) on one pool, interleaved, so that both fill up together."""
+    configs = {
+        name: SweepConfig(
+            rovers=args.rovers, runs=args.runs, jobs=1, seed=args.seed, dt_s=args.dt, core=core
         )
-
-    return show
+        for name, core in variants()
+    }
+    results: dict[str, list[Done]] = {name: [] for name in configs}
+    seeds = range(args.seed, args.seed + args.runs)
+    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        futures = {
+            pool.submit(run_one, args.rovers, seed, cfg): name
+            for seed in seeds
+            for name, cfg in configs.items()
+        }
+        for fut in as_completed(futures):
+            name, d = futures[fut], fut.result()
+            results[name].append(d)
+            r = d.row
+            print(
+                f"  {name}: seed {r.seed} {r.outcome} T={r.T_s} T_lb={r.T_lb_s} "
+                f"violations={r.connectivity_violations} ({r.wall_s:.0f} s)",
+                flush=True,
+            )
+    return {name: sorted(done, key=lambda d: d.row.seed) for name, done in results.items()}
 
 
 def main() -> None:
@@ -125,18 +141,8 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--dt", type=float, default=0.1)
     args = p.parse_args()
-    results: dict[str, list[Done]] = {}
     t0 = time.perf_counter()
-    for name, core in variants():
-        cfg = SweepConfig(
-            rovers=args.rovers,
-            runs=args.runs,
-            jobs=args.jobs,
-            seed=args.seed,
-            dt_s=args.dt,
-            core=core,
-        )
-        results[name] = sweep(cfg, _progress(name))
+    results = run_all(args)
     print(
         f"\n{args.runs} seeded random fleets of {args.rovers} rovers (seeds {args.seed}-"
         f"{args.seed + args.runs - 1}), sim profile, tick {args.dt} s, "
