@@ -39,19 +39,21 @@ Prefilter = Callable[[int, int, bytes], bool]  # (message id, sender, payload) -
 
 
 def _drop_known(data: bytes, prefilter: Prefilter) -> bytes:
-    """The datagram without the frames the prefilter drops. Only plain (unsigned) MAVLink 2
-    frames laid end to end, as MeshRadio sends them, are looked into; anything else is
-    passed on whole, for the codec to frame, check and count."""
+    """The datagram without the frames the prefilter drops. Only MAVLink 2 frames laid end to
+    end, as MeshRadio sends them, are looked into (signed ones too: a frame dropped here is
+    never accepted, so its signature need not be checked); anything else is passed on whole,
+    for the codec to frame, check and count."""
     out = bytearray()
     i, n = 0, len(data)
     while i < n:
-        if data[i] != 0xFD or n - i < 12 or data[i + 2] != 0:
+        if data[i] != 0xFD or n - i < 12 or data[i + 2] > 1:
             return data
-        end = i + 12 + data[i + 1]
+        payload_end = i + 10 + data[i + 1]
+        end = payload_end + 2 + (13 if data[i + 2] else 0)
         if end > n:
             return data
         msg_id = data[i + 7] | data[i + 8] << 8 | data[i + 9] << 16
-        if not prefilter(msg_id, data[i + 5], data[i + 10 : end - 2]):
+        if not prefilter(msg_id, data[i + 5], data[i + 10 : payload_end]):
             out += data[i:end]
         i = end
     return bytes(out)
