@@ -60,6 +60,8 @@ NOTEWORTHY = frozenset(
         "leader",
         "goal",
         "ekf_origin_set",
+        "id_conflict",
+        "id_conflict_resolved",
     }
 )
 
