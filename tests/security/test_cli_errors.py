@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.ports import sim_base
+
 PROGRAMS = {"gcs-rv": "gcs_rv.cli", "rv-sitl": "sitl.cli", "rv-companion": "companion.cli"}
 
 
@@ -115,16 +117,20 @@ def test_bad_input_is_one_line_and_exit_2(name: str, tmp_path: Path) -> None:
     _one_line_error(_run(program, *argv(tmp_path)), program, needle)
 
 
-@pytest.mark.parametrize("program", sorted(PROGRAMS))
-def test_a_port_in_use_is_one_line_and_exit_2(program: str) -> None:
+@pytest.mark.parametrize("case", ["gcs-rv run", "gcs-rv demo", "rv-sitl", "rv-companion"])
+def test_a_port_in_use_is_one_line_and_exit_2(case: str, tmp_path: Path) -> None:
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as taken:
         taken.bind(("127.0.0.1", 0))
         port = taken.getsockname()[1]
         argv = {
-            "gcs-rv": ["run", "--connect", f"udpin:127.0.0.1:{port}", "--headless", "--no-log"],
+            "gcs-rv run": ["run", "--connect", f"udpin:127.0.0.1:{port}", "--headless",
+                           "--no-log"],
+            "gcs-rv demo": ["demo", "--headless", "--port", str(port), "--base-port",
+                            str(sim_base()), "--log-dir", str(tmp_path), "--no-log"],
             "rv-sitl": ["--base-port", str(port - 1), "--duration", "1"],  # rover 1's port
             "rv-companion": ["--sim", "--gcs", f"udpin:127.0.0.1:{port}"],
-        }[program]
+        }[case]
+        program = case.split()[0]
         _one_line_error(_run(program, *argv), program, str(port))
 
 
