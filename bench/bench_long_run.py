@@ -94,21 +94,34 @@ def _wrap(cmd: list[str], stats: Path) -> list[str]:
 
 
 T_RE = re.compile(r"^t=\s*([0-9.]+)s")
+GATHERED_RE = re.compile(r"([0-9.]+)s\s+phase gathered")
 
 
-def _station_time_s(log: Path) -> float | None:
-    """The last simulated time the headless station printed (its progress lines)."""
-    try:
-        with log.open("rb") as f:
-            f.seek(max(0, log.stat().st_size - 8192))
-            tail = f.read().decode(errors="replace").splitlines()
-    except OSError:
-        return None
-    for line in reversed(tail):
-        m = T_RE.match(line.strip())
-        if m:
-            return float(m.group(1))
-    return None
+@dataclass
+class StationLog:
+    """Follows the headless station's output: its clock (progress lines) and the gathering."""
+
+    path: Path
+    offset: int = 0
+    t_s: float | None = None
+    gathered_s: float | None = None
+    _partial: str = ""
+
+    def poll(self) -> None:
+        try:
+            with self.path.open("rb") as f:
+                f.seek(self.offset)
+                data = f.read()
+        except OSError:
+            return
+        self.offset += len(data)
+        lines = (self._partial + data.decode(errors="replace")).split("\n")
+        self._partial = lines.pop()
+        for line in lines:
+            if m := T_RE.match(line.strip()):
+                self.t_s = float(m.group(1))
+            elif self.gathered_s is None and (m := GATHERED_RE.search(line)):
+                self.gathered_s = float(m.group(1))
 
 
 def _sample(watched: list[Watched], t_s: float) -> None:
@@ -138,6 +151,10 @@ def _args(scenario: str, base: int, speedup: float) -> argparse.Namespace:
         vehicles=None,
         signing_key=None,
     )
+
+
+def _interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt
 
 
 def run(
@@ -172,6 +189,7 @@ def run(
     sizes: dict[float, int] = {}
     wall0 = time.monotonic()
     gathered_s: float | None = None
+    signal.signal(signal.SIGTERM, _interrupt)
     try:
         for name, cmd in commands.items():
             stats = out / f"{name}.stats"
@@ -179,16 +197,18 @@ def run(
             watched.append(Watched(name, children.procs[-1][1].pid, stats))
         next_s = sample_every_s
         last_print = 0.0
+        station_log = StationLog(out / "gcs-rv.log")
         while True:
             if children.dead():
-                raise RuntimeError(f"died: {children.dead()}; see {out}")
-            t = _station_time_s(out / "gcs-rv.log")
-            text = (out / "gcs-rv.log").read_text(errors="replace")
-            if gathered_s is None and (m := re.search(r"([0-9.]+)s\s+phase gathered", text)):
-                gathered_s = float(m.group(1))
+                print(f"died: {children.dead()}; see {out}", flush=True)
+                break
+            station_log.poll()
+            t, gathered_s = station_log.t_s, station_log.gathered_s
             if t is not None and t >= next_s:
                 _sample(watched, next_s)
                 sizes[next_s] = log.stat().st_size if log.exists() else 0
+                partial = {"sizes": sizes, "processes": {w.name: w.samples for w in watched}}
+                (out / "figures.partial.json").write_text(json.dumps(partial))
                 if next_s >= end_s:
                     break
                 next_s += sample_every_s
@@ -197,6 +217,8 @@ def run(
                 wall = time.monotonic() - wall0
                 print(f"  wall {wall:6.0f} s  simulated {t or 0:7.0f} s", flush=True)
             time.sleep(0.5)
+    except KeyboardInterrupt:
+        print("interrupted: the figures so far", flush=True)
     finally:
         wall_s = time.monotonic() - wall0
         children.stop(grace_s=10.0)
@@ -212,11 +234,13 @@ def run(
 
 
 def report(result: dict[str, Any], first_s: float) -> list[str]:
+    if not result["sizes"]:
+        return ["no sample was taken"]
     end_s = max(result["sizes"])
     hours, speedup = result["hours"], result["speedup"]
     lines = [
-        f"{result['scenario']}, {hours:g} simulated h at --speedup {speedup:g}: "
-        f"{result['wall_s']:.0f} s wall ({hours * 3600 / result['wall_s']:.1f}x "
+        f"{result['scenario']}, {end_s / 3600:.2f} of {hours:g} simulated h at --speedup "
+        f"{speedup:g}: {result['wall_s']:.0f} s wall ({end_s / result['wall_s']:.1f}x "
         f"real time); gathered at t = {result['gathered_s']} s, then idling",
         "",
         f"| process | RSS at {first_s / 60:.0f} min (MB) | RSS at end (MB) | end / start "
