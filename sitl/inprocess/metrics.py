@@ -4,7 +4,8 @@
   each rover's shortest-path length to the leader; no rover can gather faster than along it
   at S_m, so T_lb = max over rovers of that length / S_m.
 - Connectivity (the paper's Proposition 1): at every check, the true graph of links up among
-  the powered rovers the station has not excluded (faulty or lost) must be connected.
+  the powered rovers that are not faulty (in truth, or as the station found) nor lost must
+  be connected. (A rover powered off can still split the others: that counts.)
 """
 
 from __future__ import annotations

@@ -130,6 +130,12 @@ def run_scenario(
     )
 
 
+def faulty(sim: Simulation) -> set[int]:
+    """Rovers whose mobility fault is active, in truth (wandering or ignoring commands): they
+    do not count for connectivity, whether or not the station has found them out yet."""
+    return {r for r, rv in sim.rovers.items() if rv.mobility is not None and rv.mobility.active}
+
+
 class _Loop:
     def __init__(
         self,
@@ -180,7 +186,7 @@ class _Loop:
                 self._next_status_s = now + 1.0 / self.cfg.status_rate_hz
                 for rover, target in self.station.targets().items():
                     self.companions.set_target(rover, target)
-            self.connectivity.check(self.sim, self.station.excluded())
+            self.connectivity.check(self.sim, self.station.excluded() | faulty(self.sim))
             if result.gathered:
                 return now
         return None

@@ -21,7 +21,7 @@ import pytest
 
 from gcs_rv.core.model import NeighbourReport, ObstacleAdvice, Telemetry
 from sitl.inprocess.run import InProcessConfig, RunResult, run_scenario
-from sitl.scenario import paper_1, random_fleet
+from sitl.scenario import FaultSpec, paper_1, random_fleet
 
 R0, R1, R2, R3 = 1, 2, 3, 4
 FAST = InProcessConfig(dt_s=0.1)
@@ -97,3 +97,19 @@ def test_the_station_side_does_not_import_the_world() -> None:
     assert "sitl.inprocess.companions" in imported  # the probe reads real imports
     world = ("sitl.engine", "sitl.world", "sitl.kinematics", "sitl.scenario", "sitl.radio")
     assert not imported & set(world)
+
+
+def test_a_wandering_rover_is_excluded_and_the_rest_gather_connected() -> None:
+    """Sec. 5.4.2's fault in a random fleet: a rover wanders once driven, still talking."""
+    base = random_fleet(RANDOM_ROVERS, RANDOM_SEED)
+    wanderer = 5
+    scenario = dataclasses.replace(
+        base, faults=(FaultSpec("mobility", rover=wanderer, on_driven=True),)
+    )
+    res = run_scenario(scenario, seed=RANDOM_SEED, config=FAST)
+    assert res.outcome == "gathered"
+    assert res.excluded == [wanderer]
+    assert res.states[wanderer][-1] == "faulty"
+    assert res.connectivity_violations == 0
+    for rover in set(range(2, RANDOM_ROVERS + 1)) - {wanderer}:
+        assert res.states[rover][-1] == "arrived", rover
