@@ -79,6 +79,9 @@ class SourceConflicts:
         """Is any component of this system claimed by two sources (and not yet resolved)?"""
         return any(key[0] == system_id for key in self._conflicted)
 
+    def key_conflicted(self, key: VehicleKey) -> bool:
+        return key in self._conflicted
+
     def conflicts(self) -> list[SourceConflict]:
         return list(self._conflicted.values())
 

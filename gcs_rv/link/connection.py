@@ -32,7 +32,7 @@ from gcs_rv.link.commands import (
 from gcs_rv.link.conflicts import SourceConflict, SourceConflicts, Verdict
 from gcs_rv.link.endpoint import parse_endpoint
 from gcs_rv.link.outbound import Identity, VelocityFrame
-from gcs_rv.link.registry import RegistryEvent, VehicleRegistry
+from gcs_rv.link.registry import RegistryEvent, VehicleAppeared, VehicleRegistry
 from gcs_rv.link.signing import SignatureChecker, SigningConfig
 from gcs_rv.link.subscription import Subscription
 from gcs_rv.link.transport import PeerId, Transport, open_transport
@@ -189,6 +189,8 @@ class Link:
                 self._component_routes[comp_key] = peer
             event = self.registry.observe(msg, now_s)
             if event is not None:
+                if isinstance(event, VehicleAppeared) and self.sources.key_conflicted(comp_key):
+                    self.registry.set_conflict(comp_key, True)  # in conflict before its beat
                 self._publish_event(event)
             if msg._type == "COMMAND_ACK":
                 self._on_command_ack(msg, now_s)

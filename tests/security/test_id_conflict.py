@@ -132,3 +132,19 @@ async def test_a_companion_restarted_on_a_new_socket_is_no_conflict() -> None:
         finally:
             for s in (first, three, second):
                 s.close()
+
+
+def test_the_tracker_tells_a_restart_from_a_conflict() -> None:
+    """The rule by itself: the older source heard again after the newer one first spoke."""
+    from gcs_rv.link.conflicts import SourceConflicts, Verdict
+
+    key = (2, 191)
+    restart = SourceConflicts()
+    assert [restart.observe(key, p) for p in "AAABBB"] == [Verdict.OK] * 6
+    clash = SourceConflicts()
+    verdicts = [clash.observe(key, p) for p in "AABA"]
+    assert verdicts == [Verdict.OK, Verdict.OK, Verdict.OK, Verdict.NEW_CONFLICT]
+    assert clash.key_conflicted(key) and clash.conflicted(2) and not clash.conflicted(3)
+    clash.trust(key, "A")
+    assert [clash.observe(key, p) for p in "AB"] == [Verdict.OK, Verdict.REFUSED]
+    assert not clash.conflicted(2)
