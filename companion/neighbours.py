@@ -221,6 +221,10 @@ class NeighbourTracker:
         return tuple(self._view(n, t) for n, t in sorted(self._tracks.items())
                      if t.state is Detection.UP)
 
+    def up_ids(self) -> tuple[int, ...]:
+        """The system ids of the neighbours detected (UP): `up()` without building views."""
+        return tuple(n for n, t in sorted(self._tracks.items()) if t.state is Detection.UP)
+
     @property
     def encountered(self) -> frozenset[int]:
         return frozenset(self._encountered)

@@ -13,6 +13,7 @@ sent directly, as it does over sockets when every companion reaches it).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 from companion import config as cfgmod
@@ -34,6 +35,9 @@ class _Companion:
     next_list_s: float = 0.0
     list_seq: int = 0
     last_sweep_s: float | None = None
+    # the latest list as the station decoded it, and what it was made of: a list made again
+    # of the same sweep and the same neighbours up says the same, so it is not re-encoded
+    last_list: tuple[tuple[float, tuple[int, ...]], NeighbourReport] | None = None
 
 
 @dataclass(slots=True)
@@ -107,6 +111,10 @@ class Companions:
 
     def _report(self, comp: _Companion, now_s: float) -> NeighbourReport | None:
         core = comp.core
+        made_of = (core.tracker.t_s, core.tracker.up_ids())
+        if comp.last_list is not None and comp.last_list[0] == made_of:
+            comp.list_seq += 1
+            return dataclasses.replace(comp.last_list[1], t_s=now_s)
         pages = encode_neighbour_list(
             core.rover_id,
             core.tracker.t_s,
@@ -124,4 +132,6 @@ class Companions:
             Neighbour(e.system_id, e.bearing_rad, e.rssi_dbm, e.range_m, e.quality)
             for e in done.neighbours
         )
-        return NeighbourReport(done.rover_id, now_s, neighbours, done.yaw_rad)
+        report = NeighbourReport(done.rover_id, now_s, neighbours, done.yaw_rad)
+        comp.last_list = (made_of, report)
+        return report
