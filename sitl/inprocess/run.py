@@ -103,7 +103,6 @@ def run_scenario(
     timeout = cfg.timeout_s if cfg.timeout_s is not None else scenario.timeout_s
     gathered_s = loop.rendezvous(started_s + timeout)
     station.finish()
-    res = station.result
     return RunResult(
         scenario=scenario.name,
         seed=seed,
@@ -123,9 +122,7 @@ def run_scenario(
         states=station.record.states,
         excluded=sorted(station.excluded()),
         sim_s=sim.now_s,
-        events=[(e.t_s, e.kind.value, e.rover_id, e.other_id) for e in loop.events]
-        if res is not None
-        else [],
+        events=[(e.t_s, e.kind.value, e.rover_id, e.other_id) for e in loop.events],
         core_inputs=dict(station.inputs),
     )
 
