@@ -63,7 +63,7 @@ def parser() -> argparse.ArgumentParser:
         "--timeout",
         type=float,
         default=None,
-        help="give up a rendezvous after this many simulated s (default: the scenario's, 1200)",
+        help="give up a rendezvous after this many simulated s (None: the scenario's own, 1200 s)",
     )
     return p
 
