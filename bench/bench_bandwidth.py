@@ -417,6 +417,8 @@ def station_link(name: str, rates: Rates) -> None:
         f"(+{st_ip:.0f} UDP/IP) per rover"
     )
     radio_lines(ap, st, "autopilot traffic only, what a telemetry radio carries")
+    bare_ap = Rates.total(autopilot_flow(60.0, send_position=False))[1]
+    radio_lines(bare_ap, st, "the same without the position streams (display only)")
     radio_lines(up, st, "everything, were the companions on it too")
 
 

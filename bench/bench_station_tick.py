@@ -72,6 +72,12 @@ class MemoryTransport:
         return True
 
 
+def cpu_s() -> float:
+    """This process's CPU time: what "% of one core" is made of, and, on a machine shared with
+    other work, not inflated by the time spent waiting for a core (wall time is)."""
+    return time.process_time()
+
+
 def split(rover: int) -> tuple[int, int]:
     """The core's rover id -> (link index, system id on that link)."""
     return (rover - 1) // PER_LINK, (rover - 1) % PER_LINK + 1
@@ -252,20 +258,20 @@ class StationTick:
 
     def tick(self, datagrams: list[tuple[int, Any, bytes]]) -> Any:
         """One tick; `stages_s` says where its time went (receive, step, station, send)."""
-        t0 = time.perf_counter()
+        t0 = cpu_s()
         links = self.links
         for k, peer, data in datagrams:
             links[k].on_data(peer, data)
         now = self.now_s
-        t1 = time.perf_counter()
+        t1 = cpu_s()
         for inbound in self.inbounds:  # Station.tick from here on
             inbound.expire(now)
         result = self.controller_feed.step(now)
-        t2 = time.perf_counter()
+        t2 = cpu_s()
         for event in result.events:
             self.recorder.event(event.t_s, dataclasses.asdict(_from_core(event)))
         self.record.note(result)
-        t3 = time.perf_counter()
+        t3 = cpu_s()
         aps = [
             {v.system_id for v in link.registry.vehicles() if v.component_id == AUTOPILOT}
             for link in links
@@ -274,7 +280,7 @@ class StationTick:
             k, sysid = split(cmd.rover_id)
             if sysid in aps[k]:
                 links[k].send_velocity(sysid, cmd.vx_m_s, cmd.vy_m_s)
-        t4 = time.perf_counter()
+        t4 = cpu_s()
         self.stages_s = (t1 - t0, t2 - t1, t3 - t2, t4 - t3)
         return result
 
@@ -318,11 +324,11 @@ def run(n: int, ticks: int, creep_m_s: float, seed: int) -> tuple[list[Timing], 
                 a, b = g_edges[len(g_edges) // 2]
                 drop = (a - 1, b - 1)
         datagrams = station.frames(neighbour_lists(fleet, rng, drop), seq=i)
-        t0 = time.perf_counter()
+        t0 = cpu_s()
         result = station.tick(datagrams)
-        t1 = time.perf_counter()
+        t1 = cpu_s()
         got = bare(datagrams, mav)
-        t2 = time.perf_counter()
+        t2 = cpu_s()
         assert got == len(datagrams)
         if phase != "warm":
             out.append(
@@ -356,7 +362,7 @@ def main() -> None:
     print(
         f"one station tick; profile sim (R_m {SIM.sensing_range_m} m, ranges), mean degree "
         f"~{MEAN_DEGREE:.0f}, creep {args.creep} m/s, {args.ticks} ticks creeping + "
-        f"{args.ticks} still; ms per tick (median); % core = share of one core at "
+        f"{args.ticks} still; CPU ms per tick (median); % core = share of one core at "
         f"{RATE_HZ:.0f} Hz; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores"
     )
     header = (
@@ -395,7 +401,14 @@ def main() -> None:
         for label, col in (("creep tick", 2), ("rebuild tick", 3)):
             y = np.log([r[col] for r in rows])
             slope = float(np.polyfit(x, y, 1)[0])
-            print(f"growth exponent of the {label} against E*log V: {slope:.2f} (1.0 = O(E log V))")
+            local = " ".join(
+                f"{rows[i][0]}->{rows[i + 1][0]}: {(y[i + 1] - y[i]) / (x[i + 1] - x[i]):.2f}"
+                for i in range(len(rows) - 1)
+            )
+            print(
+                f"growth exponent of the {label} against E*log V: {slope:.2f} "
+                f"(1.0 = O(E log V)); between sizes {local}"
+            )
 
 
 if __name__ == "__main__":
