@@ -7,13 +7,16 @@ geometry and a fault written into the scenario file for rv-sitl.
   autopilot's heartbeats (1 Hz) reached the station at about 0.7 Hz.
 - The leader R0 powered off mid-run, with `--on-leader-lost next`: the station says the leader
   is lost and names the next one by its rule (gcs_rv.core.leader), checked against G as the
-  recording holds it at that moment; every other rover gathers there.
+  recording holds it at that moment; every other rover gathers there, and `gcs-rv replay
+  --rerun` decides the same from the recorded inputs.
 """
 
 from __future__ import annotations
 
 import json
 import re
+import subprocess
+import sys
 from collections import defaultdict
 from pathlib import Path
 
@@ -104,3 +107,12 @@ def test_the_leader_powered_off_the_station_names_the_next_one(tmp_path: Path) -
     # the operator was told: headless event lines name rovers `name#system id`
     assert re.search(rf"! \S*#{R0} leader lost", out), out[-3000:]
     assert re.search(rf"\S*#{chosen} leader \S*#{R0} lost; --on-leader-lost next: .*most", out)
+    # The station's choice is a recorded input of the core: a rerun decides the same.
+    rerun = subprocess.run(
+        [sys.executable, "-m", "gcs_rv.cli", "replay", str(tmp_path / "run.mcap"), "--rerun"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert rerun.returncode == 0 and "identical" in rerun.stdout, rerun.stdout + rerun.stderr
