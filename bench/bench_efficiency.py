@@ -11,7 +11,8 @@ profile; sitl/inprocess), so every difference is the algorithm's:
 - "early departure": RendezvousConfig.early_departure (controller.py, hierarchy.py): a
   parent whose children are all on their way and within 0.8 R_m sets off toward its own
   target at a pace bounded by S_m / 2 and 0.9 x its slowest child's ground speed, and the
-  children add that pace to theirs.
+  children add that pace to theirs; it stops again while a child is within 0.25 R_m, so the
+  last of each approach is onto a rover at rest.
 
 Printed side by side: success rate, T / T_lb (mean, median, worst), path / shortest path
 (mean of the runs' means, worst rover), connectivity violations (checks at which the true
@@ -36,7 +37,7 @@ from sitl.sweep.runner import Done, SweepConfig, run_one
 
 def variants() -> list[tuple[str, RendezvousConfig]]:
     paper = SIM.core_config()
-    early = dataclasses.replace(paper, early_departure=SIM.early_departure(0.8, 0.5))
+    early = dataclasses.replace(paper, early_departure=SIM.early_departure(0.8, 0.5, 0.25))
     return [("Algorithm 1", paper), ("early departure", early)]
 
 

@@ -57,6 +57,11 @@ class EarlyDeparture:
     near_rssi_dbm: float = -75.0
     speed_fraction: float = 0.5
     pace_fraction: float = 0.9
+    # ...and it stops again while a child is this close (range, else RSSI at or above), so
+    # that the last of each approach, where the law slows a child down, is onto a rover at
+    # rest (0 m and +inf dBm: never)
+    hold_range_m: float = 0.0
+    hold_rssi_dbm: float = math.inf
 
     def __post_init__(self) -> None:
         if not 0.0 < self.speed_fraction < 1.0 or not 0.0 < self.pace_fraction < 1.0:
@@ -351,6 +356,8 @@ class RendezvousController:
             tel = self._latest.telemetry.get(child)
             speeds.append(tel.ground_speed_m_s if tel is not None else 0.0)
         cfg = self.config.early_departure
+        if any(self._within(rover, c, cfg.hold_range_m, cfg.hold_rssi_dbm) for c in children):
+            return 0.0
         top = cfg.speed_fraction * self.config.control.max_speed_m_s
         return min(top, cfg.pace_fraction * min(speeds))
 
@@ -365,12 +372,15 @@ class RendezvousController:
     def _near(self, a: RoverId, b: RoverId) -> bool:
         """Close enough for an early departure, from either end's sensing."""
         cfg = self.config.early_departure
+        return self._within(a, b, cfg.near_range_m, cfg.near_rssi_dbm)
+
+    def _within(self, a: RoverId, b: RoverId, range_m: float, rssi_dbm: float) -> bool:
         obs = self._sensed(a, b, self._now) or self._sensed(b, a, self._now)
         if obs is None:
             return False
         if obs.range_m is not None:
-            return obs.range_m <= cfg.near_range_m
-        return obs.rssi_dbm >= cfg.near_rssi_dbm
+            return obs.range_m <= range_m
+        return obs.rssi_dbm >= rssi_dbm
 
     def _met(self, a: RoverId, b: RoverId) -> bool:
         return self.encounters.met(a, b, lambda x, y: self.topology.sensed(x, y, self._now))

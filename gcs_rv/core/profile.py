@@ -44,12 +44,23 @@ class Profile:
         return self.rssi_at(self.sensing_range_m - self.encounter_m)
 
     def early_departure(
-        self, near_fraction: float = 0.8, speed_fraction: float = 0.5
+        self, near_fraction: float = 0.8, speed_fraction: float = 0.5, hold_fraction: float = 0.25
     ) -> EarlyDeparture:
         """The variant of Algorithm 1 that lets a parent set off once its children are all
-        within `near_fraction` of R_m (by range, else by the RSSI there); see controller.py."""
+        within `near_fraction` of R_m (by range, else by the RSSI there), and stop again while
+        one is within `hold_fraction` of R_m (0: never); see controller.py. The defaults are
+        what bench/bench_efficiency.py measures."""
         near_m = near_fraction * self.sensing_range_m
-        return EarlyDeparture(True, near_m, self.rssi_at(near_m), speed_fraction)
+        hold_m = hold_fraction * self.sensing_range_m
+        hold_dbm = self.rssi_at(hold_m) if hold_m > 0 else math.inf
+        return EarlyDeparture(
+            True,
+            near_m,
+            self.rssi_at(near_m),
+            speed_fraction,
+            hold_range_m=hold_m,
+            hold_rssi_dbm=hold_dbm,
+        )
 
     def core_config(self, detect_faults: bool = True) -> RendezvousConfig:
         """The core's configuration for a station running with this profile."""

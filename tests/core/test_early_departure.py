@@ -23,6 +23,7 @@ from tests.core.test_hierarchy import Sensing, started
 from tests.core.test_rendezvous_loop import R_M, S_M, random_layout
 
 EARLY = EarlyDeparture(True, near_range_m=0.8 * R_M, near_rssi_dbm=-75.0, speed_fraction=0.5)
+HOLDING = dataclasses.replace(EARLY, hold_range_m=0.25 * R_M)  # stops for a child's last metres
 
 
 def near_all(a: RoverId, b: RoverId) -> bool:
@@ -73,13 +74,13 @@ def led_early(trace: Trace) -> int:
     return steps
 
 
-def gather(n: int, seed: int, early: bool) -> Trace:
+def gather(n: int, seed: int, early: bool, variant: EarlyDeparture = EARLY) -> Trace:
     positions, rng = random_layout(n, seed)
     yaw = {r: float(rng.uniform(-math.pi, math.pi)) for r in positions}
     world = PointWorld(positions, yaw, R_M, SIM_RADIO, True, bearing_noise_rad=0.03, rng=rng)
     cfg = sim_config()
     if early:
-        cfg = dataclasses.replace(cfg, early_departure=EARLY)
+        cfg = dataclasses.replace(cfg, early_departure=variant)
     return run(world, RendezvousController(1, cfg), dt_s=0.1, max_t_s=600.0)
 
 
@@ -94,9 +95,13 @@ def grown_beyond_release(trace: Trace, dt_s: float) -> list[str]:
     return out
 
 
-@pytest.mark.parametrize(("n", "seed"), [(12, 3), (20, 11), (30, 5)])
-def test_with_the_variant_every_tree_edge_is_kept(n: int, seed: int) -> None:
-    early = gather(n, seed, early=True)
+@pytest.mark.parametrize(
+    ("n", "seed", "variant"), [(12, 3, EARLY), (20, 11, HOLDING), (30, 5, EARLY), (30, 5, HOLDING)]
+)
+def test_with_the_variant_every_tree_edge_is_kept(
+    n: int, seed: int, variant: EarlyDeparture
+) -> None:
+    early = gather(n, seed, early=True, variant=variant)
     assert early.gathered_at_s is not None
     final = early.results[-1]
     assert sum(v.state is RoverState.ARRIVED for v in final.views) == n - 1
@@ -109,5 +114,3 @@ def test_with_the_variant_every_tree_edge_is_kept(n: int, seed: int) -> None:
 
 def test_without_the_variant_no_waiting_rover_moves() -> None:
     assert led_early(gather(20, 11, early=False)) == 0
-
-
