@@ -503,7 +503,7 @@ def main() -> None:
         flood_line("as the code runs", fl)
         if name == "sim":
             bare = flood(settings, graph, 5.0, prefiltered=False)
-            flood_line("without the radio's prefilter (signed frames bypass it), 5 s", bare)
+            flood_line("without the radio's prefilter (copies decoded), 5 s", bare)
             fixed = flood(settings, graph, 5.0, float32=True, prefiltered=False)
             flood_line("  the same, weights rounded to float32 before originating", fixed)
         print()
