@@ -24,24 +24,24 @@ from sitl.inprocess.run import InProcessConfig, run_scenario
 from sitl.scenario import sim_60
 
 
-def in_process(dt_s: float, duration_s: float) -> tuple[float, float]:
-    """(simulated s, wall s) of the loop, rendezvous cut off at `duration_s` of sim time."""
+def in_process(dt_s: float, duration_s: float) -> tuple[float, float, float]:
+    """(simulated s, wall s, CPU s) of the loop, rendezvous cut off at `duration_s`."""
     cfg = InProcessConfig(dt_s=dt_s, timeout_s=duration_s)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     res = run_scenario(sim_60(), 60, cfg)
-    return res.sim_s, time.perf_counter() - t0
+    return res.sim_s, time.perf_counter() - t0, time.process_time() - c0
 
 
-def world_alone(dt_s: float, duration_s: float) -> tuple[float, float]:
+def world_alone(dt_s: float, duration_s: float) -> tuple[float, float, float]:
     sim = Simulation(sim_60(), load_dialect(), 60)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     while sim.now_s < duration_s:
         sim.step(dt_s)
         for r in sim.rovers.values():
             r.to_gcs.clear()
             r.to_companion.clear()
             r.sweeps.clear()
-    return sim.now_s, time.perf_counter() - t0
+    return sim.now_s, time.perf_counter() - t0, time.process_time() - c0
 
 
 def main() -> None:
@@ -55,12 +55,16 @@ def main() -> None:
         ("world alone, tick 0.1 s", world_alone(0.1, args.duration)),
     ]
     print(f"sim-60 (60 rovers), first {args.duration:g} s of the rendezvous after warm-up\n")
-    print(f"{'':26}{'sim s':>8}{'wall s':>9}{'sim s / wall s':>16}")
-    for name, (sim_s, wall_s) in rows:
-        print(f"{name:26}{sim_s:8.1f}{wall_s:9.1f}{sim_s / wall_s:16.2f}")
-    base = rows[1][1][0] / rows[1][1][1]
-    world = rows[2][1][0] / rows[2][1][1]
-    print(f"\nthe world alone runs {world / base:.1f}x as fast as the whole loop at 0.1 s")
+    # CPU time too: on a shared machine, wall time says as much about the neighbours
+    print(f"{'':26}{'sim s':>7}{'wall s':>8}{'CPU s':>7}{'sim/wall':>10}{'sim/CPU':>9}")
+    for name, (sim_s, wall_s, cpu_s) in rows:
+        print(
+            f"{name:26}{sim_s:7.1f}{wall_s:8.1f}{cpu_s:7.1f}"
+            f"{sim_s / wall_s:10.2f}{sim_s / cpu_s:9.2f}"
+        )
+    base = rows[1][1][0] / rows[1][1][2]
+    world = rows[2][1][0] / rows[2][1][2]
+    print(f"\nper CPU second, the world alone runs {world / base:.1f}x as fast as the whole loop")
 
 
 if __name__ == "__main__":
