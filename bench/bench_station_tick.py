@@ -17,7 +17,8 @@ ranges known, so the tree is Dijkstra's) whose square is sized for a mean degree
 The rovers creep (a random walk at `--creep` m/s) so the lists change every tick and edges
 cross the thresholds now and then, as in a real run; then they hold still, so that ticks
 without a rebuild are measured too, and one edge is dropped to force a rebuild. Ticks are
-classed by whether the tree was rebuilt.
+classed by whether the tree was rebuilt. Times are the process's CPU time (what a share of a
+core is made of; on a shared machine wall time also counts the wait for a core).
 
 MAVLink system ids are 8-bit (1-250 for vehicles; the dialect's neighbour ids are uint8), so
 one link addresses at most 250 rovers. Beyond that the bench runs ceil(N/250) links, one per
