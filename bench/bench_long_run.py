@@ -137,7 +137,7 @@ def _sample(watched: list[Watched], t_s: float) -> None:
             w.samples[t_s] = json.loads(lines[-1])
 
 
-def _args(scenario: str, base: int, speedup: float) -> argparse.Namespace:
+def _args(scenario: str, base: int, speedup: float, rovers: int | None) -> argparse.Namespace:
     return argparse.Namespace(
         scenario=scenario,
         scenario_file=None,
@@ -145,7 +145,7 @@ def _args(scenario: str, base: int, speedup: float) -> argparse.Namespace:
         speedup=speedup,
         port=base + 950,
         base_port=base,
-        rovers=None,
+        rovers=rovers,
         leader=None,
         no_position=False,
         vehicles=None,
@@ -158,14 +158,19 @@ def _interrupt(signum: int, frame: Any) -> None:
 
 
 def run(
-    scenario: str, hours: float, speedup: float, out: Path, sample_every_s: float
+    scenario: str,
+    hours: float,
+    speedup: float,
+    out: Path,
+    sample_every_s: float,
+    fleet_size: int | None = None,
 ) -> dict[str, Any]:
     from gcs_rv.demo import Children, companion_commands, describe, sitl_command
     from tests.ports import sim_base
 
     out.mkdir(parents=True, exist_ok=True)
     base = sim_base(60, extra=(950, 951))
-    args = _args(scenario, base, speedup)
+    args = _args(scenario, base, speedup, fleet_size)
     info = describe(args)
     rovers: list[int] = info["rovers"]
     end_s = hours * 3600.0
@@ -190,6 +195,7 @@ def run(
     wall0 = time.monotonic()
     gathered_s: float | None = None
     signal.signal(signal.SIGTERM, _interrupt)
+    station_log = StationLog(out / "gcs-rv.log")
     try:
         for name, cmd in commands.items():
             stats = out / f"{name}.stats"
@@ -197,7 +203,6 @@ def run(
             watched.append(Watched(name, children.procs[-1][1].pid, stats))
         next_s = sample_every_s
         last_print = 0.0
-        station_log = StationLog(out / "gcs-rv.log")
         while True:
             if children.dead():
                 print(f"died: {children.dead()}; see {out}", flush=True)
@@ -219,6 +224,10 @@ def run(
             time.sleep(0.5)
     except KeyboardInterrupt:
         print("interrupted: the figures so far", flush=True)
+        t = station_log.t_s
+        if t is not None and (not sizes or t > max(sizes)) and not children.dead():
+            _sample(watched, t)  # one last sample, now
+            sizes[t] = log.stat().st_size if log.exists() else 0
     finally:
         wall_s = time.monotonic() - wall0
         children.stop(grace_s=10.0)
@@ -283,6 +292,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--scenario", default="sim-60", help="rv-sitl scenario")
+    p.add_argument("--rovers", type=int, default=None, help="fleet size for --scenario random")
     p.add_argument("--hours", type=float, default=2.0, help="simulated hours")
     p.add_argument("--speedup", type=float, default=20.0)
     p.add_argument("--sample-min", type=float, default=10.0, help="simulated minutes apart")
@@ -292,7 +302,7 @@ def main(argv: list[str] | None = None) -> int:
         print("bench_long_run: --hours, --speedup and --sample-min must be positive")
         return 2
     every_s = a.sample_min * 60.0
-    result = run(a.scenario, a.hours, a.speedup, a.out, every_s)
+    result = run(a.scenario, a.hours, a.speedup, a.out, every_s, a.rovers)
     (a.out / "figures.json").write_text(json.dumps(result, indent=1))
     print("\n".join(report(result, every_s)))
     return 0
