@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import fcntl
 import io
+import os
 import pickle
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,7 +38,11 @@ def _record(scenario: str, folder: Path) -> RunLog:
 
 
 def _shared(scenario: str, factory: pytest.TempPathFactory) -> RunLog:
-    folder = factory.getbasetemp().parent / "gcs-rv-log-runs"  # common to xdist workers
+    # Common to the xdist workers of this session (each has its own basetemp below the
+    # session's), never to other sessions: without xdist the parent is pytest's root for every
+    # session, and a recording left there by older code would be read back as this one's.
+    base = factory.getbasetemp()
+    folder = (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "gcs-rv-log-runs"
     folder.mkdir(exist_ok=True)
     done = folder / f"{scenario}.pickle"
     with open(folder / f"{scenario}.lock", "w") as lock:
