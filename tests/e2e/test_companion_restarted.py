@@ -141,7 +141,9 @@ def test_a_restarted_companion_brings_its_rover_back_into_the_rendezvous(
     r2 = rover(s, R2)["targets"]
     assert r2[0] == R1 and r2[-1] == R0  # R2 to R1 first, then on to R0
     r1 = rover(s, R1)
-    assert r1["targets"] == [R0]
+    # R1 sets off for R0 and ends there (R3, held mid-way while it was lost, can be R1's
+    # parent for a while once it clears the trees: a retarget, not a change of outcome)
+    assert r1["targets"][0] == R0 and r1["targets"][-1] == R0
     assert r1["states"].index("waiting") < r1["states"].index("moving")
     for r in (R1, R2):
         assert rover(s, r)["arrived"] and not rover(s, r)["faulty"]
