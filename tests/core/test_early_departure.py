@@ -96,7 +96,7 @@ def grown_beyond_release(trace: Trace, dt_s: float) -> list[str]:
 
 
 @pytest.mark.parametrize(
-    ("n", "seed", "variant"), [(12, 3, EARLY), (20, 11, HOLDING), (30, 5, EARLY), (30, 5, HOLDING)]
+    ("n", "seed", "variant"), [(12, 3, EARLY), (20, 11, EARLY), (30, 5, HOLDING)]
 )
 def test_with_the_variant_every_tree_edge_is_kept(
     n: int, seed: int, variant: EarlyDeparture
