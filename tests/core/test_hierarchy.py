@@ -265,6 +265,7 @@ def test_not_gathered_while_a_dropped_rover_is_held_for() -> None:
 
 def test_a_dropped_rover_lost_for_good_is_not_held_for() -> None:
     sensing = Sensing()
+    sensing.met_pairs.add((2, 1))
     h2, _ = Hierarchy.start(tree_of([(1, 2), (1, 3)]), 0.0, hold_s=10.0)
     h2.step(0.0, sensing.met, sensing.senses)
     h2.replan(tree_with_isolated([(1, 2)], [3]), 1.0, sensing.senses)
