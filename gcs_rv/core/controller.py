@@ -46,11 +46,13 @@ class EarlyDeparture:
     its own target instead of holding still until they have met it.
 
     Its pace: `speed_fraction` of S_m, and at most `pace_fraction` of its slowest such
-    child's own ground speed (a child that stops, to turn, stops it too). Each child adds
-    that pace to what the control law gives it toward the parent (capped at S_m), so it
-    still closes in as fast as it would on a parent at rest, and its last metres -- where
-    the law slows it down -- overlap with the parent's drive. Why the tree's edges hold: see
-    `Hierarchy.leading`."""
+    child's own ground speed (a child that stops, to turn, stops it too); zero while a child
+    is within `hold_range_m` (else RSSI >= hold_rssi_dbm), so that the last of each approach,
+    where the law slows the child down, is onto a rover at rest -- in the full simulation a
+    parent that kept going made those last metres drag. Each child (and each rover merged
+    beside the parent) adds that pace to what the control law gives it toward the parent
+    (capped at S_m), so it still closes in as fast as it would on a parent at rest. Why the
+    tree's edges hold: see `Hierarchy.leading`."""
 
     enabled: bool = False
     near_range_m: float = 4.0
