@@ -10,7 +10,7 @@ profile; sitl/inprocess), so every difference is the algorithm's:
 - "Algorithm 1": the paper as written (a parent holds still until every child has met it);
 - "early departure": RendezvousConfig.early_departure (controller.py, hierarchy.py): a
   parent whose children are all on their way and within 0.8 R_m sets off toward its own
-  target at a pace bounded by S_m / 2 and 0.9 x its slowest child's ground speed, and the
+  target at a pace bounded by S_m / 2 and 0.5 x its slowest child's ground speed, and the
   children add that pace to theirs; it stops again while a child is within 0.25 R_m, so the
   last of each approach is onto a rover at rest.
 

@@ -58,7 +58,11 @@ class EarlyDeparture:
     near_range_m: float = 4.0
     near_rssi_dbm: float = -75.0
     speed_fraction: float = 0.5
-    pace_fraction: float = 0.9
+    # A child drives forward and turns (DESIGN sec. 7): with a heading error e it closes in
+    # at v cos(e) only, and pivots on the spot past 60 deg; at half its speed the parent
+    # recedes no faster than the child gains up to that angle. (0.9 was tried: in the full
+    # simulation a 60-rover fleet lost connectivity.)
+    pace_fraction: float = 0.5
     # ...and it stops again while a child is this close (range, else RSSI at or above), so
     # that the last of each approach, where the law slows a child down, is onto a rover at
     # rest (0 m and +inf dBm: never)
@@ -359,6 +363,10 @@ class RendezvousController:
             speeds.append(tel.ground_speed_m_s if tel is not None else 0.0)
         cfg = self.config.early_departure
         if any(self._within(rover, c, cfg.hold_range_m, cfg.hold_rssi_dbm) for c in children):
+            return 0.0
+        # a child steering round an obstacle is not closing in: wait for it
+        recent = self._now - self.config.faults.still_window_s
+        if any(self._avoided_t_s.get(c, -math.inf) >= recent for c in children):
             return 0.0
         top = cfg.speed_fraction * self.config.control.max_speed_m_s
         return min(top, cfg.pace_fraction * min(speeds))
