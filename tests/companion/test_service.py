@@ -47,7 +47,9 @@ async def test_a_signal_stops_the_process_cleanly_and_finishes_the_recording(
             str(free_base_port()), "--gcs", f"udpout:127.0.0.1:{address[1]}", "--speedup", "10",
             "--record", str(record), stderr=asyncio.subprocess.PIPE)
         try:
-            await until(lambda: all(station.registry.get((r, 191)) for r in (3, 4)), 20.0,
+            # a bound on a process's start (imports, the dialect), not a speed: a loaded
+            # machine took more than 20 s
+            await until(lambda: all(station.registry.get((r, 191)) for r in (3, 4)), 60.0,
                         "both companions' heartbeats")
             proc.send_signal(sig)
             async with asyncio.timeout(10.0):
