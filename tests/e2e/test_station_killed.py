@@ -5,7 +5,8 @@ outlives the station, and watches the simulator's ground truth itself (relaying 
 station of the moment). A first `gcs-rv run` starts paper-1 and is SIGKILLed while R2 and R3
 are driving. From ground truth: every rover stops within its GUIDED timeout (3 s simulated
 after the last setpoint: no later than 3 s after the kill, plus the 0.2 s it takes to brake
-from S_m), still in GUIDED -- and not before about 3 s, so it is the timeout that stopped it.
+from S_m; the kill is timed between the last truth frame before it and the first after), still
+in GUIDED -- and not before about 3 s, so it is the timeout that stopped it.
 The station's MCAP file has no footer; `gcs-rv log check` recovers it to within one second of
 the kill (the last truth frame it holds against the simulator's time at the kill). A second
 `gcs-rv run` against the same simulator and companions picks the fleet up and finishes the
@@ -71,7 +72,12 @@ def test_a_killed_station_stops_the_fleet_by_timeout_and_a_new_one_finishes(
                 if line.startswith("started ") or time.monotonic() > deadline:
                     break
             assert any(ln.startswith("started 4 rovers") for ln in lines), "".join(lines)
-            time.sleep(1.0)  # 30 s of simulated time: R2 drives to R1, R3 to R0
+            while time.monotonic() < deadline:  # until R2 drives to R1 and R3 to R0
+                last = truth.latest()
+                if last is not None and min(last.speed_m_s[R2], last.speed_m_s[R3]) > 0.15:
+                    break
+                time.sleep(0.05)
+            time.sleep(0.3)  # ~10 s of simulated time under way
             at_kill = truth.latest()
             first.send_signal(signal.SIGKILL)
             killed_wall_s = time.monotonic()
@@ -87,6 +93,8 @@ def test_a_killed_station_stops_the_fleet_by_timeout_and_a_new_one_finishes(
 
         truth.wait_until(t_kill + TIMEOUT_S + 3.0, 30.0)
         after = [f for f in truth.snapshot() if f.t_s >= t_kill]
+        # the first frame to arrive after the kill was sent after it: an upper bound
+        t_kill_hi = next(f.t_s for f in after if f.wall_s > killed_wall_s)
         delays: dict[int, float] = {}
         for r in ROVERS:
             still = [f.t_s for f in after if f.speed_m_s[r] <= 1e-3]
@@ -94,11 +102,12 @@ def test_a_killed_station_stops_the_fleet_by_timeout_and_a_new_one_finishes(
                 t for t in still if all(f.speed_m_s[r] <= 1e-3 for f in after if f.t_s >= t)
             )
             delays[r] = round(stopped - t_kill, 2)
-            assert stopped <= t_kill + TIMEOUT_S + BRAKE_S, (r, stopped - t_kill)
+            assert stopped <= t_kill_hi + TIMEOUT_S + BRAKE_S, (r, stopped - t_kill_hi)
             assert all(f.mode[r] == GUIDED for f in after), r  # the timeout, not a HOLD
             if r in moving:  # it drove on its last setpoint until the timeout
                 assert stopped >= t_kill + TIMEOUT_S - 1.0, (r, stopped - t_kill)
-        print(f"stopped (simulated s after the kill): {delays}")
+        window = t_kill_hi - t_kill
+        print(f"stopped (simulated s after the kill, +0 to +{window:.2f}): {delays}")
 
         # A new station against the same running fleet (started first: the checks below
         # take a few seconds of the machine, not of the rendezvous).
