@@ -34,7 +34,9 @@ from tests.security.frames import dialect, raw_page, sender
 pytestmark = pytest.mark.xdist_group("fleet")
 
 N_FRAMES = 100_000
-BURST, PAUSE_S = 50, 0.02  # <= 2,500 datagrams a second, over 40 s or more of the run
+# <= 5,000 datagrams a second, over 20 s or more: the whole flood lands within the run even
+# on a quiet machine, where paper-1 gathers about 30 s after the station binds its port
+BURST, PAUSE_S = 100, 0.02
 FLEET = frozenset({1, 2, 3, 4})
 
 
