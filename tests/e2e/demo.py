@@ -17,13 +17,10 @@ def ports() -> tuple[int, int]:
     return base + 950, base  # inside the base's own block: nothing else uses +950, +951
 
 
-def run_demo(
-    tmp: Path, scenario: str, *extra: str, speedup: float = 20.0, timeout_s: float = 240.0
-) -> tuple[int, dict[str, Any], str]:
-    """(exit code, summary, output) of one headless demo run."""
+def demo_command(tmp: Path, scenario: str, *extra: str, speedup: float = 20.0) -> list[str]:
+    """`gcs-rv demo --headless` on free ports, its summary, log and children's output in tmp."""
     port, base = ports()
-    summary = tmp / "summary.json"
-    cmd = [
+    return [
         sys.executable,
         "-m",
         "gcs_rv.cli",
@@ -38,13 +35,21 @@ def run_demo(
         "--base-port",
         str(base),
         "--summary-json",
-        str(summary),
+        str(tmp / "summary.json"),
         "--log",
         str(tmp / "run.mcap"),
         "--log-dir",
         str(tmp / "children"),
         *extra,
     ]
+
+
+def run_demo(
+    tmp: Path, scenario: str, *extra: str, speedup: float = 20.0, timeout_s: float = 240.0
+) -> tuple[int, dict[str, Any], str]:
+    """(exit code, summary, output) of one headless demo run."""
+    cmd = demo_command(tmp, scenario, *extra, speedup=speedup)
+    summary = tmp / "summary.json"
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s, check=False)
     result = json.loads(summary.read_text()) if summary.exists() else {}
     return out.returncode, result, out.stdout + out.stderr

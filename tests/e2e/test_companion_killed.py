@@ -13,13 +13,12 @@ import json
 import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
 
-from tests.e2e.demo import ports, rover
+from tests.e2e.demo import demo_command, rover
 
 R0, R1, R2, R3 = 1, 2, 3, 4
 pytestmark = pytest.mark.xdist_group("fleet")
@@ -45,30 +44,8 @@ def companion_of(parent_pid: int, system_id: int) -> int | None:
 
 
 def test_a_killed_companion_loses_its_rover_and_the_rest_gather(tmp_path: Path) -> None:
-    port, base = ports()
     summary_path = tmp_path / "summary.json"
-    cmd = [
-        sys.executable,
-        "-m",
-        "gcs_rv.cli",
-        "demo",
-        "--scenario",
-        "paper-1",
-        "--headless",
-        "--verbose",
-        "--speedup",
-        "20",
-        "--port",
-        str(port),
-        "--base-port",
-        str(base),
-        "--summary-json",
-        str(summary_path),
-        "--log",
-        str(tmp_path / "run.mcap"),
-        "--log-dir",
-        str(tmp_path / "children"),
-    ]
+    cmd = demo_command(tmp_path, "paper-1", "--verbose")
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     demo = subprocess.Popen(
         cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env

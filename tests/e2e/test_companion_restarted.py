@@ -22,14 +22,13 @@ import json
 import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
 from mcap.reader import make_reader
 
-from tests.e2e.demo import ports, rover
+from tests.e2e.demo import demo_command, rover
 from tests.e2e.test_companion_killed import companion_of
 
 R0, R1, R2, R3 = 1, 2, 3, 4
@@ -68,30 +67,8 @@ def lost_at_s(log: Path, rover_id: int) -> float:
 def test_a_restarted_companion_brings_its_rover_back_into_the_rendezvous(
     tmp_path: Path,
 ) -> None:
-    port, base = ports()
     summary_path = tmp_path / "summary.json"
-    cmd = [
-        sys.executable,
-        "-m",
-        "gcs_rv.cli",
-        "demo",
-        "--scenario",
-        "paper-1",
-        "--headless",
-        "--verbose",
-        "--speedup",
-        "20",
-        "--port",
-        str(port),
-        "--base-port",
-        str(base),
-        "--summary-json",
-        str(summary_path),
-        "--log",
-        str(tmp_path / "run.mcap"),
-        "--log-dir",
-        str(tmp_path / "children"),
-    ]
+    cmd = demo_command(tmp_path, "paper-1", "--verbose")
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     demo = subprocess.Popen(
         cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env

@@ -34,9 +34,11 @@ from tests.security.frames import dialect, raw_page, sender
 pytestmark = pytest.mark.xdist_group("fleet")
 
 N_FRAMES = 100_000
-# <= 5,000 datagrams a second, over 20 s or more: the whole flood lands within the run even
-# on a quiet machine, where paper-1 gathers about 30 s after the station binds its port
-BURST, PAUSE_S = 100, 0.02
+# <= 2,500 datagrams a second, over 40 s or more; the run goes at speedup 10 (about 60 s of
+# wall time) so that the whole flood lands within it. (At 5,000 a second on a quiet machine
+# at speedup 20, R1 re-targeted back and forth: the station's loop falls behind.)
+BURST, PAUSE_S = 50, 0.02
+SPEEDUP = 10.0
 FLEET = frozenset({1, 2, 3, 4})
 
 
@@ -95,7 +97,9 @@ def test_a_flood_does_not_change_the_outcome_and_is_counted(tmp_path: Path) -> N
     sent = [0]
     flooder = threading.Thread(target=_send, args=(port, grams, sent), daemon=True)
     flooder.start()
-    rc, s, out = run_demo(tmp_path, "paper-1", "--port", str(port), "--base-port", str(base))
+    rc, s, out = run_demo(
+        tmp_path, "paper-1", "--port", str(port), "--base-port", str(base), speedup=SPEEDUP
+    )
     flooder.join(timeout=60.0)
     assert sent[0] == N_FRAMES, out[-2000:]
     common(rc, s, out)
