@@ -193,7 +193,7 @@ def paper_3() -> Scenario:
         "paper-3",
         "Sec. 5.4.3: R1 is powered off while R2 approaches it; R2's parent becomes R3, "
         "which stops and waits for R2; then both go to R0",
-        (FaultSpec("power_off", rover=R1, trigger=R2, after_driven_s=20.0),),
+        (FaultSpec("power_off", rover=R1, trigger=R2, after_driven_s=10.0),),
     )
 
 
