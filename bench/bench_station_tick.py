@@ -43,11 +43,12 @@ import numpy as np
 
 from gcs_rv.core.model import Neighbour, NeighbourReport, ObstacleAdvice, Telemetry
 from gcs_rv.core.profile import SIM
+from gcs_rv.core.record import Record
 from gcs_rv.link import Link, LinkConfig, PeerCodec, Received
 from gcs_rv.protocol import NeighbourEntry, encode_neighbour_list, load_dialect
 from gcs_rv.station.inputs import AUTOPILOT, COMPANION, Inbound
 from gcs_rv.station.recording import CoreFeed, NullRecorder
-from gcs_rv.station.station import INBOUND, Record, _from_core
+from gcs_rv.station.station import INBOUND, _from_core
 
 D = load_dialect()
 PER_LINK = 250  # vehicle system ids 1-250

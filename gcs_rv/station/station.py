@@ -19,12 +19,13 @@ import math
 import time
 from collections import deque
 from collections.abc import Callable, Coroutine, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from gcs_rv.core.controller import RendezvousController, StepResult
 from gcs_rv.core.leader import RULE, next_leader
 from gcs_rv.core.model import Event, EventKind, RoverState, VelocityCommand
+from gcs_rv.core.record import Record
 from gcs_rv.link import CommandError, Link, SourceConflict
 from gcs_rv.link.registry import VehicleState
 from gcs_rv.link.transport import PeerId
@@ -98,29 +99,6 @@ def rover_label(rover_id: int, names: Mapping[int, str] | None = None) -> str:
     (the simulator calls the paper's rovers R0-R3, system ids 1-4): `R1#2`, else `#2`."""
     name = (names or {}).get(rover_id, "")
     return f"{name}#{rover_id}" if name else f"#{rover_id}"
-
-
-@dataclass(slots=True)
-class Record:
-    """What the run did, for the summary: per rover, the targets and states in order."""
-
-    targets: dict[int, list[int]] = field(default_factory=dict)
-    states: dict[int, list[str]] = field(default_factory=dict)
-    max_speed_m_s: float = 0.0
-    started_s: float | None = None
-    gathered_s: float | None = None
-
-    def note(self, result: StepResult) -> None:
-        for v in result.views:
-            if v.target_id is not None:
-                seq = self.targets.setdefault(v.rover_id, [])
-                if not seq or seq[-1] != v.target_id:
-                    seq.append(v.target_id)
-            states = self.states.setdefault(v.rover_id, [])
-            if not states or states[-1] != v.state.value:
-                states.append(v.state.value)
-        if result.gathered and self.gathered_s is None:
-            self.gathered_s = result.t_s
 
 
 class Station:

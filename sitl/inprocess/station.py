@@ -13,11 +13,12 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from gcs_rv.core.controller import RendezvousConfig, RendezvousController, StepResult
 from gcs_rv.core.model import EventKind, RoverState, Telemetry
+from gcs_rv.core.record import Record
 from gcs_rv.link import outbound
 from sitl.inprocess.companions import Outbox
 
@@ -28,27 +29,6 @@ Send = Callable[[int, Any], list[Any]]  # (system id, message) -> the autopilot'
 class _Own:
     yaw_rad: float | None = None
     ground_speed_m_s: float = 0.0
-
-
-@dataclass(slots=True)
-class Record:
-    """What the station did, for the result: targets and states in order, fastest command."""
-
-    targets: dict[int, list[int]] = field(default_factory=dict)
-    states: dict[int, list[str]] = field(default_factory=dict)
-    max_speed_m_s: float = 0.0
-
-    def note(self, result: StepResult) -> None:
-        for v in result.views:
-            if v.target_id is not None:
-                seq = self.targets.setdefault(v.rover_id, [])
-                if not seq or seq[-1] != v.target_id:
-                    seq.append(v.target_id)
-            states = self.states.setdefault(v.rover_id, [])
-            if not states or states[-1] != v.state.value:
-                states.append(v.state.value)
-        for cmd in result.commands:
-            self.max_speed_m_s = max(self.max_speed_m_s, cmd.speed_m_s)
 
 
 class InProcessStation:
@@ -133,6 +113,7 @@ class InProcessStation:
                 self.send(event.rover_id, _hold(event.rover_id))
         t_ms = int(now_s * 1000)
         for cmd in result.commands:
+            self.record.max_speed_m_s = max(self.record.max_speed_m_s, cmd.speed_m_s)
             if cmd.rover_id in self.held:
                 continue
             msg = outbound.velocity_setpoint(
