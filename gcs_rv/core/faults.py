@@ -49,6 +49,7 @@ class _Progress:
     best_t_s: float  # when it last came closer (to this or an earlier target)
     filtered: float
     seen_t_s: float  # when it was last judged
+    left_t_s: dict[RoverId, float] = field(default_factory=dict)  # earlier targets, when left
 
 
 @dataclass(slots=True)
@@ -124,8 +125,11 @@ class FaultMonitor:
         self, rover: RoverId, inputs: RoverInputs, stationary: set[RoverId], now_s: float
     ) -> str | None:
         """The time without progress runs while the rover drives toward a stationary target
-        and sees it, and pauses otherwise; a new target restarts the measure of closeness but
-        not that time, so a fault cannot hide behind a tree that flaps between two parents."""
+        and sees it, and pauses otherwise. A new target restarts the measure of closeness; it
+        restarts the time too unless the rover had that target within the last window, so a
+        re-parented rover gets a whole window toward its new parent (paper-3: R2 re-parented
+        to a far R3 was called faulty before it could close 2 dB on it) while a fault cannot
+        hide behind a tree that flaps between two parents."""
         cfg = self.config
         obs = inputs.to_target
         target = inputs.target
@@ -149,6 +153,10 @@ class FaultMonitor:
         prog.best_t_s += max(now_s - prog.seen_t_s - 1.0, 0.0)  # a pause does not count
         prog.seen_t_s = now_s
         if prog.target != target:
+            prog.left_t_s[prog.target] = now_s
+            recent = now_s - prog.left_t_s.get(target, -math.inf) < cfg.progress_window_s
+            if not recent:  # a parent it has not had lately: a whole window toward it
+                prog.best_t_s = now_s
             prog.target, prog.best, prog.filtered = target, sample, sample
             return None
         prog.filtered += cfg.rssi_smoothing * (sample - prog.filtered)

@@ -122,7 +122,8 @@ def test_no_progress_is_not_judged_while_the_rover_steers_round_an_obstacle() ->
 
 def test_a_rover_retargeted_back_and_forth_is_still_found_faulty() -> None:
     """A wandering rover whose link flaps, so that its parent alternates, still makes no
-    progress toward any of them: the time without progress is not reset by a new target."""
+    progress toward any of them: going back to a parent it had within the window does not
+    reset the time without progress (only the first change, to a parent new to it, does)."""
     mon = FaultMonitor(CFG)
     faulty_at = None
     for t in range(30):
@@ -134,4 +135,26 @@ def test_a_rover_retargeted_back_and_forth_is_still_found_faulty() -> None:
         }
         if mon.check(inputs, float(t)) and faulty_at is None:
             faulty_at = t
-    assert faulty_at == 10  # the window (10 s) ran across the changes of target
+    assert faulty_at == 13  # fresh at t=3 (3 is new), then 10 s across the flaps back and forth
+
+
+def test_a_rover_re_parented_to_a_new_parent_gets_a_whole_window_toward_it() -> None:
+    """Paper-3: R2 closes too slowly on R1 to gain 2 dB, R1 is powered off, R2 is re-parented
+    to R3. It must not be called faulty for the time spent on R1 before it could close on R3;
+    if it then makes no progress toward R3 either, it is faulty a whole window later."""
+    mon = FaultMonitor(CFG)
+    first: tuple[int, str] | None = None
+    for t in range(40):
+        if t < 8:  # toward R1: 0.1 dB/s, under 2 dB in the 8 s before R1 goes
+            target, rssi = 2, -75.0 + 0.1 * t
+        else:  # toward R3: 0.5 dB/s for 6 s, then no closer
+            target, rssi = 4, -78.0 + 0.5 * min(t - 8, 6)
+        inputs = {
+            3: RoverInputs(S.MOVING, target, 0.2, seen(target, rssi=rssi)),
+            target: RoverInputs(S.WAITING, 1, 0.0, None),
+        }
+        found = mon.check(inputs, float(t))
+        if found and first is None:
+            first = (t, found[0].reason)
+    # 2 dB gained toward R3 by t=12 (-76 dB), then no more: faulty 10 s later, not at t=10.
+    assert first is not None and first[0] == 22 and "no progress toward 4" in first[1]
