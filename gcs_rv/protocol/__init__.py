@@ -31,6 +31,7 @@ from gcs_rv.protocol.model import (
     RendezvousStatus,
 )
 from gcs_rv.protocol.neighbour_list import (
+    NeighbourColumns,
     NeighbourListAssembler,
     decode_neighbour_page,
     encode_neighbour_list,
@@ -51,6 +52,7 @@ __all__ = [
     "LinkStateAdvert",
     "LinkStateAssembler",
     "LinkStateEdge",
+    "NeighbourColumns",
     "NeighbourEntry",
     "NeighbourList",
     "NeighbourListAssembler",

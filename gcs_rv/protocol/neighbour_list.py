@@ -10,7 +10,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from itertools import chain
+from typing import Any, NamedTuple
 
 from gcs_rv.protocol import units
 from gcs_rv.protocol.dialect import load
@@ -84,39 +85,122 @@ def encode_neighbour_list(
     return pages
 
 
-def decode_neighbour_page(msg: Any) -> NeighbourListPage:
+class PageColumns(NamedTuple):
+    """One received page, decoded and checked, its neighbours as parallel tuples (SI units):
+    what the assembler keeps, with no `NeighbourEntry` built per neighbour."""
+
+    rover_id: int
+    time_boot_ms: int
+    list_seq: int
+    page: int
+    page_count: int
+    system_ids: tuple[int, ...]
+    bearings_rad: tuple[float, ...]
+    rssis_dbm: tuple[float, ...]
+    ranges_m: tuple[float | None, ...]
+    qualities: tuple[float, ...]
+    yaw_rad: float | None
+
+
+@dataclass(frozen=True, slots=True)
+class NeighbourColumns:
+    """A complete received list, its neighbours as parallel tuples (entry i is
+    `system_ids[i]`, `bearings_rad[i]`, ...): a `NeighbourList` without a `NeighbourEntry` per
+    neighbour, for a receiver that builds its own values from the columns (the station)."""
+
+    rover_id: int
+    t_s: float
+    list_seq: int
+    system_ids: tuple[int, ...]
+    bearings_rad: tuple[float, ...]
+    rssis_dbm: tuple[float, ...]
+    ranges_m: tuple[float | None, ...]
+    qualities: tuple[float, ...]
+    yaw_rad: float | None = None
+
+    def entries(self) -> tuple[NeighbourEntry, ...]:
+        return tuple(
+            map(
+                NeighbourEntry,
+                self.system_ids,
+                self.bearings_rad,
+                self.rssis_dbm,
+                self.ranges_m,
+                self.qualities,
+            )
+        )
+
+    def to_list(self) -> NeighbourList:
+        return NeighbourList(self.rover_id, self.t_s, self.list_seq, self.entries(), self.yaw_rad)
+
+
+def decode_page_columns(msg: Any) -> PageColumns:
     """Check and convert one received page; raises FieldValueError on an absurd field."""
     count = msg.count
     if count > PAGE_CAPACITY:
         raise FieldValueError(f"count {count} > {PAGE_CAPACITY}")
-    if msg.page_count < 1 or msg.page >= msg.page_count:
-        raise FieldValueError(f"page {msg.page} of {msg.page_count}")
-    entries = tuple(
-        NeighbourEntry(
-            system_id=units.check_system_id("neighbour_id", msg.neighbour_id[i]),
-            bearing_rad=units.bearing_from_cdeg(msg.bearing[i]),
-            rssi_dbm=units.rssi_from_cdbm(msg.rssi[i]),
-            range_m=units.distance_from_cm(msg.distance[i]),
-            quality=units.quality_from_percent(msg.quality[i]),
-        )
-        for i in range(count)
+    page, page_count = msg.page, msg.page_count
+    if page_count < 1 or page >= page_count:
+        raise FieldValueError(f"page {page} of {page_count}")
+    return PageColumns(
+        units.check_system_id("rover_id", msg.rover_id),
+        msg.time_boot_ms,
+        msg.list_seq,
+        page,
+        page_count,
+        units.check_system_ids("neighbour_id", msg.neighbour_id[:count]),
+        units.bearings_from_cdeg(msg.bearing[:count]),
+        units.rssis_from_cdbm(msg.rssi[:count]),
+        units.distances_from_cm(msg.distance[:count]),
+        units.qualities_from_percent(msg.quality[:count]),
+        None if msg.yaw == YAW_UNKNOWN else units.bearing_from_cdeg(msg.yaw),
     )
+
+
+def decode_neighbour_page(msg: Any) -> NeighbourListPage:
+    """Check and convert one received page; raises FieldValueError on an absurd field."""
+    c = decode_page_columns(msg)
     return NeighbourListPage(
-        rover_id=units.check_system_id("rover_id", msg.rover_id),
-        time_boot_ms=msg.time_boot_ms,
-        list_seq=msg.list_seq,
-        page=msg.page,
-        page_count=msg.page_count,
-        neighbours=entries,
-        yaw_rad=None if msg.yaw == YAW_UNKNOWN else units.bearing_from_cdeg(msg.yaw),
+        rover_id=c.rover_id,
+        time_boot_ms=c.time_boot_ms,
+        list_seq=c.list_seq,
+        page=c.page,
+        page_count=c.page_count,
+        neighbours=tuple(
+            map(NeighbourEntry, c.system_ids, c.bearings_rad, c.rssis_dbm, c.ranges_m, c.qualities)
+        ),
+        yaw_rad=c.yaw_rad,
     )
+
+
+def _page_columns(page: NeighbourListPage) -> PageColumns:
+    n = page.neighbours
+    return PageColumns(
+        page.rover_id,
+        page.time_boot_ms,
+        page.list_seq,
+        page.page,
+        page.page_count,
+        tuple(e.system_id for e in n),
+        tuple(e.bearing_rad for e in n),
+        tuple(e.rssi_dbm for e in n),
+        tuple(e.range_m for e in n),
+        tuple(e.quality for e in n),
+        page.yaw_rad,
+    )
+
+
+def _joined(pages: list[PageColumns], column: str) -> tuple[Any, ...]:
+    if len(pages) == 1:
+        return getattr(pages[0], column)  # type: ignore[no-any-return]
+    return tuple(chain.from_iterable(getattr(p, column) for p in pages))
 
 
 class NeighbourListAssembler:
     """Feeds received pages; yields a NeighbourList once all pages of one list arrived."""
 
     def __init__(self, forget_after_s: float = 3.0) -> None:
-        self._pages: PageAssembler[NeighbourListPage] = PageAssembler(SEQ_MODULUS, forget_after_s)
+        self._pages: PageAssembler[PageColumns] = PageAssembler(SEQ_MODULUS, forget_after_s)
 
     @property
     def stats(self) -> AssemblyStats:
@@ -124,21 +208,34 @@ class NeighbourListAssembler:
 
     def add(self, msg: Any, now_s: float) -> NeighbourList | None:
         """Add one GCSRV_NEIGHBOUR_LIST message; raises FieldValueError on a bad page."""
-        return self.add_page(decode_neighbour_page(msg), now_s)
+        done = self.add_columns(msg, now_s)
+        return None if done is None else done.to_list()
+
+    def add_columns(self, msg: Any, now_s: float) -> NeighbourColumns | None:
+        """`add`, the list given as columns (no `NeighbourEntry` built)."""
+        return self._add(decode_page_columns(msg), now_s)
 
     def add_page(self, page: NeighbourListPage, now_s: float) -> NeighbourList | None:
+        done = self._add(_page_columns(page), now_s)
+        return None if done is None else done.to_list()
+
+    def _add(self, page: PageColumns, now_s: float) -> NeighbourColumns | None:
         ref = PageRef(
             page.rover_id, page.list_seq, page.page, page.page_count, page.time_boot_ms, page
         )
         done = self._pages.add(ref, now_s)
         if done is None:
             return None
-        return NeighbourList(
-            rover_id=page.rover_id,
-            t_s=page.time_boot_ms / 1000.0,
-            list_seq=page.list_seq,
-            neighbours=tuple(entry for p in done for entry in p.neighbours),
-            yaw_rad=done[0].yaw_rad,
+        return NeighbourColumns(
+            page.rover_id,
+            page.time_boot_ms / 1000.0,
+            page.list_seq,
+            _joined(done, "system_ids"),
+            _joined(done, "bearings_rad"),
+            _joined(done, "rssis_dbm"),
+            _joined(done, "ranges_m"),
+            _joined(done, "qualities"),
+            done[0].yaw_rad,
         )
 
     def forget(self, rover_id: int) -> None:

@@ -110,3 +110,45 @@ def test_the_fast_page_check_agrees_with_the_decoder(changes: dict[str, Any]) ->
     else:
         valid = True
     assert valid == decodes
+
+
+def _scalar_decode(msg: Any) -> tuple[Any, ...]:
+    """The page as the per-entry conversions of units.py read it (the reference)."""
+    if msg.count > 30 or msg.page_count < 1 or msg.page >= msg.page_count:
+        raise p.FieldValueError("header")
+    entries = tuple(
+        p.NeighbourEntry(
+            units.check_system_id("neighbour_id", msg.neighbour_id[i]),
+            units.bearing_from_cdeg(msg.bearing[i]),
+            units.rssi_from_cdbm(msg.rssi[i]),
+            units.distance_from_cm(msg.distance[i]),
+            units.quality_from_percent(msg.quality[i]),
+        )
+        for i in range(msg.count)
+    )
+    yaw = None if msg.yaw == 0x7FFF else units.bearing_from_cdeg(msg.yaw)
+    return units.check_system_id("rover_id", msg.rover_id), entries, yaw
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    page_changes,
+    st.lists(st.integers(-32768, 32767), min_size=30, max_size=30),
+    st.lists(st.sampled_from([0, 1, 250, 65534, 65535]), min_size=30, max_size=30),
+    st.sampled_from([0x7FFF, 18000, -18000, 0, 123]),
+)
+def test_the_column_decoder_agrees_with_the_per_entry_conversions(
+    changes: dict[str, Any], rssi: list[int], distance: list[int], yaw: int
+) -> None:
+    msg = _received(**changes, rssi=rssi, distance=distance, yaw=yaw)
+    try:
+        want = _scalar_decode(msg)
+    except p.FieldValueError:
+        with pytest.raises(p.FieldValueError):
+            p.decode_neighbour_page(msg)
+        return
+    page = p.decode_neighbour_page(msg)
+    assert (page.rover_id, page.neighbours, page.yaw_rad) == want
+    assert [type(v) for e in page.neighbours for v in (e.bearing_rad, e.rssi_dbm)] == [
+        float
+    ] * (2 * len(page.neighbours))
