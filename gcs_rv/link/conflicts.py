@@ -77,6 +77,8 @@ class SourceConflicts:
 
     def conflicted(self, system_id: int) -> bool:
         """Is any component of this system claimed by two sources (and not yet resolved)?"""
+        if not self._conflicted:  # asked for every list received: the usual answer, at once
+            return False
         return any(key[0] == system_id for key in self._conflicted)
 
     def key_conflicted(self, key: VehicleKey) -> bool:

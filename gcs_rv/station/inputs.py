@@ -93,21 +93,21 @@ class Inbound:
         if not self.trusted(sender):
             self.drops[screening.UNTRUSTED_SOURCE] += 1
             return
-        done = self.lists.add(msg, now_s)
+        done = self.lists.add_columns(msg, now_s)  # columns: no NeighbourEntry built
         if done is None:
             return
-        fault = screening.list_fault(done)
+        fault = screening.columns_fault(done)
         if fault is not None:
             self.drops[fault] += 1
             return
+        ids = done.system_ids
         neighbours = tuple(
-            Neighbour(e.system_id, e.bearing_rad, e.rssi_dbm, e.range_m, e.quality)
-            for e in done.neighbours
+            map(Neighbour, ids, done.bearings_rad, done.rssis_dbm, done.ranges_m, done.qualities)
         )
         inputs = self.rover(done.rover_id)
         inputs.lists += 1
         inputs.last_list_s = now_s
-        inputs.neighbours = {n.rover_id: n for n in neighbours}
+        inputs.neighbours = dict(zip(ids, neighbours, strict=True))
         self.controller.add_report(NeighbourReport(done.rover_id, now_s, neighbours, done.yaw_rad))
 
     def _obstacle(self, msg: Any, now_s: float) -> None:

@@ -12,8 +12,10 @@ is counted by its reason, for the summary and the tests.
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Iterable
 
 from gcs_rv.protocol.model import NeighbourList
+from gcs_rv.protocol.neighbour_list import NeighbourColumns
 
 # What any Wi-Fi receiver can report: below the thermal floor nothing is heard, and no legal
 # transmitter (30 dBm EIRP at most) arrives stronger than it left.
@@ -36,13 +38,30 @@ class Drops(Counter[str]):
 
 def list_fault(done: NeighbourList) -> str | None:
     """Why a complete neighbour list must not reach the core, or None if it may."""
+    return _first_fault(done.rover_id, [(n.system_id, n.rssi_dbm) for n in done.neighbours])
+
+
+def columns_fault(done: NeighbourColumns) -> str | None:
+    """`list_fault` of a list received as columns; a sound list (the usual case) is passed
+    by whole-column checks, a faulty one is walked to name its first fault, as list_fault."""
+    ids, rssis = done.system_ids, done.rssis_dbm
+    if (
+        done.rover_id not in ids
+        and len(set(ids)) == len(ids)
+        and all(MIN_PLAUSIBLE_RSSI_DBM <= r <= MAX_PLAUSIBLE_RSSI_DBM for r in rssis)
+    ):
+        return None
+    return _first_fault(done.rover_id, zip(ids, rssis, strict=True))
+
+
+def _first_fault(rover_id: int, entries: Iterable[tuple[int, float]]) -> str | None:
     seen: set[int] = set()
-    for n in done.neighbours:
-        if n.system_id == done.rover_id:
+    for system_id, rssi_dbm in entries:
+        if system_id == rover_id:
             return LISTS_ITSELF
-        if n.system_id in seen:
+        if system_id in seen:
             return DUPLICATE_NEIGHBOUR
-        seen.add(n.system_id)
-        if not MIN_PLAUSIBLE_RSSI_DBM <= n.rssi_dbm <= MAX_PLAUSIBLE_RSSI_DBM:
+        seen.add(system_id)
+        if not MIN_PLAUSIBLE_RSSI_DBM <= rssi_dbm <= MAX_PLAUSIBLE_RSSI_DBM:
             return ABSURD_RSSI
     return None
