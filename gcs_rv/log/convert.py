@@ -13,10 +13,14 @@ from __future__ import annotations
 
 import json
 import math
+from itertools import chain
+from operator import attrgetter
 from typing import Any
 
+from gcs_rv.core.model import NeighbourReport
 from gcs_rv.log.schemas import field_plan
 from gcs_rv.log.topics import WORLD_FRAME
+from gcs_rv.station.recording import report_payload
 
 _DUMPS = json.JSONEncoder(separators=(",", ":"), allow_nan=False).encode
 
@@ -38,6 +42,68 @@ def json_bytes(obj: Any) -> bytes:
         return _DUMPS(obj).encode()
     except ValueError:
         return _DUMPS(finite(obj)).encode()
+
+
+# A neighbour report, the one core input that comes at the rate of the lists, gets its JSON
+# spelled out (a test holds it equal to json_bytes of the payload's dicts): a template puts in
+# the keys instead of a dict per neighbour encoded key by key, and the numbers are written as
+# the JSON encoder writes them -- an int as int.__repr__, a finite float as float.__repr__
+# (looked up in a table: the lists' floats are wire integers scaled, so they repeat), None as
+# null. A report holding anything else goes the generic way, and so does a non-finite float
+# (json_bytes writes it as null, and so does the table).
+_ROVER_ID = attrgetter("rover_id")
+_REALS = attrgetter("bearing_rad", "rssi_dbm", "range_m", "quality")
+_NEIGHBOUR_JSON = '{"rover_id":%d,"bearing_rad":%s,"rssi_dbm":%s,"range_m":%s,"quality":%s}'
+_REPORT_JSON = (
+    '{"kind":"report","t_s":%s,"payload":{"rover_id":%s,"t_s":%s,"neighbours":[%s],"yaw_rad":%s}}'
+)
+_INT = frozenset({int})
+_REAL = frozenset({float, type(None)})
+_HEAD = frozenset({int, float, type(None)})
+
+
+class _RealText(dict[float | None, str]):
+    """float (or None) -> its JSON text, filled as met, up to `limit` entries (the wire's
+    scaled integers: about 36,000 bearings, 16,000 RSSIs, 65,535 ranges, 101 qualities)."""
+
+    def __init__(self, limit: int) -> None:
+        super().__init__({None: "null"})
+        self.limit = limit
+
+    def __missing__(self, x: float) -> str:
+        if not math.isfinite(x):
+            return "null"
+        text = float.__repr__(x)
+        if x != 0.0 and len(self) < self.limit:  # 0.0 == -0.0, but their texts differ
+            self[x] = text
+        return text
+
+
+_REAL_TEXT = _RealText(1 << 17)
+
+
+def report_input_bytes(t_s: float, report: NeighbourReport) -> bytes:
+    """`json_bytes` of the core input {"kind": "report", "t_s", "payload"} of a report, the
+    payload being `report_payload(report)`: the same bytes."""
+    neighbours = report.neighbours
+    head = [t_s, report.rover_id, report.t_s, report.yaw_rad]
+    ids = list(map(_ROVER_ID, neighbours))
+    reals = list(chain.from_iterable(map(_REALS, neighbours)))
+    if (
+        _HEAD.issuperset(map(type, head))
+        and _INT.issuperset(map(type, ids))
+        and _REAL.issuperset(map(type, reals))
+    ):
+        try:
+            top = _DUMPS(head)[1:-1].split(",")
+        except ValueError:  # a non-finite time or yaw: the generic way writes it as null
+            pass
+        else:
+            texts = iter(list(map(_REAL_TEXT.__getitem__, reals)))
+            args = tuple(chain.from_iterable(zip(ids, texts, texts, texts, texts, strict=True)))
+            body = ",".join([_NEIGHBOUR_JSON] * len(neighbours)) % args
+            return (_REPORT_JSON % (top[0], top[1], top[2], body, top[3])).encode()
+    return json_bytes({"kind": "report", "t_s": t_s, "payload": report_payload(report)})
 
 
 _PLANS: dict[Any, tuple[tuple[str, bool, bool], ...]] = {}

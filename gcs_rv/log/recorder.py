@@ -30,6 +30,7 @@ from typing import IO, Any
 from mcap.writer import CompressionType, Writer
 
 import gcs_rv
+from gcs_rv.core.model import NeighbourReport
 from gcs_rv.log import topics
 from gcs_rv.log.channels import Channels
 from gcs_rv.log.convert import (
@@ -38,6 +39,7 @@ from gcs_rv.log.convert import (
     log_message,
     mavlink_dict,
     poses_msg,
+    report_input_bytes,
     scene_msg,
     states_msg,
     topology_msg,
@@ -82,7 +84,7 @@ def versions() -> dict[str, str]:
 
 
 class Recorder:
-    """A `RunRecorder` that writes MCAP; `start()` then the five record methods, then `close()`.
+    """A `RunRecorder` that writes MCAP; `start()` then the six record methods, then `close()`.
 
     Records are taken as they are: the caller must not change a dict or message after handing
     it over (the station builds a fresh one for every call).
@@ -105,7 +107,11 @@ class Recorder:
         self._stream: IO[bytes] | None = None
         self._metadata = dict(metadata or {})
         self._attachments = dict(attachments or {})
-        self._queue: queue.Queue[Item | object] = queue.Queue(queue_size)
+        # A SimpleQueue (a C deque, no Condition to take for each record) bounded by hand:
+        # `_puts` is written by the caller's thread only, `_gets` by the writer's only.
+        self._queue: queue.SimpleQueue[Item | object] = queue.SimpleQueue()
+        self._queue_size = queue_size
+        self._puts = self._gets = 0
         self._flush_period_s, self._scene_period_ns = flush_period_s, topics.ns(scene_period_s)
         self._chunk_size, self._compression, self._clock = chunk_size, compression, clock
         self._thread: threading.Thread | None = None
@@ -177,7 +183,7 @@ class Recorder:
         return RecorderHealth(
             self._written,
             self._dropped_full + self._dropped_writer,
-            self._queue.qsize(),
+            max(self._puts - self._gets, 0),
             self._last_error,
             self._failed,
         )
@@ -201,17 +207,21 @@ class Recorder:
         if self._closed:
             self._dropped_full += 1
             return
-        try:
-            self._queue.put_nowait((handler, topics.ns(t_s), seq, a, b))
-        except queue.Full:
+        if 0 < self._queue_size <= self._puts - self._gets:  # (as queue.Queue: 0 is unbounded)
             self._dropped_full += 1
             self._last_error = "queue full: the disk does not keep up"
+            return
+        self._queue.put((handler, topics.ns(t_s), seq, a, b))
+        self._puts += 1
 
     def mavlink(self, t_s: float, direction: str, msg: Any) -> None:
         self._put(self._w_mavlink, t_s, direction, msg)
 
     def core_input(self, t_s: float, kind: str, payload: dict[str, Any]) -> None:
         self._put(self._w_core_input, t_s, (kind, t_s), payload, core=True)
+
+    def core_report(self, t_s: float, report: NeighbourReport) -> None:
+        self._put(self._w_core_report, t_s, t_s, report, core=True)
 
     def step(self, t_s: float, decision: dict[str, Any]) -> None:
         self._put(self._w_step, t_s, decision, None, core=True)
@@ -234,6 +244,7 @@ class Recorder:
             if item is _STOP:
                 break
             if item is not None:
+                self._gets += 1
                 self._handle(item)  # type: ignore[arg-type]
             if self._clock() >= next_flush:
                 self._flush()
@@ -297,6 +308,12 @@ class Recorder:
     ) -> None:
         obj = {"kind": what[0], "t_s": what[1], "payload": payload}  # t_s exact, for --rerun
         self._json(topics.CORE_INPUT, "gcsrv.CoreInput", t_ns, seq, obj)
+
+    def _w_core_report(self, t_ns: int, seq: int, t_s: float, report: NeighbourReport) -> None:
+        assert self._channels is not None and self._writer is not None
+        channel = self._channels.json(topics.CORE_INPUT, "gcsrv.CoreInput")
+        self._writer.add_message(channel, t_ns, report_input_bytes(t_s, report), t_ns, seq)
+        self._written += 1
 
     def _w_step(self, t_ns: int, seq: int, decision: dict[str, Any], _: None) -> None:
         self._json(topics.CORE_DECISION, "gcsrv.Decision", t_ns, seq, decision)

@@ -21,6 +21,12 @@ class RunRecorder(Protocol):
 
     def core_input(self, t_s: float, kind: str, payload: dict[str, Any]) -> None: ...
 
+    def core_report(self, t_s: float, report: NeighbourReport) -> None:
+        """The core input "report": `core_input(t_s, "report", report_payload(report))`,
+        the report handed over as it is (it is frozen) so that a recorder may encode it
+        without the payload's dict per neighbour."""
+        ...
+
     def step(self, t_s: float, decision: dict[str, Any]) -> None: ...
 
     def event(self, t_s: float, event: dict[str, Any]) -> None: ...
@@ -34,6 +40,9 @@ class NullRecorder:
 
     def core_input(self, t_s: float, kind: str, payload: dict[str, Any]) -> None:
         pass
+
+    def core_report(self, t_s: float, report: NeighbourReport) -> None:
+        self.core_input(t_s, "report", report_payload(report))
 
     def step(self, t_s: float, decision: dict[str, Any]) -> None:
         pass
@@ -98,7 +107,7 @@ class CoreFeed:
         self._forwarded: dict[tuple[int, int], float] = {}
 
     def add_report(self, report: NeighbourReport) -> None:
-        self.recorder.core_input(report.t_s, "report", report_payload(report))
+        self.recorder.core_report(report.t_s, report)
         self.controller.add_report(report)
 
     def add_telemetry(self, telemetry: Telemetry) -> None:
