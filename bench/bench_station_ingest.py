@@ -110,7 +110,7 @@ def rounds_of_frames(rovers: int, degree: int, rounds: int, seed: int) -> list[l
 
 def heartbeats(rovers: int) -> list[Datagram]:
     """Each companion's HEARTBEAT, so that the registry tracks it as a real run does."""
-    out = []
+    out: list[Datagram] = []
     for r in range(1, rovers + 1):
         codec = PeerCodec(D, r, COMPANION, datagram=True)
         codec._tx.seq = 255  # the lists' codecs start at 0: no gap in the sequence
