@@ -153,14 +153,19 @@ def _pattern_rows(
     pans_rad: FloatArray, rssi_dbm: FloatArray, cfg: DoaConfig
 ) -> list[DoaEstimate | None]:
     result = pattern_fit(
-        pans_rad, rssi_dbm, beam_rad=cfg.antenna.half_power_beam_rad,
-        front_to_back_db=cfg.antenna.front_to_back_db, floor_dbm=cfg.floor_dbm,
-        noise_floor_db=cfg.noise_floor_db, confidence_scale_rad=cfg.confidence_scale_rad,
+        pans_rad,
+        rssi_dbm,
+        beam_rad=cfg.antenna.half_power_beam_rad,
+        front_to_back_db=cfg.antenna.front_to_back_db,
+        floor_dbm=cfg.floor_dbm,
+        noise_floor_db=cfg.noise_floor_db,
+        confidence_scale_rad=cfg.confidence_scale_rad,
     )
     return [
         DoaEstimate(wrap_rad(float(b)), float(lv), float(c)) if ok else None
-        for b, lv, c, ok in zip(result.bearing_rad, result.level_dbm, result.confidence,
-                                result.fitted, strict=True)
+        for b, lv, c, ok in zip(
+            result.bearing_rad, result.level_dbm, result.confidence, result.fitted, strict=True
+        )
     ]
 
 
@@ -190,14 +195,18 @@ def estimate(
     level with confidence 0, without running an estimator: it cannot be a neighbour, but its
     level still tells the tracker that it is weak.
     """
+    if sweep.bearings_rad:
+        return from_bearing_sensor(sweep, cfg)
     kind = cfg.estimator if estimator is None else estimator
     pans, ids, readings = sweep_matrix(sweep)
     if not ids:
         return {}
     loudest, at = np.nanmax(readings, axis=1), np.nanargmax(readings, axis=1)
     weak = loudest < cfg.min_peak_dbm
-    out = {ids[i]: DoaEstimate(wrap_rad(float(pans[at[i]])), float(loudest[i]), 0.0)
-           for i in np.flatnonzero(weak)}
+    out = {
+        ids[i]: DoaEstimate(wrap_rad(float(pans[at[i]])), float(loudest[i]), 0.0)
+        for i in np.flatnonzero(weak)
+    }
     strong = np.flatnonzero(~weak)
     if kind is Estimator.PATTERN:
         rows = _pattern_rows(pans, readings[strong], cfg) if len(strong) else []
@@ -205,8 +214,26 @@ def estimate(
         return out
     full = sweep.full_circle
     for i in strong:
-        est = (centroid(pans, readings[i], cfg.gamma1_db, full) if kind is Estimator.CENTROID
-               else peak(pans, readings[i], full))
+        est = (
+            centroid(pans, readings[i], cfg.gamma1_db, full)
+            if kind is Estimator.CENTROID
+            else peak(pans, readings[i], full)
+        )
         if est is not None:
             out[ids[i]] = est
     return out
+
+
+def from_bearing_sensor(sweep: Sweep, cfg: DoaConfig) -> Mapping[int, DoaEstimate]:
+    """A bearing sensor's readings (the paper's Sec. 7) need no estimator: each neighbour's
+    bearing as measured, its loudest RSSI of the sweep, full confidence unless it is below
+    `cfg.min_peak_dbm` (then 0, as for a weak neighbour of a sweep)."""
+    loudest: dict[int, float] = {}
+    for step in sweep.steps:
+        for n, v in step.rssi_dbm.items():
+            loudest[n] = max(v, loudest.get(n, -math.inf))
+    return {
+        n: DoaEstimate(wrap_rad(b), loudest[n], 1.0 if loudest[n] >= cfg.min_peak_dbm else 0.0)
+        for n, b in sweep.bearings_rad.items()
+        if n in loudest
+    }

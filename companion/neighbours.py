@@ -33,7 +33,6 @@ from dataclasses import dataclass, field
 
 from companion.doa import DoaEstimate, wrap_rad
 from gcs_rv.core.encounter import EncounterConfig, Encounters
-from gcs_rv.core.model import Neighbour
 from gcs_rv.protocol import NeighbourEntry
 
 
@@ -124,8 +123,11 @@ class NeighbourTracker:
         for neighbour, est in estimates.items():
             if neighbour == self.rover_id:
                 continue
-            if not (1 <= neighbour <= 250 and math.isfinite(est.rssi_dbm)
-                    and math.isfinite(est.bearing_rad)):
+            if not (
+                1 <= neighbour <= 250
+                and math.isfinite(est.rssi_dbm)
+                and math.isfinite(est.bearing_rad)
+            ):
                 self.ignored += 1
                 continue
             range_m = ranges.get(neighbour)
@@ -175,17 +177,11 @@ class NeighbourTracker:
             if track.state is Detection.PENDING and now_s - track.since_s >= cfg.debounce_s:
                 track.state = Detection.UP
         me = self.rover_id
-
-        def sensed(a: int, b: int) -> Neighbour | None:
-            track = self._tracks.get(b) if a == me else None
-            if track is None or track.state is not Detection.UP:
-                return None
-            return Neighbour(b, track.estimate.bearing_rad, track.rssi_dbm, track.range_m)
-
         met = set()
+        observe = self._encounters.observe
         for n, track in self._tracks.items():
             if track.state is Detection.UP:
-                if self._encounters.met(me, n, sensed):
+                if observe(me, n, track.range_m, track.rssi_dbm):
                     met.add(n)
             elif n in self._encountered:
                 self._encounters.forget(n)
@@ -218,8 +214,9 @@ class NeighbourTracker:
 
     def up(self) -> tuple[NeighbourView, ...]:
         """The neighbours detected (UP), by system id."""
-        return tuple(self._view(n, t) for n, t in sorted(self._tracks.items())
-                     if t.state is Detection.UP)
+        return tuple(
+            self._view(n, t) for n, t in sorted(self._tracks.items()) if t.state is Detection.UP
+        )
 
     def up_ids(self) -> tuple[int, ...]:
         """The system ids of the neighbours detected (UP): `up()` without building views."""
@@ -231,11 +228,21 @@ class NeighbourTracker:
 
     def entries(self) -> tuple[NeighbourEntry, ...]:
         """The neighbour list: UP neighbours, bearings as of the latest sweep's yaw."""
-        return tuple(
-            NeighbourEntry(v.system_id, v.bearing_rad, v.rssi_dbm, v.range_m, v.quality)
-            for v in self.up()
-        )
+        yaw_now = self.yaw_rad
+        out = []
+        for n, t in sorted(self._tracks.items()):
+            if t.state is not Detection.UP:
+                continue
+            steady = sum(t.heard) / max(len(t.heard), 1)
+            quality = min(max(t.estimate.confidence * steady, 0.0), 1.0)
+            bearing = _turned(t.estimate.bearing_rad, t.yaw_rad, yaw_now)
+            out.append(NeighbourEntry(n, bearing, t.rssi_dbm, t.range_m, quality))
+        return tuple(out)  # what `up()` would give, without the views
 
     def edge_weights(self) -> dict[int, float]:
         """N_i for Algorithm 2: UP neighbours, weighted by range where known, else 1."""
-        return {v.system_id: 1.0 if v.range_m is None else v.range_m for v in self.up()}
+        return {
+            n: 1.0 if t.range_m is None else t.range_m
+            for n, t in sorted(self._tracks.items())
+            if t.state is Detection.UP
+        }

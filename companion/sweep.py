@@ -41,6 +41,9 @@ class Sweep:
     yaw_start_rad: float | None = None
     yaw_end_rad: float | None = None
     ranges_m: Mapping[int, float] = field(default_factory=dict)  # range sensors, if any
+    # A bearing sensor's readings (the paper's Sec. 7), relative to the body at the end, if
+    # any: then the DOA takes these as they are and the steps carry only the RSSI.
+    bearings_rad: Mapping[int, float] = field(default_factory=dict)
 
     @property
     def heard(self) -> frozenset[int]:
@@ -76,14 +79,27 @@ def sane(sweep: Sweep) -> tuple[Sweep, int]:
             continue
         kept = {n: v for n, v in step.rssi_dbm.items() if 1 <= n <= 250 and math.isfinite(v)}
         dropped += len(step.rssi_dbm) - len(kept)
-        steps.append(step if len(kept) == len(step.rssi_dbm) else SweepStep(
-            step.t_s, step.pan_rad, kept))
-    yaws = [y if y is None or math.isfinite(y) else None
-            for y in (sweep.yaw_start_rad, sweep.yaw_end_rad)]
+        steps.append(
+            step if len(kept) == len(step.rssi_dbm) else SweepStep(step.t_s, step.pan_rad, kept)
+        )
+    yaws = [
+        y if y is None or math.isfinite(y) else None
+        for y in (sweep.yaw_start_rad, sweep.yaw_end_rad)
+    ]
+    bearings = {n: b for n, b in sweep.bearings_rad.items() if 1 <= n <= 250 and math.isfinite(b)}
+    dropped += len(sweep.bearings_rad) - len(bearings)
     if not dropped and yaws == [sweep.yaw_start_rad, sweep.yaw_end_rad]:
         return sweep, 0
-    return Sweep(sweep.rover_id, sweep.t_start_s, sweep.t_end_s, tuple(steps), yaws[0], yaws[1],
-                 sweep.ranges_m), dropped
+    return Sweep(
+        sweep.rover_id,
+        sweep.t_start_s,
+        sweep.t_end_s,
+        tuple(steps),
+        yaws[0],
+        yaws[1],
+        sweep.ranges_m,
+        bearings,
+    ), dropped
 
 
 def _wrap(angle_rad: float) -> float:
@@ -129,6 +145,11 @@ def to_json_dict(sweep: Sweep) -> dict[str, Any]:
             for s in sweep.steps
         ],
         "ranges_m": {str(k): v for k, v in sweep.ranges_m.items()},
+        **(
+            {"bearings_rad": {str(k): v for k, v in sweep.bearings_rad.items()}}
+            if sweep.bearings_rad
+            else {}
+        ),
     }
 
 
@@ -162,6 +183,9 @@ def from_json_dict(data: Mapping[str, Any]) -> Sweep:
             yaw_start_rad=_optional(data.get("yaw_start_rad"), "yaw_start_rad"),
             yaw_end_rad=_optional(data.get("yaw_end_rad"), "yaw_end_rad"),
             ranges_m={int(k): _finite(v, "ranges_m") for k, v in data.get("ranges_m", {}).items()},
+            bearings_rad={
+                int(k): _finite(v, "bearings_rad") for k, v in data.get("bearings_rad", {}).items()
+            },
         )
     except SweepFormatError:
         raise

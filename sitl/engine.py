@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from gcs_rv.core.model import wrap_rad
 from sitl.autopilot import GUIDED, Autopilot, AutopilotConfig
 from sitl.kinematics import RoverBody
 from sitl.radio import Radio, RadioConfig
@@ -107,16 +108,33 @@ class Simulation:
         self.first_driven_s: dict[int, float] = {}
         self.sense_dbm = rs.far_dbm  # RSSI at R_m: the sensing threshold
         self._obstacles_json = [_obstacle_json(o) for o in scenario.obstacles]
-        self.links: dict[tuple[int, int], LinkTruth] = {}
+        self._links: dict[tuple[int, int], LinkTruth] = {}
+        self._links_stale = True  # something moved since the links were last computed
         # (a, b) -> (position of a, position of b, line of sight, boresight RSSI)
         self._link_cache: dict[tuple[int, int], tuple[Vec, Vec, bool, float]] = {}
         self._heard: dict[int, tuple[list[int], np.ndarray, np.ndarray]] = {}
         self._by_rover: dict[int, list[tuple[int, LinkTruth]]] = {}
         self._bearings_world: dict[tuple[int, int], float] = {}
         self._pans = (pan_order(scenario.scan, 0), pan_order(scenario.scan, 1))
+        # A pair further apart than the scan floor plus 4 sigma of shadowing and fading (and
+        # 1 dB) is never heard: its link is not worth computing (a 60-rover field holds 1,770
+        # pairs, most of them out of reach).
+        self._margin_db = 4.0 * (rs.shadowing_db + rs.noise_db) + 1.0
         self._scan_step_s = scenario.scan.step_s
         self._sonar_cache: dict[int, tuple[tuple[float, ...], list[float]]] = {}
         self._update_links()
+
+    @property
+    def links(self) -> dict[tuple[int, int], LinkTruth]:
+        """Every pair within radio reach, as the world stands now."""
+        self._fresh_links()
+        return self._links
+
+    def _fresh_links(self) -> None:
+        """Links are computed when something asks for them after a step, not at every step:
+        a bearing sensor read at 10 Hz in a 20 Hz world needs them every other step."""
+        if self._links_stale:
+            self._update_links()
 
     # -- the world's step ---------------------------------------------------------------------
 
@@ -126,7 +144,7 @@ class Simulation:
         for rover in self.rovers.values():
             if rover.powered and not rover.external:
                 self._move(rover, dt_s)
-        self._update_links()
+        self._links_stale, self._heard = True, {}
         for rover in self.rovers.values():
             if rover.powered:
                 self._sense(rover)
@@ -148,11 +166,13 @@ class Simulation:
         body = rover.body
         rover.path_m += math.hypot(x_m - body.x_m, y_m - body.y_m)
         body.x_m, body.y_m, body.yaw_rad, body.speed_m_s = x_m, y_m, yaw_rad, speed_m_s
+        self._links_stale, self._heard = True, {}
 
     def power_off(self, system_id: int) -> None:
         rover = self.rovers[system_id]
         rover.powered = False
         rover.body.stop()
+        self._links_stale, self._heard = True, {}
         rover.to_gcs.clear()
         rover.to_companion.clear()
         rover.sweeps.clear()
@@ -226,7 +246,7 @@ class Simulation:
         line-of-sight test is most of the cost, and most rovers wait while a few move)."""
         ids = [r for r, rv in self.rovers.items() if rv.powered]
         pos = {r: self.rovers[r].body.position for r in ids}
-        reach = self.scenario.radio.path_loss.distance_m(self.scan_floor_dbm - 15.0)
+        reach = self.scenario.radio.path_loss.distance_m(self.scan_floor_dbm - self._margin_db)
         xy = np.array([pos[r] for r in ids], dtype=float).reshape(-1, 2)
         near = np.hypot(*(xy[None, :, :] - xy[:, None, :]).transpose(2, 0, 1)) <= reach + 1e-9
         links: dict[tuple[int, int], LinkTruth] = {}
@@ -260,7 +280,8 @@ class Simulation:
             lk = links[key] = LinkTruth(a, b, d, rssi, los, up)
             by_rover.setdefault(a, []).append((b, lk))
             by_rover.setdefault(b, []).append((a, lk))
-        self.links = links
+        self._links = links
+        self._links_stale = False
         self._by_rover = by_rover
         self._heard = {}
         self._bearings_world = self._link_angles(pairs, pos)
@@ -286,6 +307,7 @@ class Simulation:
         got = self._heard.get(me)
         if got is not None:
             return got
+        self._fresh_links()
         yaw = self.rovers[me].body.yaw_rad
         angles = self._bearings_world
         others: list[int] = []
@@ -336,8 +358,31 @@ class Simulation:
         rover.to_gcs.extend(telemetry)
         rover.to_companion.extend(m for m in telemetry if m.get_type() == "ATTITUDE")
 
+    def _bearing_reading(self, rover: SimRover, t_s: float) -> None:
+        """A bearing sensor's reading: every neighbour heard, its bearing relative to the body
+        (noisy), its RSSI on an omnidirectional antenna, and its range with range sensors."""
+        scan = self.scenario.scan
+        me = rover.system_id
+        others, means, bearings = self._audible(me)
+        rssi = self.radio.sample_many_dbm(means, np.zeros(len(means)))
+        heard = np.flatnonzero(rssi >= scan.floor_dbm)
+        noise = self._noise.normal(0.0, math.radians(scan.bearing_noise_deg), len(heard))
+        readings = {others[i]: float(rssi[i]) for i in heard}
+        measured = {
+            others[i]: wrap_rad(float(bearings[i]) + float(n))
+            for i, n in zip(heard, noise, strict=True)
+        }
+        with_range = self.scenario.with_range
+        ranges = {o: self._ranged(me, o) for o in sorted(readings)} if with_range else {}
+        yaw = rover.body.yaw_rad
+        step = ScanStep(t_s, 0.0, readings)
+        rover.sweeps.append(Sweep(me, t_s, t_s, yaw, yaw, (step,), ranges, measured))
+
     def _scan_step(self, rover: SimRover, t_s: float) -> None:
         scan = self.scenario.scan
+        if scan.bearing_sensor:
+            self._bearing_reading(rover, t_s)
+            return
         pans = self._pans[rover._sweep_index % 2]
         k = len(rover._sweep_steps)
         if k == 0:

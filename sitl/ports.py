@@ -60,6 +60,11 @@ def sweep_to_json(sweep: Sweep) -> bytes:
                 for s in sweep.steps
             ],
             "ranges_m": {str(k): round(v, 3) for k, v in sweep.ranges_m.items()},
+            **(
+                {"bearings_rad": {str(k): round(v, 5) for k, v in sweep.bearings_rad.items()}}
+                if sweep.bearings_rad
+                else {}
+            ),
         },
         separators=(",", ":"),
     ).encode()
@@ -87,11 +92,13 @@ def sweep_from_json(data: bytes) -> Sweep:
             yaw_end_rad=float(d["yaw_end_rad"]),
             steps=steps,
             ranges_m={int(k): float(v) for k, v in d.get("ranges_m", {}).items()},
+            bearings_rad={int(k): float(v) for k, v in d.get("bearings_rad", {}).items()},
         )
     except (ValueError, KeyError, TypeError, AttributeError) as exc:
         raise FeedError(f"malformed sweep: {exc}") from None
     values = [sweep.t_start_s, sweep.t_end_s, sweep.yaw_start_rad, sweep.yaw_end_rad]
     values += [s.pan_rad for s in steps] + [v for s in steps for v in s.rssi_dbm.values()]
+    values += list(sweep.bearings_rad.values())
     if not all(math.isfinite(v) for v in values) or not steps:
         raise FeedError("malformed sweep: non-finite values or no steps")
     return sweep

@@ -260,7 +260,10 @@ def sim_60(seed: int = 60, leader: int = 1) -> Scenario:
         radio=SIM_RADIO,
         with_range=True,
         obstacles=obstacles,
-        scan=ScanConfig(sweep_deg=360, step_deg=10, sweep_s=0.5),
+        # Sec. 7 and DESIGN sec. 5: range and bearing sensors, read at the controller's 10 Hz
+        # (R_m at -80 dBm; the sensor reports down to -86 dBm, below the companion's -83 dBm
+        # at which a neighbour is let go)
+        scan=ScanConfig(sweep_s=0.1, floor_dbm=-86.0, bearing_sensor=True, bearing_noise_deg=2.0),
         kinematics=KinematicsConfig(max_speed_m_s=1.0, radius_m=0.05),
         topology_rate_hz=10.0,
         timeout_s=1200.0,

@@ -5,6 +5,11 @@ to the rover's forward axis; one sweep takes `sweep_s`. At each step the Wi-Fi a
 RSSI of every neighbour access point it can hear (above `floor_dbm`). A 180 deg sweep goes back
 and forth (-90 .. +90, then +90 .. -90), as a servo does; a 360 deg one goes round.
 
+Bearing sensor (the paper's Sec. 7 simulation: "both range and bearing sensors are
+available"): instead of a sweep, one reading every `sweep_s` of each neighbour's bearing (with
+`bearing_noise_deg` of Gaussian noise) and its RSSI on an omnidirectional antenna; the companion
+then takes the bearing as it is instead of estimating it from the RSSI over the pan angles.
+
 Sonar: the paper's ring of 8 ultrasound sensors over the front 180 deg at 10 Hz, processed into
 one distance every 10 deg (the paper's d_k, eq. 8); each is the nearest obstacle or other rover
 along that bearing, with Gaussian noise, capped at `max_m`.
@@ -24,10 +29,14 @@ class ScanConfig:
     step_deg: int = 10
     sweep_s: float = 1.0
     floor_dbm: float = -95.0
+    bearing_sensor: bool = False  # one bearing reading per neighbour every sweep_s, no pans
+    bearing_noise_deg: float = 2.0
 
     def __post_init__(self) -> None:
         if self.sweep_deg not in (180, 360) or self.step_deg <= 0 or self.sweep_s <= 0:
             raise ValueError("scan: sweep_deg must be 180 or 360, step_deg and sweep_s positive")
+        if not self.bearing_noise_deg >= 0:
+            raise ValueError("scan: bearing_noise_deg must be 0 or more")
 
     @property
     def pans_rad(self) -> tuple[float, ...]:
@@ -38,7 +47,8 @@ class ScanConfig:
 
     @property
     def step_s(self) -> float:
-        return self.sweep_s / len(self.pans_rad)
+        """The time between two readings: a pan step, or a bearing sensor's period."""
+        return self.sweep_s if self.bearing_sensor else self.sweep_s / len(self.pans_rad)
 
 
 @dataclass(frozen=True, slots=True)
@@ -59,6 +69,7 @@ class Sweep:
     yaw_end_rad: float
     steps: tuple[ScanStep, ...]
     ranges_m: dict[int, float] = field(default_factory=dict)  # with range sensors only
+    bearings_rad: dict[int, float] = field(default_factory=dict)  # with a bearing sensor only
 
 
 def pan_order(cfg: ScanConfig, sweep_index: int) -> tuple[float, ...]:

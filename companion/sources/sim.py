@@ -53,6 +53,7 @@ def from_sitl(sweep: sensors.Sweep) -> Sweep:
         yaw_start_rad=sweep.yaw_start_rad,
         yaw_end_rad=sweep.yaw_end_rad,
         ranges_m=sweep.ranges_m,
+        bearings_rad=sweep.bearings_rad,
     )
 
 

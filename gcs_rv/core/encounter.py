@@ -37,22 +37,26 @@ class Encounters:
     def met(self, a: RoverId, b: RoverId, sensed: Sensing) -> bool:
         """Has `a` met `b`? From a's own sensing of b, else b's sensing of a."""
         obs = sensed(a, b) or sensed(b, a)
+        if obs is None:
+            self._met.discard((a, b))
+            return False
+        return self.observe(a, b, obs.range_m, obs.rssi_dbm)
+
+    def observe(self, a: RoverId, b: RoverId, range_m: float | None, rssi_dbm: float) -> bool:
+        """`met` for one observation of b by a, given as its range and RSSI (the companion's
+        tracker calls this for every neighbour of every sweep: no Neighbour built)."""
         key = (a, b)
+        cfg = self.config
         was = key in self._met
-        now = obs is not None and self._close(obs, was)
+        if range_m is not None:
+            now = range_m <= (cfg.release_range_m if was else cfg.encounter_range_m)
+        else:
+            now = rssi_dbm >= cfg.encounter_rssi_dbm - (cfg.release_db if was else 0.0)
         if now:
             self._met.add(key)
-        else:
+        elif was:
             self._met.discard(key)
         return now
-
-    def _close(self, obs: Neighbour, was_met: bool) -> bool:
-        cfg = self.config
-        if obs.range_m is not None:
-            limit = cfg.release_range_m if was_met else cfg.encounter_range_m
-            return obs.range_m <= limit
-        threshold = cfg.encounter_rssi_dbm - (cfg.release_db if was_met else 0.0)
-        return obs.rssi_dbm >= threshold
 
     def forget(self, rover: RoverId) -> None:
         self._met = {k for k in self._met if rover not in k}
