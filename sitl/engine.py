@@ -19,10 +19,11 @@ import numpy as np
 from gcs_rv.core.model import wrap_rad
 from sitl.autopilot import GUIDED, Autopilot, AutopilotConfig
 from sitl.kinematics import RoverBody
+from sitl.links import LinkTable, LinkTruth
 from sitl.radio import Radio, RadioConfig
 from sitl.scenario import FaultSpec, Scenario
 from sitl.sensors import ScanStep, Sweep, noisy_ranges, pan_order
-from sitl.world import Circle, Polygon, Vec, World
+from sitl.world import Circle, Polygon, World
 
 
 @dataclass(slots=True)
@@ -57,16 +58,6 @@ class SimRover:
     _next_scan_s: float = 0.0
     _next_sonar_s: float = 0.0
     _next_heartbeat_s: float = 0.0
-
-
-@dataclass(frozen=True, slots=True)
-class LinkTruth:
-    a: int
-    b: int
-    distance_m: float
-    rssi_dbm: float  # boresight mean, no fast noise
-    los: bool
-    up: bool
 
 
 class Simulation:
@@ -108,13 +99,10 @@ class Simulation:
         self.first_driven_s: dict[int, float] = {}
         self.sense_dbm = rs.far_dbm  # RSSI at R_m: the sensing threshold
         self._obstacles_json = [_obstacle_json(o) for o in scenario.obstacles]
-        self._links: dict[tuple[int, int], LinkTruth] = {}
+        self._table = LinkTable(list(self.rovers), self.world, self.radio, self.sense_dbm)
         self._links_stale = True  # something moved since the links were last computed
         # (a, b) -> (position of a, position of b, line of sight, boresight RSSI)
-        self._link_cache: dict[tuple[int, int], tuple[Vec, Vec, bool, float]] = {}
         self._heard: dict[int, tuple[list[int], np.ndarray, np.ndarray]] = {}
-        self._by_rover: dict[int, list[tuple[int, LinkTruth]]] = {}
-        self._bearings_world: dict[tuple[int, int], float] = {}
         self._pans = (pan_order(scenario.scan, 0), pan_order(scenario.scan, 1))
         # A pair further apart than the scan floor plus 4 sigma of shadowing and fading (and
         # 1 dB) is never heard: its link is not worth computing (a 60-rover field holds 1,770
@@ -128,7 +116,7 @@ class Simulation:
     def links(self) -> dict[tuple[int, int], LinkTruth]:
         """Every pair within radio reach, as the world stands now."""
         self._fresh_links()
-        return self._links
+        return self._table.truth()
 
     def _fresh_links(self) -> None:
         """Links are computed when something asks for them after a step, not at every step:
@@ -242,64 +230,14 @@ class Simulation:
     # -- radio --------------------------------------------------------------------------------
 
     def _update_links(self) -> None:
-        """Every pair within radio reach; a pair whose ends have not moved keeps its link (the
-        line-of-sight test is most of the cost, and most rovers wait while a few move)."""
-        ids = [r for r, rv in self.rovers.items() if rv.powered]
-        pos = {r: self.rovers[r].body.position for r in ids}
+        """Every pair of powered rovers within radio reach (sitl/links.py)."""
         reach = self.scenario.radio.path_loss.distance_m(self.scan_floor_dbm - self._margin_db)
-        xy = np.array([pos[r] for r in ids], dtype=float).reshape(-1, 2)
-        near = np.hypot(*(xy[None, :, :] - xy[:, None, :]).transpose(2, 0, 1)) <= reach + 1e-9
-        links: dict[tuple[int, int], LinkTruth] = {}
-        by_rover: dict[int, list[tuple[int, LinkTruth]]] = {}
-        cache = self._link_cache
-        pairs: list[tuple[int, int, float]] = []
-        misses: list[int] = []
-        for i, a in enumerate(ids):
-            pa = pos[a]
-            for j in np.flatnonzero(near[i, i + 1 :]) + i + 1:
-                b = ids[j]
-                pb = pos[b]
-                d = math.dist(pa, pb)
-                if d > reach:
-                    continue
-                hit = cache.get((a, b))
-                if hit is None or hit[0] != pa or hit[1] != pb:
-                    misses.append(len(pairs))
-                pairs.append((a, b, d))
-        if misses:  # line of sight for every pair that moved, in one go
-            ends = np.array([(*pos[pairs[k][0]], *pos[pairs[k][1]]) for k in misses])
-            clear = self.world.line_of_sight_many(ends[:, :2], ends[:, 2:])
-            for k, los in zip(misses, clear, strict=True):
-                a, b, d = pairs[k]
-                rssi = self.radio.mean_rssi_dbm(a, b, d, bool(los))
-                cache[(a, b)] = (pos[a], pos[b], bool(los), rssi)
-        for a, b, d in pairs:
-            key = (a, b)
-            _, _, los, rssi = cache[key]
-            up = rssi >= self.sense_dbm and key not in self.cut_links
-            lk = links[key] = LinkTruth(a, b, d, rssi, los, up)
-            by_rover.setdefault(a, []).append((b, lk))
-            by_rover.setdefault(b, []).append((a, lk))
-        self._links = links
+        rovers = list(self.rovers.values())
+        xy = np.array([r.body.position for r in rovers], dtype=float).reshape(-1, 2)
+        powered = np.array([r.powered for r in rovers], dtype=bool)
+        self._table.update(xy, powered, self.cut_links, reach)
         self._links_stale = False
-        self._by_rover = by_rover
         self._heard = {}
-        self._bearings_world = self._link_angles(pairs, pos)
-
-    def _link_angles(
-        self, pairs: list[tuple[int, int, float]], pos: dict[int, Vec]
-    ) -> dict[tuple[int, int], float]:
-        """(from, to) -> the world direction from one end of each link to the other."""
-        if not pairs:
-            return {}
-        ends = np.array([(*pos[a], *pos[b]) for a, b, _ in pairs])
-        dx, dy = ends[:, 2] - ends[:, 0], ends[:, 3] - ends[:, 1]
-        ab, ba = np.arctan2(dy, dx).tolist(), np.arctan2(-dy, -dx).tolist()
-        out: dict[tuple[int, int], float] = {}
-        for (a, b, _), fwd, back in zip(pairs, ab, ba, strict=True):
-            out[(a, b)] = fwd
-            out[(b, a)] = back
-        return out
 
     def _audible(self, me: int) -> tuple[list[int], np.ndarray, np.ndarray]:
         """(others, boresight RSSI, bearing) of every link of `me` not cut, in link order;
@@ -308,18 +246,9 @@ class Simulation:
         if got is not None:
             return got
         self._fresh_links()
+        heard = self._table.heard(me)
         yaw = self.rovers[me].body.yaw_rad
-        angles = self._bearings_world
-        others: list[int] = []
-        means: list[float] = []
-        bearings: list[float] = []
-        for other, lk in self._by_rover.get(me, ()):
-            if self.cut_links and (lk.a, lk.b) in self.cut_links:
-                continue
-            others.append(other)
-            means.append(lk.rssi_dbm)
-            bearings.append(angles[(me, other)])
-        got = (others, np.array(means), np.array(bearings) - yaw)
+        got = (heard.others, heard.rssi_dbm, heard.bearing_world_rad - yaw)
         self._heard[me] = got
         return got
 
@@ -329,6 +258,12 @@ class Simulation:
 
     def link(self, a: int, b: int) -> LinkTruth | None:
         return self.links.get((min(a, b), max(a, b)))
+
+    def radio_peers(self, me: int) -> tuple[int, ...]:
+        """The rovers a frame from `me` reaches (link up), as the links stood when last
+        computed: at most one step old. The air relay asks this for every frame, between
+        steps; forcing fresh links there would compute them at every step again."""
+        return self._table.peers(me)
 
     def link_up(self, a: int, b: int) -> bool:
         lk = self.link(a, b)

@@ -187,14 +187,14 @@ class AirRelay(asyncio.DatagramProtocol):
         if src is None or src not in self.sim.rovers or not self.sim.rovers[src].powered:
             return
         assert self.transport is not None
-        for dst, rover in self.sim.rovers.items():
-            if dst == src or not rover.powered:
-                continue
-            if self.sim.link_up(src, dst):
+        rovers = self.sim.rovers
+        sent = 0
+        for dst in self.sim.radio_peers(src):
+            if rovers[dst].powered:
                 self.transport.sendto(data, (self.ports.host, self.ports.air_out_port(dst)))
-                self.delivered += 1
-            else:
-                self.blocked += 1
+                sent += 1
+        self.delivered += sent
+        self.blocked += len(rovers) - 1 - sent  # out of reach, or powered off
 
 
 def _source_system(frame: bytes) -> int | None:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import socket
 import subprocess
 import sys
 import time
@@ -180,6 +181,9 @@ async def _send_and_count(
                 all_in.set()
 
     sink, _ = await loop.create_datagram_endpoint(Sink, local_addr=("127.0.0.1", 0))
+    # The delayed frames arrive in one burst 200 ms on: a default receive buffer (~270 small
+    # datagrams) overflows now and then, and the kernel drops what the test then misses.
+    sink.get_extra_info("socket").setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 22)
     host, port = sink.get_extra_info("sockname")[:2]
     rover = RoverPort(
         sim,
