@@ -273,8 +273,12 @@ PROFILES: dict[str, dict[str, Any]] = {
         "detection.rssi_tau_s": 0.5,
         "detection.encounter_range_m": 0.1,
         "detection.release_range_m": 0.15,
-        "flooding.period_s": 0.25,  # adverts are passed on as they come: rounds only
-        # originate; a refresh of 60 origins every 2 s would cost a core to decode
+        # Adverts are passed on as they come: rounds only originate. Rounds of 1 s (the
+        # field's rate): with 60 rovers gathered every advert lists ~59 ranges, one of which
+        # has nearly always moved, so each round re-floods almost every origin through every
+        # companion (at 0.25 s that was most of the companions' CPU); the station plans from
+        # the direct lists at 10 Hz, and the graph the companions flood lags by a round.
+        "flooding.period_s": 1.0,
     },
 }
 

@@ -103,8 +103,13 @@ def companion_commands(
     args: argparse.Namespace, rovers: list[int], profile: str
 ) -> list[list[str]]:
     groups = [rovers[i : i + ROVERS_PER_PROCESS] for i in range(0, len(rovers), ROVERS_PER_PROCESS)]
-    if len(rovers) <= 8:
+    large = len(rovers) > 8
+    if not large:
         groups = [[r] for r in rovers]  # a small fleet: one process per rover, as on real rovers
+    # Every simulated companion has its own link to the station, which hears each rover's
+    # list directly: forwarding every advert too costs the station N^2 pages a round (3,600 a
+    # round for sim-60, all duplicates), so a large fleet does not; a small one keeps the path.
+    forward = ["--no-flooding-forward-to-station"] if large else []
     return [
         [
             sys.executable,
@@ -121,6 +126,7 @@ def companion_commands(
             str(args.speedup),
             "--profile",
             profile,
+            *forward,
             *_signing(args),
         ]
         for g in groups

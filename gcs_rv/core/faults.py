@@ -166,10 +166,17 @@ class FaultMonitor:
             return f"no progress toward {target} for {now_s - prog.best_t_s:.0f} s"
         return None
 
+    def _settled(self, rover: RoverId, now_s: float) -> bool:
+        still = self._still.get(rover)
+        return still is not None and now_s - still.since_t_s >= self.config.settle_s
+
     def _check_bearings(
         self, rovers: Mapping[RoverId, RoverInputs], now_s: float
     ) -> dict[tuple[RoverId, RoverId], str]:
-        """Children holding still (waiting) watch the bearing to a parent that holds still."""
+        """Children holding still (waiting) watch the bearing to a parent that holds still,
+        once both have held still for `settle_s`: a rover told to stop brakes first, and a
+        child a metre away sees a braking parent (or sees it while braking itself) swing by
+        tens of degrees -- with a bearing sensor read at 10 Hz that was a false fault."""
         cfg = self.config
         found: dict[tuple[RoverId, RoverId], str] = {}
         live: set[tuple[RoverId, RoverId]] = set()
@@ -178,6 +185,8 @@ class FaultMonitor:
             if inputs.state is not RoverState.WAITING or parent is None or obs is None:
                 continue
             if rovers.get(parent) is None or rovers[parent].state not in STILL:
+                continue
+            if not (self._settled(child, now_s) and self._settled(parent, now_s)):
                 continue
             key = (child, parent)
             live.add(key)

@@ -94,8 +94,23 @@ def test_a_child_holding_still_sees_its_waiting_parent_drift() -> None:
         }
         faults.append(mon.check(inputs, float(t)))
     flagged = [(t, f[0].rover_id) for t, f in enumerate(faults) if f]
-    assert flagged[0] == (3, 3)  # 60 deg within the 3 s window
-    assert "seen by 4" in faults[3][0].reason
+    assert flagged[0] == (5, 3)  # watched from t=2 (both settled), 60 deg by t=5
+    assert "seen by 4" in faults[5][0].reason
+
+
+def test_a_parent_braking_as_it_starts_to_wait_is_no_fault() -> None:
+    """Both just told to hold still: the parent (a metre off) brakes and its bearing swings
+    by 90 deg in the first second; after `settle_s` it stands, and nothing is reported."""
+    mon = FaultMonitor(CFG)
+    for k in range(40):
+        t = 0.1 * k
+        bearing = math.radians(min(90.0 * t, 90.0))
+        inputs = {
+            4: RoverInputs(S.WAITING, 3, 0.0, seen(3, bearing_rad=bearing)),
+            3: RoverInputs(S.WAITING, 1, 0.0, None),
+            5: RoverInputs(S.MOVING, 4, 0.2, seen(4, range_m=10.0 - t)),
+        }
+        assert mon.check(inputs, t) == [], t
 
 
 def test_bearing_noise_below_the_threshold_is_no_fault() -> None:
