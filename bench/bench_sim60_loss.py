@@ -62,6 +62,7 @@ def main() -> int:
     p.add_argument("--out", type=Path, default=None)
     a = p.parse_args()
     out = a.out or Path(tempfile.mkdtemp(prefix="bench-sim60-loss-"))
+    out.mkdir(parents=True, exist_ok=True)
     lossy_file = scenario_file.write(
         out / "sim-60-lossy.toml",
         sim_60(),

@@ -30,10 +30,12 @@ from tests.e2e.fleet import fleet, station_command
 
 R0, R1, R2, R3 = 1, 2, 3, 4
 ROVERS = [R0, R1, R2, R3]
-SPEEDUP = 30.0
+SPEEDUP = 10.0  # the GUIDED timeout (3 s) is then 0.3 s of wall time: a hiccup of the
+# station (a log chunk written, a collection) must not stop the fleet before the kill
 GUIDED = 15
 TIMEOUT_S = 3.0  # GUID_TIMEOUT
 BRAKE_S = 0.2 + 0.1  # 0.2 m/s at 1 m/s^2, and a truth frame (10 Hz)
+UNDER_WAY_S = 5.0  # simulated seconds of driving before the kill
 pytestmark = pytest.mark.xdist_group("fleet")
 
 
@@ -50,11 +52,6 @@ def last_truth_t_s(log: Path) -> float:
     return last
 
 
-@pytest.mark.skip(
-    reason="quarantined: on a quiet machine (CI run of 76bd247) the truth frame taken at the kill "
-    "showed every rover at rest although the wait before it saw R2 and R3 above 0.15 m/s; "
-    "passes under load; issue 9 stays open until the cause is found"
-)
 def test_a_killed_station_stops_the_fleet_by_timeout_and_a_new_one_finishes(
     tmp_path: Path,
 ) -> None:
@@ -77,13 +74,20 @@ def test_a_killed_station_stops_the_fleet_by_timeout_and_a_new_one_finishes(
                 if line.startswith("started ") or time.monotonic() > deadline:
                     break
             assert any(ln.startswith("started 4 rovers") for ln in lines), "".join(lines)
-            while time.monotonic() < deadline:  # until R2 drives to R1 and R3 to R0
+            # Kill once R2 (toward R1) and R3 (toward R0) have driven for UNDER_WAY_S of
+            # simulated time and the latest frame still shows both driving: the kill must
+            # catch them under way. (A fixed wall-time sleep after they first moved let a
+            # quiet machine's run reach a frame with every rover at rest.)
+            driving_since: float | None = None
+            at_kill = None
+            while time.monotonic() < deadline:
                 last = truth.latest()
                 if last is not None and min(last.speed_m_s[R2], last.speed_m_s[R3]) > 0.15:
-                    break
-                time.sleep(0.05)
-            time.sleep(0.3)  # ~10 s of simulated time under way
-            at_kill = truth.latest()
+                    driving_since = last.t_s if driving_since is None else driving_since
+                    if last.t_s - driving_since >= UNDER_WAY_S:
+                        at_kill = last
+                        break
+                time.sleep(0.01)
             first.send_signal(signal.SIGKILL)
             killed_wall_s = time.monotonic()
             first.wait(10)
