@@ -101,7 +101,7 @@ class Simulation:
         self._obstacles_json = [_obstacle_json(o) for o in scenario.obstacles]
         self._table = LinkTable(list(self.rovers), self.world, self.radio, self.sense_dbm)
         self._links_stale = True  # something moved since the links were last computed
-        # (a, b) -> (position of a, position of b, line of sight, boresight RSSI)
+        # rover -> (others, boresight RSSI, bearing) as of the current positions
         self._heard: dict[int, tuple[list[int], np.ndarray, np.ndarray]] = {}
         self._pans = (pan_order(scenario.scan, 0), pan_order(scenario.scan, 1))
         # A pair further apart than the scan floor plus 4 sigma of shadowing and fading (and
@@ -118,6 +118,11 @@ class Simulation:
         self._fresh_links()
         return self._table.truth()
 
+    def _moved(self) -> None:
+        """Something moved (a step, an external pose, a rover powered off): links and what
+        each rover hears are recomputed when next asked for."""
+        self._links_stale, self._heard = True, {}
+
     def _fresh_links(self) -> None:
         """Links are computed when something asks for them after a step, not at every step:
         a bearing sensor read at 10 Hz in a 20 Hz world needs them every other step."""
@@ -132,7 +137,7 @@ class Simulation:
         for rover in self.rovers.values():
             if rover.powered and not rover.external:
                 self._move(rover, dt_s)
-        self._links_stale, self._heard = True, {}
+        self._moved()
         for rover in self.rovers.values():
             if rover.powered:
                 self._sense(rover)
@@ -154,13 +159,13 @@ class Simulation:
         body = rover.body
         rover.path_m += math.hypot(x_m - body.x_m, y_m - body.y_m)
         body.x_m, body.y_m, body.yaw_rad, body.speed_m_s = x_m, y_m, yaw_rad, speed_m_s
-        self._links_stale, self._heard = True, {}
+        self._moved()
 
     def power_off(self, system_id: int) -> None:
         rover = self.rovers[system_id]
         rover.powered = False
         rover.body.stop()
-        self._links_stale, self._heard = True, {}
+        self._moved()
         rover.to_gcs.clear()
         rover.to_companion.clear()
         rover.sweeps.clear()

@@ -23,7 +23,6 @@ from sitl.radio import Radio
 from sitl.world import World
 
 FloatArray = npt.NDArray[np.float64]
-IntArray = npt.NDArray[np.intp]
 
 
 @dataclass(frozen=True, slots=True)
@@ -60,9 +59,8 @@ class LinkTable:
         empty_i, empty_f = np.zeros(0, dtype=np.intp), np.zeros(0)
         self._a, self._b, self._d, self._rssi = empty_i, empty_i, empty_f, empty_f
         self._los_ab, self._up = np.zeros(0, dtype=bool), np.zeros(0, dtype=bool)
-        self._cut_ab = np.zeros(0, dtype=bool)
         self._src, self._dst, self._angle = empty_i, empty_i, empty_f
-        self._dir_rssi, self._dir_up, self._dir_cut = empty_f, self._up, self._cut_ab
+        self._dir_rssi, self._dir_up, self._dir_cut = empty_f, self._up, self._up
         self._offsets = np.zeros(n + 1, dtype=np.intp)
         self._truth: dict[tuple[int, int], LinkTruth] | None = None
 
@@ -94,15 +92,13 @@ class LinkTable:
             self._los[na, nb] = clear
             self._los_known[na, nb] = True
         los = self._los[a, b]
-        cfg = self.radio.config
-        pl = cfg.path_loss
-        rssi = pl.ref_dbm - 10.0 * pl.exponent * np.log10(np.maximum(d, 0.01))
-        if cfg.shadowing_db > 0:  # drawn once per link, in the order links first appear
-            ids = self.ids
-            rssi += np.array(
-                [self.radio.shadow_db(ids[i], ids[j]) for i, j in zip(a, b, strict=True)]
-            )
-        rssi = rssi - np.where(los, 0.0, cfg.los_loss_db)
+        ids = self.ids
+        pairs = (
+            [(ids[i], ids[j]) for i, j in zip(a.tolist(), b.tolist(), strict=True)]
+            if self.radio.config.shadowing_db > 0
+            else []
+        )  # only a shadowed radio needs the ids of each link
+        rssi = self.radio.mean_rssi_many_dbm(pairs, d, los)
         cut_ab = np.zeros(len(a), dtype=bool)
         for x, y in cut:
             if x in self._slot and y in self._slot:
@@ -110,7 +106,6 @@ class LinkTable:
                 cut_ab |= (a == i) & (b == j)
         up = (rssi >= self.sense_dbm) & ~cut_ab
         self._a, self._b, self._d, self._rssi, self._los_ab, self._up = a, b, d, rssi, los, up
-        self._cut_ab = cut_ab
         # Directed: each link from both ends, sorted by (from, to).
         src, dst = np.concatenate([a, b]), np.concatenate([b, a])
         angle = np.concatenate(

@@ -37,6 +37,13 @@ class PathLoss:
     def rssi_dbm(self, distance_m: float) -> float:
         return self.ref_dbm - 10.0 * self.exponent * math.log10(max(distance_m, 0.01))
 
+    def rssi_many_dbm(self, distance_m: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        """`rssi_dbm` over an array of distances."""
+        out: npt.NDArray[np.float64] = self.ref_dbm - 10.0 * self.exponent * np.log10(
+            np.maximum(distance_m, 0.01)
+        )
+        return out
+
     def distance_m(self, rssi_dbm: float) -> float:
         """The distance at which the mean RSSI is `rssi_dbm` (the inverse of rssi_dbm)."""
         return float(10.0 ** ((self.ref_dbm - rssi_dbm) / (10.0 * self.exponent)))
@@ -76,11 +83,20 @@ class Radio:
             self._shadow[key] = float(self.rng.normal(0.0, sigma)) if sigma > 0 else 0.0
         return self._shadow[key]
 
-    def mean_rssi_dbm(self, a: int, b: int, distance_m: float, los: bool) -> float:
-        """Boresight RSSI without fast noise: what decides whether the link is up."""
+    def mean_rssi_many_dbm(
+        self,
+        pairs: list[tuple[int, int]],
+        distance_m: npt.NDArray[np.float64],
+        los: npt.NDArray[np.bool_],
+    ) -> npt.NDArray[np.float64]:
+        """Boresight RSSI without fast noise, per link: what decides whether it is up. A
+        link's shadowing is drawn the first time it is asked for, in the order given."""
         cfg = self.config
-        loss = 0.0 if los else cfg.los_loss_db
-        return cfg.path_loss.rssi_dbm(distance_m) + self.shadow_db(a, b) - loss
+        rssi = cfg.path_loss.rssi_many_dbm(distance_m)
+        if cfg.shadowing_db > 0:
+            rssi = rssi + np.array([self.shadow_db(a, b) for a, b in pairs])
+        out: npt.NDArray[np.float64] = rssi - np.where(los, 0.0, cfg.los_loss_db)
+        return out
 
     def sample_dbm(self, mean_dbm: float, off_boresight_rad: float = 0.0) -> float:
         """One measurement through the directional antenna, with fast noise."""

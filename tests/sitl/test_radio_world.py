@@ -81,6 +81,18 @@ def test_rssi_falls_with_distance_and_the_link_drops_past_r_m() -> None:
     assert rssi == sorted(rssi, reverse=True)
 
 
+def test_a_link_carries_its_own_fixed_shadowing() -> None:
+    sim = two_rovers(20.0, shadowing_db=6.0, noise_db=0.0)
+    link = sim.link(1, 2)
+    assert link is not None
+    shadow = sim.radio.shadow_db(1, 2)
+    assert shadow != 0.0
+    assert link.rssi_dbm == pytest.approx(sim.scenario.radio.path_loss.rssi_dbm(20.0) + shadow)
+    sim.step(0.05)  # recomputed after a step: the same draw, not a new one
+    again = sim.link(1, 2)
+    assert again is not None and again.rssi_dbm == pytest.approx(link.rssi_dbm)
+
+
 def test_a_large_obstacle_cuts_the_link_a_small_one_does_not() -> None:
     big = Polygon(((9.0, -3.0), (11.0, -3.0), (11.0, 3.0), (9.0, 3.0)))
     small = Circle((10.0, 0.0), 0.3, blocks_los=False)
