@@ -191,15 +191,24 @@ class NeighbourTracker:
         """Advance the hysteresis without a sweep (a source that fell silent)."""
         self._advance(now_s)
 
-    def _view(self, n: int, track: _Track) -> NeighbourView:
+    def _bearing_now(self, track: _Track) -> float:
+        """The track's bearing as of the latest sweep's yaw."""
+        return _turned(track.estimate.bearing_rad, track.yaw_rad, self.yaw_rad)
+
+    @staticmethod
+    def _quality(track: _Track) -> float:
+        """The estimate's confidence times how steadily the neighbour was heard, in 0..1."""
         steady = sum(track.heard) / max(len(track.heard), 1)
+        return min(max(track.estimate.confidence * steady, 0.0), 1.0)
+
+    def _view(self, n: int, track: _Track) -> NeighbourView:
         return NeighbourView(
             system_id=n,
             detection=track.state,
             rssi_dbm=track.rssi_dbm,
-            bearing_rad=_turned(track.estimate.bearing_rad, track.yaw_rad, self.yaw_rad),
+            bearing_rad=self._bearing_now(track),
             range_m=track.range_m,
-            quality=min(max(track.estimate.confidence * steady, 0.0), 1.0),
+            quality=self._quality(track),
             encountered=n in self._encountered,
             last_heard_s=track.last_heard_s,
         )
@@ -228,16 +237,11 @@ class NeighbourTracker:
 
     def entries(self) -> tuple[NeighbourEntry, ...]:
         """The neighbour list: UP neighbours, bearings as of the latest sweep's yaw."""
-        yaw_now = self.yaw_rad
-        out = []
-        for n, t in sorted(self._tracks.items()):
-            if t.state is not Detection.UP:
-                continue
-            steady = sum(t.heard) / max(len(t.heard), 1)
-            quality = min(max(t.estimate.confidence * steady, 0.0), 1.0)
-            bearing = _turned(t.estimate.bearing_rad, t.yaw_rad, yaw_now)
-            out.append(NeighbourEntry(n, bearing, t.rssi_dbm, t.range_m, quality))
-        return tuple(out)  # what `up()` would give, without the views
+        return tuple(  # what `up()` gives, without building the views
+            NeighbourEntry(n, self._bearing_now(t), t.rssi_dbm, t.range_m, self._quality(t))
+            for n, t in sorted(self._tracks.items())
+            if t.state is Detection.UP
+        )
 
     def edge_weights(self) -> dict[int, float]:
         """N_i for Algorithm 2: UP neighbours, weighted by range where known, else 1."""
