@@ -58,3 +58,17 @@ def run_demo(
 def rover(summary: dict[str, Any], system_id: int) -> dict[str, Any]:
     row: dict[str, Any] = summary["rovers"][str(system_id)]
     return row
+
+
+def assert_gathered(
+    rc: int, summary: dict[str, Any], out: str, root: int, max_speed_m_s: float
+) -> None:
+    """What every scenario must show: exit 0, gathered at `root`, the true graph connected
+    throughout, no collision, and a fastest command above 0 and at most S_m."""
+    assert rc == 0, out[-4000:]
+    assert summary["outcome"] == "gathered"
+    assert summary["root"] == root
+    assert summary["connectivity_held"] is True
+    assert summary["collisions"] == 0
+    speed = summary["max_commanded_speed_m_s"]
+    assert isinstance(speed, float) and 0.0 < speed <= max_speed_m_s + 1e-6

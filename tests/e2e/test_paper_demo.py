@@ -13,7 +13,7 @@ from typing import Any
 import jsonschema
 import pytest
 
-from tests.e2e.demo import rover, run_demo
+from tests.e2e.demo import assert_gathered, rover, run_demo
 
 R0, R1, R2, R3 = 1, 2, 3, 4
 S_M = 0.2
@@ -23,14 +23,8 @@ POSITION = [pytest.param((), id="positions"), pytest.param(("--no-position",), i
 pytestmark = pytest.mark.xdist_group("fleet")
 
 
-def common(rc: int, summary: dict[str, object], out: str) -> None:
-    assert rc == 0, out[-4000:]
-    assert summary["outcome"] == "gathered"
-    assert summary["root"] == R0
-    assert summary["connectivity_held"] is True
-    assert summary["collisions"] == 0
-    speed = summary["max_commanded_speed_m_s"]
-    assert isinstance(speed, float) and 0.0 < speed <= S_M + 1e-6
+def common(rc: int, summary: dict[str, Any], out: str) -> None:
+    assert_gathered(rc, summary, out, R0, S_M)
 
 
 @pytest.mark.parametrize("flags", POSITION)

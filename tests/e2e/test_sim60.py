@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.e2e.demo import run_demo
+from tests.e2e.demo import assert_gathered, run_demo
 
 S_M = 0.5  # sim-60's maximum speed (Sec. 7)
 
@@ -22,13 +22,7 @@ pytestmark = pytest.mark.xdist_group("fleet")
 @pytest.mark.parametrize("leader", [1, 30])
 def test_sim_60_gathers_every_rover_at_its_leader(tmp_path: Path, leader: int) -> None:
     rc, s, out = run_demo(tmp_path, "sim-60", "--leader", str(leader), speedup=0.5, timeout_s=480.0)
-    assert rc == 0, out[-4000:]
-    assert s["outcome"] == "gathered"
-    assert s["root"] == leader
-    assert s["connectivity_held"] is True
-    assert s["collisions"] == 0
-    speed = s["max_commanded_speed_m_s"]
-    assert isinstance(speed, float) and 0.0 < speed <= S_M + 1e-6
+    assert_gathered(rc, s, out, leader, S_M)
     rovers = s["rovers"]
     assert len(rovers) == 60
     left = {r: v for r, v in rovers.items() if not v["arrived"] or v["faulty"] or v["lost"]}

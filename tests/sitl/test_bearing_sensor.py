@@ -98,9 +98,9 @@ def test_a_weak_reading_has_no_confidence_and_a_bad_one_is_dropped() -> None:
 def test_a_non_finite_bearing_on_the_feed_is_refused() -> None:
     sim = pair(10.0)
     (sitl_sweep,) = readings(sim, 1, 1)
-    text = sweep_to_json(replace(sitl_sweep, bearings_rad={2: math.inf})).decode()
+    data = sweep_to_json(replace(sitl_sweep, bearings_rad={2: math.nan}))
     with pytest.raises(FeedError):
-        sweep_from_json(text.replace("Infinity", "NaN").encode())
+        sweep_from_json(data)
 
 
 def test_sim_60_uses_range_and_bearing_sensors_as_the_paper() -> None:
