@@ -14,6 +14,7 @@ of being declared lost. It never runs backwards.
 
 from __future__ import annotations
 
+import statistics
 import time
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
@@ -45,15 +46,11 @@ class VehicleClock:
         if wall - self._cached_at < 0.001:  # called for every message: once a millisecond
             return self._last
         self._cached_at = wall
-        live = sorted(
-            [
-                t + min((wall - at) * self.speedup, self.max_ahead_s)
-                for t, at in self._sources.values()
-                if wall - at <= self.forget_after_wall_s
-            ]
-        )
-        if live:  # statistics.median, without its generic checks (this runs for every list)
-            n = len(live)
-            mid = live[n // 2] if n % 2 else (live[n // 2 - 1] + live[n // 2]) / 2
-            self._last = max(self._last, mid)
+        live = [
+            t + min((wall - at) * self.speedup, self.max_ahead_s)
+            for t, at in self._sources.values()
+            if wall - at <= self.forget_after_wall_s
+        ]
+        if live:
+            self._last = max(self._last, statistics.median(live))
         return self._last

@@ -42,16 +42,8 @@ def list_fault(done: NeighbourList) -> str | None:
 
 
 def columns_fault(done: NeighbourColumns) -> str | None:
-    """`list_fault` of a list received as columns; a sound list (the usual case) is passed
-    by whole-column checks, a faulty one is walked to name its first fault, as list_fault."""
-    ids, rssis = done.system_ids, done.rssis_dbm
-    if (
-        done.rover_id not in ids
-        and len(set(ids)) == len(ids)
-        and all(MIN_PLAUSIBLE_RSSI_DBM <= r <= MAX_PLAUSIBLE_RSSI_DBM for r in rssis)
-    ):
-        return None
-    return _first_fault(done.rover_id, zip(ids, rssis, strict=True))
+    """`list_fault` of a list received as columns (the same walk, over the columns)."""
+    return _first_fault(done.rover_id, zip(done.system_ids, done.rssis_dbm, strict=True))
 
 
 def _first_fault(rover_id: int, entries: Iterable[tuple[int, float]]) -> str | None:
