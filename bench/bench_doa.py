@@ -6,14 +6,15 @@ the antenna's sidelobe floor; this measures by how much, next to the parabolic p
 antenna-pattern match, on the same sweeps. The sweeps are the simulator's own (sitl's
 engine: log-distance path loss, static shadowing per link, fast fading, the 60 deg Yagi
 pattern with its 20 dB floor, the adapter's floor); the truth is the bearing from the
-simulated positions. A static rover hears 12 neighbours spread over its sweep at one
-distance; each row is one distance and one shadowing sigma, over several seeds (each seed
-draws the links' shadowing anew). The simulator's shadowing is a static offset per link: it
-moves a whole sweep up or down, so it only matters where it pushes readings under the
-adapter's floor; what shapes a sweep is the fast fading per reading, hence a second table
-over fading levels. Errors are |estimated - true| in degrees, over every
-neighbour heard loudly enough to be estimated (loudest step >= -86 dBm, the companion's
-default `doa.min_peak_dbm`), median and 95th
+simulated positions. The sim rows sweep 36 pans over 360 deg in 0.5 s (sim-60 itself now
+reads a bearing sensor, Sec. 7, which needs no estimator; a sweep with one stops the run).
+A static rover hears 12 neighbours spread over its sweep at one distance; each row is one
+distance and one shadowing sigma, over several seeds (each seed draws the links' shadowing
+anew). The simulator's shadowing is a static offset per link: it moves a whole sweep up or
+down, so it only matters where it pushes readings under the adapter's floor; what shapes a
+sweep is the fast fading per reading, hence a second table over fading levels. Errors are
+|estimated - true| in degrees, over every neighbour heard loudly enough to be estimated
+(loudest step >= -86 dBm, the companion's default `doa.min_peak_dbm`), median and 95th
 percentile.
 
 Run: .venv/bin/python bench/bench_doa.py [--seeds N] [--sweeps N] [--quick]
@@ -33,6 +34,7 @@ from companion.sources.sim import from_sitl
 from gcs_rv.protocol import load_dialect
 from sitl.engine import Simulation
 from sitl.scenario import FIELD_RADIO, SIM_RADIO, RoverSpec, Scenario, paper_1, sim_60
+from sitl.sensors import ScanConfig
 
 NEIGHBOURS = 12
 MIN_PEAK_DBM = DoaConfig().min_peak_dbm  # the companion's: quieter ones get no bearing
@@ -52,6 +54,7 @@ class Setup:
     distances_m: tuple[float, ...]
     shadowing_db: tuple[float, ...]
     fading_at_m: float  # the distance of the second table, over fading levels
+    scan: ScanConfig  # an antenna swept over pans: sim-60 itself has a bearing sensor
 
 
 def setups(quick: bool) -> list[Setup]:
@@ -60,10 +63,11 @@ def setups(quick: bool) -> list[Setup]:
     return [
         Setup("field: 180 deg sweep, R_m 40 m, 1 dB fading", field, 180,
               (10.0, 40.0) if quick else (5.0, 20.0, 40.0, 55.0),
-              (0.0, 8.0) if quick else (0.0, 4.0, 8.0), 20.0),
+              (0.0, 8.0) if quick else (0.0, 4.0, 8.0), 20.0, ScanConfig(sweep_deg=180)),
         Setup("sim: 360 deg sweep, R_m 5 m, 0.5 dB fading", sim, 360,
               (2.0, 5.0) if quick else (1.0, 3.0, 5.0, 6.5),
-              (0.0, 8.0) if quick else (0.0, 4.0, 8.0), 3.0),
+              (0.0, 8.0) if quick else (0.0, 4.0, 8.0), 3.0,
+              ScanConfig(sweep_deg=360, step_deg=10, sweep_s=0.5)),
     ]
 
 
@@ -87,7 +91,7 @@ def scenario(setup: Setup, distance_m: float, shadowing_db: float, seed: int,
     if fading_db is not None:
         radio = replace(radio, noise_db=fading_db)
     return replace(setup.base, rovers=tuple(rovers), obstacles=(), faults=(), leader=1,
-                   radio=radio, with_range=False)
+                   radio=radio, with_range=False, scan=setup.scan)
 
 
 def errors_deg(setup: Setup, distance_m: float, shadowing_db: float, seeds: int,
@@ -108,6 +112,8 @@ def errors_deg(setup: Setup, distance_m: float, shadowing_db: float, seeds: int,
                     rover.sweeps.clear()
             while centre.sweeps:
                 sweep = from_sitl(centre.sweeps.popleft())
+                if sweep.bearings_rad:  # every estimator would return the sensor's bearing
+                    raise SystemExit("bench_doa: a bearing sensor's sweep, no DOA to compare")
                 taken += 1
                 loud = {n for n in sweep.heard if max(
                     s.rssi_dbm.get(n, -math.inf) for s in sweep.steps) >= MIN_PEAK_DBM}
