@@ -94,6 +94,8 @@ def test_scenario_2_r1_mobility_fault_is_detected_and_excluded() -> None:
     assert "no progress" in faults[0].detail
     assert trace.final_state(R1) is RoverState.FAULTY
     assert R1 in controller.faulty
+    final_tree = trace.results[-1].tree
+    assert R1 not in final_tree.members | final_tree.unreachable  # it left the tree
     # R2 reaches R1, then goes on to R0; R3 goes to R0 from the beginning.
     assert trace.targets[R2] == [R1, R0]
     assert trace.targets[R3] == [R0]

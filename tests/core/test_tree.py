@@ -127,3 +127,21 @@ def test_children_are_the_rovers_whose_parent_it_is(g: nx.Graph[int], data: st.D
         assert tree.children(rover) == scan
     assert tree.children(max(g.nodes) + 1) == ()
     assert sum(len(tree.children(r)) for r in g.nodes) == len(tree.parent)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    n=st.integers(min_value=2, max_value=200),
+    seed=st.integers(min_value=0, max_value=2**32),
+    data=st.data(),
+)
+def test_ties_go_to_the_lowest_id_parent(n: int, seed: int, data: st.DataObject) -> None:
+    """Equal weights (the BFS tree) make many equally short paths: each rover's parent is the
+    lowest id among its neighbours one hop nearer the root."""
+    g = geometric_graph(n, seed, weighted=False)
+    root = data.draw(st.sampled_from(sorted(g.nodes)))
+    tree = shortest_path_tree(g, root)
+    hops = nx.single_source_shortest_path_length(g, root)
+    for rover, parent in tree.parent.items():
+        nearer = [u for u in g.adj[rover] if hops[u] == hops[rover] - 1]
+        assert parent == min(nearer)
