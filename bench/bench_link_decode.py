@@ -5,6 +5,13 @@ fields and feeds the vehicle registry; this measures what that costs over pymavl
 `parse_buffer`, side by side in one run (goal: at most 1.5x). The stream is 100,000 mixed
 frames from 10 rovers (their telemetry and our dialect messages), recorded once in memory
 and fed to both in the same chunks: one frame per datagram (UDP) and 4 KiB reads (TCP).
+"ours" is the codec and the vehicle registry; "Link.on_data" is everything a received chunk
+goes through in a program (codec, source check, routes, registry, dispatch), without sockets.
+
+Times are this process's CPU time, best of R, and the repetitions of bare and ours alternate:
+on the shared 2-core machine wall time, taken for one side after the other, swung the stream
+ratio from 0.97x to 1.89x between two runs of the same code (a burst of other work landing on
+one side only).
 
 Run: .venv/bin/python bench/bench_link_decode.py [--frames N] [--repeat R]
 """
@@ -14,12 +21,13 @@ from __future__ import annotations
 import argparse
 import functools
 import math
+import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 from typing import Any
 
 from gcs_rv import protocol as p
-from gcs_rv.link import PeerCodec, VehicleRegistry
+from gcs_rv.link import Link, LinkConfig, PeerCodec, VehicleRegistry
 
 ROVERS = 10
 
@@ -96,13 +104,38 @@ def ours(chunks: list[bytes], datagram: bool) -> int:
     return n
 
 
-def best_of(repeat: int, run: Callable[[], int]) -> tuple[float, int]:
-    times, n = [], 0
+class MemoryTransport:
+    """The link's transport without sockets (nothing is sent in this bench)."""
+
+    def __init__(self, datagram: bool) -> None:
+        self.datagram = datagram
+        self.fixed_peers: list[Hashable] = []
+
+    def write(self, peer: Hashable, data: bytes) -> bool:
+        return True
+
+
+def via_link(chunks: list[bytes], datagram: bool) -> int:
+    link = Link(LinkConfig("udpin:0.0.0.0:14550"), time.monotonic, time.time)
+    link._transport = MemoryTransport(datagram)  # type: ignore[assignment]  # no socket here
+    on_data, peer = link.on_data, ("127.0.0.1", 14551)
+    for chunk in chunks:
+        on_data(peer, chunk)
+    (counters,) = link.peer_counters().values()
+    assert not counters.rejected
+    return counters.frames_ok
+
+
+def best_of(repeat: int, runs: list[Callable[[], int]]) -> list[tuple[float, int]]:
+    """(best CPU time, messages) of each run, the runs alternating repetition by repetition."""
+    times: list[list[float]] = [[] for _ in runs]
+    counts = [0] * len(runs)
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        n = run()
-        times.append(time.perf_counter() - t0)
-    return min(times), n
+        for k, run in enumerate(runs):
+            t0 = time.process_time()
+            counts[k] = run()
+            times[k].append(time.process_time() - t0)
+    return [(min(t), n) for t, n in zip(times, counts, strict=True)]
 
 
 def main() -> None:
@@ -116,14 +149,22 @@ def main() -> None:
         ("datagrams (1 frame each)", frames, True),
         ("stream (4 KiB reads)", chunked(frames, 4096), False),
     ):
-        t_bare, n_bare = best_of(args.repeat, functools.partial(bare, chunks))
-        t_ours, n_ours = best_of(args.repeat, functools.partial(ours, chunks, datagram))
-        assert n_bare == n_ours == len(frames), (n_bare, n_ours)
-        print(
-            f"{label:26s} pymavlink parse_buffer {len(frames) / t_bare:9.0f} msg/s   "
-            f"ours (codec + registry) {len(frames) / t_ours:9.0f} msg/s   "
-            f"ratio ours/bare = {t_ours / t_bare:.2f}x"
+        (t_bare, n_bare), (t_ours, n_ours), (t_link, n_link) = best_of(
+            args.repeat,
+            [
+                functools.partial(bare, chunks),
+                functools.partial(ours, chunks, datagram),
+                functools.partial(via_link, chunks, datagram),
+            ],
         )
+        assert n_bare == n_ours == n_link == len(frames), (n_bare, n_ours, n_link)
+        print(
+            f"{label:26s} pymavlink parse_buffer {len(frames) / t_bare:7.0f} msg/s   "
+            f"ours (codec + registry) {len(frames) / t_ours:7.0f} msg/s   "
+            f"ratio ours/bare = {t_ours / t_bare:.2f}x   "
+            f"Link.on_data {len(frames) / t_link:7.0f} msg/s ({t_link / t_bare:.2f}x)"
+        )
+    print(f"CPU time, best of {args.repeat}; load average {os.getloadavg()[0]:.1f}")
 
 
 if __name__ == "__main__":
