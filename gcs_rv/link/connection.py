@@ -3,10 +3,11 @@
 Why this exists: the ground station, the companion and the simulator all need the same
 thing: open an endpoint, keep one codec per remote peer, feed the vehicle registry, route
 inbound messages by type to handlers and bounded subscriptions, send our HEARTBEAT at 1 Hz,
-and run commands with ack, timeout and retry. `Link.open` owns its three background tasks in
-a TaskGroup (heartbeat, command timers, loss checks); nothing is fire-and-forget. Decoding
-happens in the transport callback and never raises: bad input is counted per peer (see
-codec.py), a failing handler is counted too, and a new peer beyond `max_peers` is ignored.
+and run commands with ack, timeout and retry. `Link.open` owns its three background tasks
+(heartbeat, command timers, loss checks): it cancels and awaits them on exit and re-raises
+the first that crashed; nothing is fire-and-forget. Decoding happens in the transport
+callback and never raises: bad input is counted per peer (see codec.py), a failing handler
+is counted too, and a new peer beyond `max_peers` is ignored.
 """
 
 from __future__ import annotations
@@ -424,7 +425,7 @@ class Link:
                 fut.set_result(done[1])
         self._wake.set()
 
-    # ---- background tasks (owned by the TaskGroup of `open`) ------------------------------
+    # ---- background tasks (owned by `open`: cancelled, awaited, a crash re-raised) ---------
 
     async def _heartbeats(self, period_s: float) -> None:
         beat = outbound.heartbeat(self.config.identity)
