@@ -1,5 +1,8 @@
 """The service's life cycle: clean shutdown on SIGTERM/SIGINT, reconnecting to its links.
 
+The station test stops and restarts a test station on the companion's ground-station
+endpoint (UDP and TCP): heartbeats come at 1 Hz of companion time, and lists come again.
+
 The process test runs `rv-companion` (python -m companion.cli) as a child with a test station
 listening; the reconnect test runs one companion in-process against a fake flight controller
 on TCP that goes away and comes back (as a USB serial device or SITL's TCP port would).
@@ -16,6 +19,7 @@ import sys
 from collections.abc import AsyncIterator
 from pathlib import Path
 
+import numpy as np
 import pytest
 from mcap.reader import make_reader
 
@@ -25,8 +29,8 @@ from companion.clock import SpeedupClock
 from companion.host import build_companions
 from companion.record import SweepRecorder
 from companion.service import Companion
-from gcs_rv.link import Link, LinkConfig, PeerCodec
-from gcs_rv.protocol import load_dialect
+from gcs_rv.link import Link, LinkConfig, PeerCodec, Received
+from gcs_rv.protocol import NeighbourList, NeighbourListAssembler, load_dialect
 from sitl.scenario import paper_1
 from tests.companion.live import fleet_settings, free_base_port, until
 from tests.companion.synthetic import sweep_of
@@ -72,10 +76,12 @@ def free_tcp_port() -> int:
 
 
 @contextlib.asynccontextmanager
-async def companion_with_autopilot_on(port: int) -> AsyncIterator[Companion]:
+async def companion_with_autopilot_on(port: int, gcs: str | None = None
+                                      ) -> AsyncIterator[Companion]:
     """Rover 1's companion (of paper-1, no simulator running) with its autopilot on TCP."""
+    gcs_flag = {} if gcs is None else {"gcs": gcs}
     settings = fleet_settings(paper_1(), free_base_port(), free_tcp_port(), 5.0,
-                              {"autopilot": f"tcp:127.0.0.1:{port}"})[0]
+                              {"autopilot": f"tcp:127.0.0.1:{port}", **gcs_flag})[0]
     (companion,) = build_companions([settings], cli.resolve, SpeedupClock(5.0))
     stop = asyncio.Event()
     task = asyncio.create_task(companion.run(stop))
@@ -134,6 +140,76 @@ async def reconnect(companion: Companion, port: int, attempt: int, yaw: float) -
         await until(lambda: companion.state().autopilot_heard, 5.0, "heartbeats")
         await until(lambda: companion.yaw_rad == pytest.approx(yaw), 5.0, "the yaw")
     await until(lambda: companion.autopilot.link is None, 5.0, "the loss noticed")
+
+
+class Station:
+    """A test station on a fixed port: rover 1's companion heartbeats (with the companion's
+    clock when each arrived) and the neighbour lists it receives."""
+
+    def __init__(self, companion: Companion) -> None:
+        self.companion = companion
+        self.heartbeats_s: list[float] = []
+        self.lists = NeighbourListAssembler()
+        self.latest: NeighbourList | None = None
+
+    def on_heartbeat(self, r: Received) -> None:
+        if (r.msg.get_srcSystem(), r.msg.get_srcComponent()) == (1, 191):
+            self.heartbeats_s.append(self.companion.clock())
+
+    def on_list(self, r: Received) -> None:
+        self.latest = self.lists.add(r.msg, r.t_s) or self.latest
+
+    @contextlib.asynccontextmanager
+    async def listening(self, endpoint: str) -> AsyncIterator[None]:
+        async with Link.open(LinkConfig(endpoint, heartbeat_period_s=None)) as link:
+            link.on("HEARTBEAT", self.on_heartbeat)
+            link.on("GCSRV_NEIGHBOUR_LIST", self.on_list)
+            yield
+
+
+async def keep_sweeping(companion: Companion) -> None:
+    while True:
+        companion.on_sweep(sweep_of({2: 40.0, 3: -20.0}, level_dbm=-70.0))
+        await asyncio.sleep(0.1)  # 0.5 s of companion time at 5x
+
+
+async def a_station_hears(companion: Companion, endpoint: str, attempt: int) -> None:
+    """A new station (handlers of its own: an old link's must not count) gets the lists and
+    heartbeats at 1 Hz of companion time."""
+    station = Station(companion)
+    async with station.listening(endpoint):
+        await until(lambda: station.latest is not None
+                    and {e.system_id for e in station.latest.neighbours} == {2, 3},
+                    15.0, f"a neighbour list (station up {attempt})")
+        await until(lambda: len(station.heartbeats_s) >= 6, 15.0, "heartbeats")
+        gaps = np.diff(station.heartbeats_s)  # companion seconds
+        assert 0.7 < float(np.median(gaps)) < 1.3, gaps
+
+
+# A tcpin Link that closes leaves the client connections it accepted open (asyncio's
+# Server.close does not close them before Python 3.13, and gcs_rv.link's Transport.close
+# closes only the server): the companion never sees its TCP station go away.
+TCPIN_KEEPS_CLIENTS = pytest.mark.xfail(
+    strict=True, reason="gcs_rv.link: a closed tcpin Link keeps its accepted connections")
+
+
+@pytest.mark.parametrize(("station_ep", "gcs"), [
+    ("udpin", "udpout"), pytest.param("tcpin", "tcp", marks=TCPIN_KEEPS_CLIENTS)])
+async def test_heartbeats_at_1_hz_and_lists_reach_a_station_that_went_away_and_came_back(
+    station_ep: str, gcs: str
+) -> None:
+    port = free_tcp_port()
+    async with companion_with_autopilot_on(free_tcp_port(), f"{gcs}:127.0.0.1:{port}") as c:
+        sweeping = asyncio.create_task(keep_sweeping(c))
+        try:
+            for attempt in (1, 2):
+                await a_station_hears(c, f"{station_ep}:127.0.0.1:{port}", attempt)
+                assert c.gcs.opened == (1 if gcs == "udpout" else attempt)
+                await asyncio.sleep(0.5)  # the station is gone: the companion sends on
+        finally:
+            sweeping.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await sweeping
 
 
 async def test_sweeps_go_through_doa_and_the_tracker_into_the_state() -> None:
