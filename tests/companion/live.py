@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import os
-import random
 from collections import defaultdict
 from collections.abc import AsyncIterator, Callable, Mapping
 from dataclasses import dataclass, field
@@ -36,15 +34,14 @@ from sitl.ports import SimPorts
 from sitl.scenario import Scenario
 from sitl.service import SitlConfig
 from sitl.service import run as run_sitl
+from tests.ports import sim_base
 
 
 def free_base_port() -> int:
-    """A block of 1000 ports per test, below Linux's ephemeral range (32768-60999, where the
-    kernel picks the local ports of every udpout socket) and clear of the simulator's and the
-    demo's defaults (15000, 16640, 35000); xdist workers use disjoint blocks."""
-    worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0")
-    index = int(worker[2:]) if worker[2:].isdigit() else 0
-    return 17000 + 2000 * random.randrange(7) + 1000 * (index % 2)
+    """A block of ports for the simulator and up to 8 companions (and base + 999, where the
+    autopilots' own telemetry goes), checked free and split by xdist worker (tests/ports.py,
+    as every other test that runs a simulator takes its ports)."""
+    return sim_base(rovers=8, extra=(999,))
 
 
 @dataclass(slots=True)
