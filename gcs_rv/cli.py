@@ -25,6 +25,7 @@ from gcs_rv.link.signing import SigningConfig, SigningKeyError, load_signing
 from gcs_rv.link.transport import LinkOpenError
 from gcs_rv.log import Recorder, open_recorder, run_attachments, run_metadata
 from gcs_rv.log import cli as log_cli
+from gcs_rv.log.watch import watch_recorder
 from gcs_rv.station.headless import HeadlessConfig, run_headless
 from gcs_rv.station.profiles import PROFILES
 from gcs_rv.station.recording import NullRecorder
@@ -293,7 +294,11 @@ async def serve(
         async with Link.open(link_cfg) as link:
             async with Station(link, cfg, recorder=rec) as station:
                 station.emit("log", detail=f"recording to {path}")
-                outcome = await _operate(args, station, rec)
+                watch = asyncio.create_task(_watch_log(station, rec))
+                try:
+                    outcome = await _operate(args, station, rec)
+                finally:
+                    watch.cancel()
             # The station no longer taps the link: its counts are those of the recording.
             result = summary(station, outcome, station.truth, scenario, seed)
             result["log"] = str(path)
@@ -301,6 +306,12 @@ async def serve(
             return outcome, result
     finally:
         await asyncio.to_thread(rec.close)
+
+
+async def _watch_log(station: Station, rec: Any) -> None:
+    """A warning in the event log when the recording loses records or stops (issue 7)."""
+    if isinstance(rec, Recorder):
+        await watch_recorder(rec, lambda text: station.emit("recorder", detail=text, warning=True))
 
 
 async def _operate(args: argparse.Namespace, station: Station, rec: Recorder) -> str:

@@ -58,6 +58,7 @@ NOTEWORTHY = frozenset(
         "phase",
         "hold",
         "leader",
+        "recorder",
         "goal",
         "ekf_origin_set",
         "id_conflict",
