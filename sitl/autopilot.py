@@ -5,12 +5,15 @@ says where GUIDED steers (heading and speed), `telemetry(now_s, body)` what the 
 Checked against ArduPilot's `Rover/GCS_MAVLink_Rover.cpp` and `Rover/mode_guided.cpp`:
 
 - SET_POSITION_TARGET_LOCAL_NED is ignored unless in GUIDED and an EKF origin is set; only frames
-  LOCAL_NED (1), LOCAL_OFFSET_NED (7), BODY_NED (8) and BODY_OFFSET_NED (9) are taken; a mask
-  that does not ignore acceleration is refused with the STATUSTEXT "Ignoring
-  SET_POSITION_TARGET_LOCAL_NED; set ACC_IGNORE in mask". Velocity becomes speed = |(vx, vy)|
-  capped at WP_SPEED and heading = atan2(vy, vx), plus the current yaw in the body frames (so
-  the same body-frame vector re-sent makes the rover circle, DESIGN sec. 7). With yaw or yaw
-  rate given, vx < 0 means reverse; yaw rate alone selects turn-rate-and-speed.
+  LOCAL_NED (1), LOCAL_OFFSET_NED (7), BODY_NED (8) and BODY_OFFSET_NED (9) are taken. The
+  type_mask is read as `Rover/defines.h` defines it: position, velocity and acceleration are
+  each ignored when either of their x/y bits is set (z is never looked at); a mask with neither
+  acceleration bit set is refused with the STATUSTEXT "Ignoring SET_POSITION_TARGET_LOCAL_NED;
+  set ACC_IGNORE in mask". Velocity becomes speed = |(vx, vy)| capped at WP_SPEED and heading =
+  atan2(vy, vx), plus the current yaw in the body frames (so the same body-frame vector re-sent
+  makes the rover circle, DESIGN sec. 7). With yaw or yaw rate given, vx < 0 means reverse;
+  yaw rate selects turn-rate-and-speed. A message giving both yaw and yaw rate, or nothing at
+  all, sets no target: the last one stands and its GUID_TIMEOUT clock is not renewed.
 - No new target for GUID_TIMEOUT (3 s): "target not received last 3.0 secs, stopping".
 - HOLD (4) and every mode but GUIDED stop the rover; a disarmed rover does not move.
 
@@ -34,7 +37,8 @@ from sitl.kinematics import RoverBody
 GUIDED, HOLD, MANUAL, INITIALISING = 15, 4, 0, 16
 ROVER_MODES = frozenset({0, 1, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 15})
 FRAMES = {1: "local", 7: "local_offset", 8: "body", 9: "body_offset"}
-POS_IGNORE, VEL_IGNORE, ACC_IGNORE = 0b111, 0b111000, 0b111000000
+# Rover/defines.h: MAVLINK_SET_POS_TYPE_MASK_{POS,VEL,ACC}_IGNORE are the x and y bits only.
+POS_IGNORE, VEL_IGNORE, ACC_IGNORE = 0b11, 0b11000, 0b11000000
 YAW_IGNORE, YAW_RATE_IGNORE = 1 << 10, 1 << 11
 FORCE_ARM = 21196
 EARTH_RADIUS_M = 6_378_137.0
@@ -189,18 +193,20 @@ class Autopilot:
         frame, mask = int(msg.coordinate_frame), int(msg.type_mask)
         if frame not in FRAMES:
             return []
-        if mask & ACC_IGNORE != ACC_IGNORE:
+        if not mask & ACC_IGNORE:
             text = "Ignoring SET_POSITION_TARGET_LOCAL_NED; set ACC_IGNORE in mask"
             return self._text(text, self.dialect.MAV_SEVERITY_INFO)
-        self.target = self._parse_target(msg, frame, mask, now_s)
-        self._timed_out = False
+        target = self._parse_target(msg, frame, mask, now_s)
+        if target is not None:
+            self.target, self._timed_out = target, False
         return []
 
-    def _parse_target(self, msg: Any, frame: int, mask: int, now_s: float) -> _Target:
+    def _parse_target(self, msg: Any, frame: int, mask: int, now_s: float) -> _Target | None:
+        """The new target, or None where ArduPilot's handler consumes nothing."""
         tgt = _Target(t_s=now_s)
         body = FRAMES[frame].startswith("body")
         rotate = self.yaw_rad if body else 0.0
-        if mask & POS_IGNORE != POS_IGNORE:
+        if not mask & POS_IGNORE:
             x, y = float(msg.x), float(msg.y)
             ne = (
                 x * math.cos(rotate) - y * math.sin(rotate),
@@ -209,9 +215,11 @@ class Autopilot:
             here = (0.0, 0.0) if frame == 1 else self.position_m
             tgt.position = (here[0] + ne[0], here[1] + ne[1])
             return tgt
-        vel = mask & VEL_IGNORE != VEL_IGNORE
-        yaw = mask & YAW_IGNORE == 0
-        yaw_rate = mask & YAW_RATE_IGNORE == 0
+        vel = not mask & VEL_IGNORE
+        yaw = not mask & YAW_IGNORE
+        yaw_rate = not mask & YAW_RATE_IGNORE
+        if (yaw and yaw_rate) or not (vel or yaw or yaw_rate):
+            return None
         if vel:
             vx, vy = float(msg.vx), float(msg.vy)
             tgt.speed_m_s = min(math.hypot(vx, vy), self.config.wp_speed_m_s)

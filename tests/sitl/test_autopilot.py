@@ -109,6 +109,65 @@ def test_local_ned_velocity_is_a_heading_in_the_yaw_frame() -> None:
     assert body.speed_m_s == pytest.approx(0.8, abs=1e-6)
 
 
+def setpoint(frame: int, mask: int, vx: float, vy: float, x: float = 0.0) -> Any:
+    """SET_POSITION_TARGET_LOCAL_NED with a hand-written frame and type_mask."""
+    return D.MAVLink_set_position_target_local_ned_message(
+        0, 1, 1, frame, mask, x, 0, 0, vx, vy, 0, 0, 0, 0, 0.3, 0.2
+    )
+
+
+YAWS_IGNORED = 0b1100_0000_0000
+ACC_XY_IGNORED = 0b0_1100_0000  # az (bit 8) not ignored: Rover looks at ax and ay only
+
+
+def test_local_offset_ned_velocity_is_a_heading_in_the_yaw_frame() -> None:
+    sim, wire = one_rover(yaw_deg=10.0)
+    guided_and_armed(wire)
+    msg = setpoint(D.MAV_FRAME_LOCAL_OFFSET_NED, 3559, -0.5, -0.5)  # south-west
+    run(sim, wire, 14.0, resend=msg)
+    body = sim.rovers[1].body
+    assert math.degrees(body.yaw_rad) == pytest.approx(-135.0, abs=1.0)
+    assert body.speed_m_s == pytest.approx(math.hypot(0.5, 0.5), abs=1e-6)
+
+
+def test_the_mask_is_read_as_rover_defines_it_x_and_y_bits_only() -> None:
+    # acceleration ignored by its x and y bits alone is accepted (az is never looked at)
+    sim, wire = one_rover(yaw_deg=0.0)
+    guided_and_armed(wire)
+    msg = setpoint(D.MAV_FRAME_BODY_NED, 0b111 | ACC_XY_IGNORED | YAWS_IGNORED, 0.7, 0.0)
+    assert wire.send(1, msg) == []
+    run(sim, wire, 4.0, resend=msg)
+    assert sim.rovers[1].body.speed_m_s == pytest.approx(0.7)
+    # vx ignored alone ignores the velocity: with yaw and yaw rate ignored too, no target
+    sim, wire = one_rover(yaw_deg=0.0)
+    guided_and_armed(wire)
+    vx_ignored = setpoint(D.MAV_FRAME_BODY_NED, 0b1111 | 0b111 << 6 | YAWS_IGNORED, 0.7, 0.0)
+    run(sim, wire, 3.0, resend=vx_ignored)
+    assert sim.rovers[1].body.speed_m_s == 0.0
+    # x ignored alone ignores the position: the velocity drives (east), not the point ahead
+    sim, wire = one_rover(yaw_deg=0.0)
+    guided_and_armed(wire)
+    msg = setpoint(D.MAV_FRAME_LOCAL_NED, 0b001 | 0b111 << 6 | YAWS_IGNORED, 0.0, 0.6, x=10.0)
+    run(sim, wire, 12.0, resend=msg)
+    body = sim.rovers[1].body
+    assert math.degrees(body.yaw_rad) == pytest.approx(90.0, abs=1.0)
+    assert body.speed_m_s == pytest.approx(0.6)
+
+
+def test_yaw_and_yaw_rate_both_given_set_no_target_nor_renew_the_timeout() -> None:
+    sim, wire = one_rover()
+    guided_and_armed(wire)
+    run(sim, wire, 4.0, resend=velocity_setpoint(1, 1.0, 0.0))
+    both = setpoint(D.MAV_FRAME_BODY_NED, 0b111 | 0b111 << 6, 0.4, 0.0)  # yaw and yaw rate
+    t_last = sim.now_s - 0.45
+    run(sim, wire, 2.5, resend=both)  # 2.95 s after the last velocity: still at 1 m/s
+    assert sim.now_s - t_last < 3.0
+    assert sim.rovers[1].body.speed_m_s == pytest.approx(1.0)
+    run(sim, wire, 1.5, resend=both)  # 4.45 s after it: stopped on the first target's clock
+    assert sim.rovers[1].body.speed_m_s == 0.0
+    assert "target not received last 3.0 secs, stopping" in texts(wire.drain())
+
+
 def test_speed_is_capped_at_wp_speed() -> None:
     sim, wire = one_rover()
     guided_and_armed(wire)
