@@ -25,6 +25,8 @@ from sitl.scenario import FaultSpec, Scenario
 from sitl.sensors import ScanStep, Sweep, noisy_ranges, pan_order
 from sitl.world import Circle, Polygon, World
 
+CONTACT_CLEAR_M = 0.05  # how far from an obstacle a rover must get for its contact to end
+
 
 @dataclass(slots=True)
 class _Mobility:
@@ -215,7 +217,10 @@ class Simulation:
             body.stop()
             body.yaw_rad = yaw
             return
-        rover.in_contact = False
+        # A contact lasts until the rover is clear of the obstacle: one that keeps pushing creeps
+        # into it again after every stop, and that is still the same collision.
+        if rover.in_contact:
+            rover.in_contact = self.world.collides((x, y), cfg.radius_m + CONTACT_CLEAR_M)
         rover.path_m += math.hypot(x - body.x_m, y - body.y_m)
         body.x_m, body.y_m, body.yaw_rad, body.speed_m_s, body.turn_rate_rad_s = x, y, yaw, v, turn
 

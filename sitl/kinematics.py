@@ -5,7 +5,8 @@ heading is tracked by a proportional turn-rate command limited to `max_turn_rate
 speed moves toward its target at most `max_accel_m_s2`; when the heading error exceeds
 `pivot_angle_rad` a skid-steer rover pivots on the spot first (ArduPilot's WP_PIVOT_ANGLE).
 Departures from ArduPilot: no speed overshoot (ArduPilot's throttle PID overshoots a step by
-about 28 % and settles in about 4 s, DESIGN sec. 7); no lateral slip.
+about 28 % and settles in about 4 s, DESIGN sec. 7); no lateral slip; no reversing (a negative
+speed, which ArduPilot drives backwards when yaw or yaw rate is also given, holds the rover at 0).
 """
 
 from __future__ import annotations
