@@ -13,28 +13,22 @@ import shutil
 import sys
 from pathlib import Path
 
-import pytest
-
 from sitl.engine import Simulation
 from sitl.scenario import paper_1
 from sitl.service import SitlConfig, run
 from tests.link.live import until
+from tests.ports import sim_base
 
 MAVPROXY = shutil.which("mavproxy.py", path=str(Path(sys.executable).parent))
+GCS_OFFSET = 950  # MAVProxy's port, in a block of tests/ports.py (outside the kernel's ephemeral
+# range, so no rover's own udpout socket can be handed it between the check and MAVProxy's bind)
 
 
-def free_udp_port() -> int:
-    import socket
-
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-@pytest.mark.skipif(MAVPROXY is None, reason="MAVProxy is not installed in this environment")
 async def test_mavproxy_guides_and_arms_a_simulated_rover(tmp_path: Path) -> None:
-    assert MAVPROXY is not None
-    port = free_udp_port()
+    # MAVProxy is in the dev extra (pyproject.toml), which `make test` installs: missing, this
+    # test fails rather than skips, so a CI run cannot pass without it.
+    assert MAVPROXY is not None, "mavproxy.py is not beside this Python: pip install -e '.[dev]'"
+    port = sim_base(rovers=0, extra=(GCS_OFFSET,)) + GCS_OFFSET
     stop = asyncio.Event()
     sims: list[Simulation] = []
 
