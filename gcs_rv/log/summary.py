@@ -29,6 +29,14 @@ def _rover(data: ReportData, rover: int, final_states: dict[str, str]) -> dict[s
         "name": data.names.get(rover, f"R{rover}"),
         "arrived": state in DONE_STATES or rover == data.root,
         "faulty": state == RoverState.FAULTY.value,
+        "fault": next(
+            (
+                e.get("detail")
+                for e in data.events
+                if e.get("kind") == "fault" and e.get("rover_id") == rover
+            ),
+            None,
+        ),
         "lost": state == RoverState.LOST.value,
         "targets": data.targets.get(rover, []),
         "states": data.states.get(rover, []),
@@ -75,15 +83,16 @@ def markdown(result: dict[str, Any], figures: list[str], source: str) -> str:
         "",
         "## Rovers",
         "",
-        "| id | name | arrived | faulty | lost | targets | states | path (m) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| id | name | arrived | faulty | fault | lost | targets | states | path (m) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for rover, row in result["rovers"].items():
         targets = " → ".join(str(t) for t in row["targets"]) or "-"
         states = " → ".join(row["states"]) or "-"
         path = "-" if row["path_m"] is None else f"{row['path_m']:.1f}"
         lines.append(
-            f"| {rover} | {row['name']} | {row['arrived']} | {row['faulty']} | {row['lost']} "
+            f"| {rover} | {row['name']} | {row['arrived']} | {row['faulty']} "
+            f"| {row['fault'] or '-'} | {row['lost']} "
             f"| {targets} | {states} | {path} |"
         )
     lines += ["", "## Figures", ""]

@@ -27,7 +27,7 @@ SUMMARY_FIELDS = {
     "max_commanded_speed_m_s",
     "rovers",
 }
-ROVER_FIELDS = {"name", "arrived", "faulty", "lost", "targets", "states", "path_m"}
+ROVER_FIELDS = {"name", "arrived", "faulty", "fault", "lost", "targets", "states", "path_m"}
 
 
 def png_size(path: Path) -> tuple[int, int]:
@@ -73,6 +73,27 @@ def test_the_summary_has_the_station_summary_fields_and_the_papers_outcome(
     md = (report_dir / "summary.md").read_text()
     assert "| outcome | gathered |" in md and "| 3 | R2 | True |" in md
     assert all(f"![{name}]({name})" in md for name in FIGURES)
+
+
+def test_a_fault_is_named_in_the_summary_as_the_station_named_it() -> None:
+    # Scenario 2 up to just after R1 (id 2) is found faulty: the detail of the core's event
+    from gcs_rv.log import open_recorder
+    from gcs_rv.log.report import load
+    from gcs_rv.log.summary import markdown, summary
+    from tests.log.runs import metadata, record_run
+
+    buf = io.BytesIO()
+    with open_recorder(buf, metadata=metadata("paper-2"), attachments={}) as rec:
+        record_run(rec, "paper-2", max_t_s=250.0)
+    data, state = load(io.BytesIO(buf.getvalue()))
+    faults = [e for e in data.events if e["kind"] == "fault"]
+    assert [e["rover_id"] for e in faults] == [2]
+    result = summary(data, state.metadata["gcs-rv"])
+    rovers = result["rovers"]
+    assert rovers["2"]["faulty"] and rovers["2"]["fault"] == faults[0]["detail"] != ""
+    assert all(rovers[r]["fault"] is None and not rovers[r]["faulty"] for r in ("1", "3", "4"))
+    md = markdown(result, [], "paper-2.mcap")
+    assert f"| 2 | R1 | False | True | {faults[0]['detail']} | False |" in md
 
 
 def test_a_log_without_truth_still_draws_every_figure(tmp_path: Path) -> None:
