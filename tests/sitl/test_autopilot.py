@@ -283,3 +283,48 @@ def test_a_fault_can_wait_until_another_rover_is_driven() -> None:
     powered.append(sim.rovers[2].powered)
     assert powered == [True, True, False]
     assert sim.first_driven_s[1] == pytest.approx(5.05, abs=0.06)
+
+
+def faulty(fault: Any) -> tuple[Simulation, Wire]:
+    """one_rover's rover 1 facing north, rover 2 10 m east of it (a link up), and a fault."""
+    from dataclasses import replace
+
+    base, _ = one_rover(yaw_deg=0.0)
+    rovers = (RoverSpec(1, 0.0, 0.0, 0.0), RoverSpec(2, 0.0, 10.0))
+    scenario = replace(base.scenario, rovers=rovers, faults=(fault,))
+    sim = Simulation(scenario, D, seed=0, autopilot=AutopilotConfig(2.0))
+    return sim, Wire(sim)
+
+
+@pytest.mark.parametrize("ignore", [True, False])
+def test_a_mobility_fault_disobeys_but_the_rover_still_talks(ignore: bool) -> None:
+    from sitl.scenario import FaultSpec
+
+    sim, wire = faulty(FaultSpec("mobility", rover=1, at_s=1.0, ignore=ignore))
+    guided_and_armed(wire)
+    run(sim, wire, 12.0, resend=velocity_setpoint(1, 0.5, 0.0))  # straight ahead, north
+    body = sim.rovers[1].body
+    if ignore:
+        assert body.x_m == pytest.approx(0.5, abs=0.05)  # driven for 1 s, then braked to a stop
+        assert body.speed_m_s == 0.0
+    else:  # wanders: not where it was sent (12 s north at 0.5 m/s would be ~5.75 m up)
+        assert body.x_m < 5.0 and sim.rovers[1].path_m > 2.0
+    heard = [m for m in wire.drain() if m.get_srcSystem() == 1]
+    beats = [m for m in heard if m.get_type() == "HEARTBEAT"]
+    assert len(beats) >= 11 and beats[-1].custom_mode == 15  # still GUIDED, still talking
+    assert ack(wire, 1, set_mode_request(1, "HOLD")) == D.MAV_RESULT_ACCEPTED
+
+
+def test_a_powered_off_rover_is_silent_everywhere() -> None:
+    from sitl.scenario import FaultSpec
+
+    sim, wire = faulty(FaultSpec("power_off", rover=1, at_s=3.0))
+    run(sim, wire, 2.0)
+    assert any(m.get_srcSystem() == 1 for m in wire.drain())
+    assert sim.rovers[1].to_companion and sim.link_up(1, 2)
+    run(sim, wire, 5.0)
+    rover = sim.rovers[1]
+    assert not any(m.get_srcSystem() == 1 for m in wire.drain())
+    assert not rover.to_companion and not rover.sweeps  # nothing for its companion either
+    assert wire.send(1, command_long(set_mode_request(1, "GUIDED"), 0)) == []  # no ack
+    assert sim.radio_peers(2) == () and not sim.truth()["rovers"][0]["powered"]
