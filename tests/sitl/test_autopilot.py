@@ -328,3 +328,23 @@ def test_a_powered_off_rover_is_silent_everywhere() -> None:
     assert not rover.to_companion and not rover.sweeps  # nothing for its companion either
     assert wire.send(1, command_long(set_mode_request(1, "GUIDED"), 0)) == []  # no ack
     assert sim.radio_peers(2) == () and not sim.truth()["rovers"][0]["powered"]
+
+
+def test_telemetry_reports_the_rovers_own_speed_yaw_and_position() -> None:
+    sim, wire = one_rover(yaw_deg=30.0)
+    guided_and_armed(wire)
+    run(sim, wire, 10.0, resend=velocity_setpoint(1, 0.6, 0.0))
+    wire.drain()
+    run(sim, wire, 1.0, resend=velocity_setpoint(1, 0.6, 0.0))
+    body = sim.rovers[1].body
+    last = {m.get_type(): m for m in wire.drain() if m.get_srcSystem() == 1}
+    assert last["VFR_HUD"].groundspeed == pytest.approx(0.6, abs=1e-3)
+    assert last["VFR_HUD"].heading in (29, 30)  # whole degrees, truncated as ArduPilot does
+    assert last["ATTITUDE"].yaw == pytest.approx(math.radians(30.0), abs=1e-3)
+    local = last["LOCAL_POSITION_NED"]
+    assert math.hypot(local.x - body.x_m, local.y - body.y_m) < 0.6 * 0.25 + 1e-3  # <= 1 period
+    assert (local.vx, local.vy) == pytest.approx((0.6 * 0.866, 0.6 * 0.5), abs=1e-3)
+    pos = last["GLOBAL_POSITION_INT"]
+    north_m = (pos.lat / 1e7 - 40.0) * math.pi / 180 * 6_378_137.0
+    assert north_m == pytest.approx(local.x, abs=0.2) and abs(pos.hdg - 3000) <= 1
+    assert last["SYS_STATUS"].voltage_battery > 12000
