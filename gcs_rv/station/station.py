@@ -59,6 +59,8 @@ class Phase(enum.StrEnum):
 
 
 DRIVING = frozenset({Phase.RUNNING, Phase.GATHERED, Phase.GOAL})
+ENGAGE_TRIES = 3  # GUIDED + arm attempts per rover and run (each one retried by the link)
+ENGAGE_RETRY_S = 5.0  # station seconds between two attempts at the same rover
 
 
 @dataclass(frozen=True, slots=True)
@@ -131,6 +133,12 @@ class Station:
         self._removers: list[Callable[[], None]] = []
         self._tasks: list[asyncio.Task[None]] = []
         self._held: set[int] = set()
+        # Rovers set to GUIDED and armed in this run; tries at the others (count, last time
+        # tried): a rover that was not ready at start (lost for a moment, joined late) is
+        # engaged when it is, at most ENGAGE_TRIES times, ENGAGE_RETRY_S apart.
+        self._engaged: set[int] = set()
+        self._engaging: set[int] = set()
+        self._engage_tries: dict[int, tuple[int, float]] = {}
         self.truth: TruthState | None = None  # the simulator's ground truth: display and logs
 
     # -- life cycle ---------------------------------------------------------------------------
@@ -261,8 +269,26 @@ class Station:
             self.record.note(result)
             self._react(result)
         if self.phase in DRIVING:
+            self._engage_late(now)
             self._send(result)
         return result
+
+    def _engage_late(self, now_s: float) -> None:
+        """Engage every ready rover the run has not engaged yet (in the background)."""
+        waiting = self.with_lists() - self._engaged - self._engaging
+        if not waiting:
+            return
+        aps = self.autopilots()
+        for rover in sorted(waiting):
+            if rover not in aps or aps[rover].lost:
+                continue
+            if rover in self.controller.faulty or self.link.conflicted(rover):
+                continue
+            tries, last_s = self._engage_tries.get(rover, (0, -math.inf))
+            if tries >= ENGAGE_TRIES or now_s - last_s < ENGAGE_RETRY_S:
+                continue
+            self._engaging.add(rover)
+            self._spawn(self._engage_late_one(rover))
 
     def _react(self, result: StepResult) -> None:
         for event in result.events:
@@ -304,7 +330,9 @@ class Station:
     def _send(self, result: StepResult) -> None:
         aps = self.autopilots()
         for cmd in result.commands:
-            if cmd.rover_id in self._held or cmd.rover_id not in aps:
+            if cmd.rover_id in self._held or cmd.rover_id not in self._engaged:
+                continue  # held, or never set to GUIDED and armed in this run
+            if cmd.rover_id not in aps:
                 continue
             if self.link.conflicted(cmd.rover_id):
                 continue  # who would it reach? (the rover stops by itself, Rover's 3 s)
@@ -342,18 +370,35 @@ class Station:
         self.phase = Phase.STARTING
         rovers = self.ready_rovers()
         self.emit("phase", detail=f"starting {len(rovers)} rovers: {rovers}")
-        started = [
-            r
-            for r, ok in zip(rovers, await asyncio.gather(*map(self._engage, rovers)), strict=True)
-            if ok
-        ]
-        for r in set(rovers) - set(started):
-            self._held.add(r)
+        self._engaging.update(rovers)
+        ok = await asyncio.gather(*(self._engage_one(r) for r in rovers))
+        started = [r for r, good in zip(rovers, ok, strict=True) if good]
         self.feed.start(self.now_s())
         self.record.started_s = self.now_s()
         self.phase = Phase.RUNNING
         self.emit("phase", detail=f"running, leader R{self.controller.root}")
         return started
+
+    async def _engage_one(self, rover: int, late: bool = False) -> bool:
+        """GUIDED and arm one rover and account for it: engaged, or held until tried again."""
+        self._engaging.add(rover)
+        tries, _ = self._engage_tries.get(rover, (0, -math.inf))
+        self._engage_tries[rover] = (tries + 1, self.now_s())
+        try:
+            ok = await self._engage(rover)
+        finally:
+            self._engaging.discard(rover)
+        if ok:
+            self._engaged.add(rover)
+            self._held.discard(rover)
+            if late:
+                self.emit("engaged", rover, detail="was not ready at start: now GUIDED and armed")
+        else:
+            self._held.add(rover)
+        return ok
+
+    async def _engage_late_one(self, rover: int) -> None:
+        await self._engage_one(rover, late=True)
 
     async def _engage(self, rover: int) -> bool:
         try:
@@ -388,8 +433,7 @@ class Station:
     async def resume(self) -> None:
         rovers = [r for r in sorted(self.autopilots()) if r not in self.controller.faulty]
         self._held.difference_update(rovers)
-        ok = await asyncio.gather(*map(self._engage, rovers))
-        self._held.update(r for r, good in zip(rovers, ok, strict=True) if not good)
+        await asyncio.gather(*(self._engage_one(r) for r in rovers))
         self.feed.pause(self.now_s(), False)
         self.phase = Phase.RUNNING
         self.emit("phase", detail="resumed")
