@@ -6,7 +6,8 @@ rover 1 at 0.5 m/s: ground truth at 10 Hz, decisions at 5 Hz, each rover's neigh
 at 2 Hz, velocity setpoints and VFR_HUD at 5 Hz, topology and events now and then), then:
   - load: reading the file into the replay's timeline (what `gcs-rv replay` does first);
   - play: a snapshot and every view of the TUI (vehicle rows, tree, topology drawing, events)
-    for each 0.1 s of log time, i.e. what x100 playback at 10 frames a second asks for;
+    for each 0.1 s of log time (x1 at 10 frames a second; at x100 a frame is 10 s of log
+    apart, and any speed keeps up at 10 frames a second while a frame takes under 100 ms);
   - seek: snapshots at random times.
 Each is printed as seconds and as multiples of the run's 600 s.
 
