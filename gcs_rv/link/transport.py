@@ -82,6 +82,11 @@ class Transport:
     async def close(self) -> None:
         for c in self._closers:
             c.close()
+        # the connections a tcpin server accepted: Server.close leaves them open (before
+        # Python 3.13), and a client would never see its station go away
+        for w in list(self._writers.values()):
+            if not w.is_closing():
+                w.close()
         for c in self._closers:
             if isinstance(c, asyncio.AbstractServer):
                 with contextlib.suppress(Exception):

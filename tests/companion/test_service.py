@@ -186,15 +186,8 @@ async def a_station_hears(companion: Companion, endpoint: str, attempt: int) -> 
         assert 0.7 < float(np.median(gaps)) < 1.3, gaps
 
 
-# A tcpin Link that closes leaves the client connections it accepted open (asyncio's
-# Server.close does not close them before Python 3.13, and gcs_rv.link's Transport.close
-# closes only the server): the companion never sees its TCP station go away.
-TCPIN_KEEPS_CLIENTS = pytest.mark.xfail(
-    strict=True, reason="gcs_rv.link: a closed tcpin Link keeps its accepted connections")
-
-
 @pytest.mark.parametrize(("station_ep", "gcs"), [
-    ("udpin", "udpout"), pytest.param("tcpin", "tcp", marks=TCPIN_KEEPS_CLIENTS)])
+    ("udpin", "udpout"), ("tcpin", "tcp")])
 async def test_heartbeats_at_1_hz_and_lists_reach_a_station_that_went_away_and_came_back(
     station_ep: str, gcs: str
 ) -> None:
