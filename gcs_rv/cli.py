@@ -266,10 +266,22 @@ class NullLog(NullRecorder):
         pass
 
 
+LOST_AFTER_S = 5.0  # a vehicle silent this long (vehicle time) is lost
+
+
 def log_path(args: argparse.Namespace) -> Path:
     if args.log is not None:
         return Path(args.log)
     return Path("runs") / f"{time.strftime('%Y%m%d-%H%M%S')}.mcap"
+
+
+def link_config(args: argparse.Namespace, cfg: StationConfig) -> LinkConfig:
+    """The station's link. Its clock is the wall's, so a rover is lost after LOST_AFTER_S of
+    *its* time at any speedup (at 0.5, 5 s of wall silence was 2.5 missed heartbeats, and
+    30 % loss marked rovers lost at the moment of start)."""
+    return LinkConfig(
+        args.connect, max_peers=1024, signing=signing(args), lost_after_s=LOST_AFTER_S / cfg.speedup
+    )
 
 
 async def serve(
@@ -277,7 +289,7 @@ async def serve(
 ) -> tuple[str, dict[str, Any]]:
     """Run the station on args.connect until done; returns (outcome, summary)."""
     cfg = station_config(args)
-    link_cfg = LinkConfig(args.connect, max_peers=1024, signing=signing(args))
+    link_cfg = link_config(args, cfg)
     path = log_path(args)
     try:
         await asyncio.to_thread(path.parent.mkdir, parents=True, exist_ok=True)

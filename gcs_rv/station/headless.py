@@ -59,6 +59,7 @@ NOTEWORTHY = frozenset(
         "hold",
         "leader",
         "recorder",
+        "engaged",
         "goal",
         "ekf_origin_set",
         "id_conflict",

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from gcs_rv.cli import main
+from gcs_rv.cli import link_config, main, parser, station_config
 
 
 @pytest.mark.parametrize(
@@ -67,3 +67,11 @@ def test_headless_with_no_fleet_times_out_with_a_summary_and_a_log(
     assert result["rovers"] == {}
     assert main(["log", "check", str(log)]) == 0
     assert "complete" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("speedup", [0.5, 1.0, 10.0])
+def test_a_rover_is_lost_after_5_s_of_its_own_time_at_any_speedup(speedup: float) -> None:
+    """The link's registry runs on the wall clock; the station's time is the vehicles'."""
+    args = parser().parse_args(["run", "--speedup", str(speedup)])
+    cfg = station_config(args)
+    assert link_config(args, cfg).lost_after_s * cfg.speedup == pytest.approx(5.0)
