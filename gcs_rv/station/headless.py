@@ -60,6 +60,7 @@ NOTEWORTHY = frozenset(
         "leader",
         "recorder",
         "engaged",
+        "streams_refused",
         "goal",
         "ekf_origin_set",
         "id_conflict",

@@ -61,6 +61,10 @@ class Phase(enum.StrEnum):
 DRIVING = frozenset({Phase.RUNNING, Phase.GATHERED, Phase.GOAL})
 ENGAGE_TRIES = 3  # GUIDED + arm attempts per rover and run (each one retried by the link)
 ENGAGE_RETRY_S = 5.0  # station seconds between two attempts at the same rover
+# What the station reads of each autopilot, asked for when the rover is engaged (ArduPilot
+# streams by its SRx_ parameters, which a real rover may have set to nothing): VFR_HUD's
+# ground speed for the fault monitor, ATTITUDE for the display.
+STREAMS_HZ = {"VFR_HUD": 4.0, "ATTITUDE": 4.0}
 
 
 @dataclass(frozen=True, slots=True)
@@ -384,6 +388,8 @@ class Station:
         self._engaging.add(rover)
         tries, _ = self._engage_tries.get(rover, (0, -math.inf))
         self._engage_tries[rover] = (tries + 1, self.now_s())
+        if tries == 0:
+            self._spawn(self._request_streams(rover))
         try:
             ok = await self._engage(rover)
         finally:
@@ -396,6 +402,16 @@ class Station:
         else:
             self._held.add(rover)
         return ok
+
+    async def _request_streams(self, rover: int) -> None:
+        """SET_MESSAGE_INTERVAL for STREAMS_HZ, one after the other (their acks carry the
+        same command id); a refusal is a warning, not a reason to hold the rover."""
+        for name, rate_hz in STREAMS_HZ.items():
+            try:
+                await self.link.set_message_interval(rover, name, rate_hz)
+            except CommandError as exc:
+                self.emit("streams_refused", rover, detail=f"{name} at {rate_hz:g} Hz: {exc}",
+                          warning=True)
 
     async def _engage_late_one(self, rover: int) -> None:
         await self._engage_one(rover, late=True)

@@ -16,12 +16,12 @@ from collections.abc import AsyncIterator, Callable
 from typing import Any
 
 from gcs_rv.link import Identity, Link, LinkConfig, Received
-from gcs_rv.station.station import ENGAGE_TRIES, Phase, Station, StationConfig
+from gcs_rv.station.station import ENGAGE_TRIES, STREAMS_HZ, Phase, Station, StationConfig
 from tests.link.live import until
 from tests.security.frames import UP_RSSI_CDBM, dialect, raw_page
 
 LISTS = {2: [3, 4], 3: [2], 4: [2]}
-DO_SET_MODE, ARM = 176, 400
+DO_SET_MODE, ARM, MESSAGE_INTERVAL = 176, 400, 511
 
 
 def _acker(link: Link, result: int, seen: list[tuple[int, int]]) -> None:
@@ -122,6 +122,8 @@ async def test_a_rover_that_appears_after_start_is_engaged_and_driven() -> None:
     assert [e.rover_id for e in engaged] == [4]  # 2 and 3 were engaged at start
     assert "not ready at start" in engaged[0].detail
     assert 4 not in st._held
+    # each rover was asked for the streams the station reads, once
+    assert all(seen.count((r, MESSAGE_INTERVAL)) == len(STREAMS_HZ) for r in (2, 3, 4)), seen
 
 
 async def test_a_late_rover_that_refuses_is_tried_a_bounded_number_of_times_and_held() -> None:
@@ -139,4 +141,6 @@ async def test_a_late_rover_that_refuses_is_tried_a_bounded_number_of_times_and_
     refused = [e for e in st.events if e.kind == "command_refused" and e.rover_id == 4]
     assert len(refused) == ENGAGE_TRIES and all(e.warning for e in refused)
     assert not any(e.kind == "engaged" for e in st.events)
+    streams = [e for e in st.events if e.kind == "streams_refused" and e.rover_id == 4]
+    assert len(streams) == len(STREAMS_HZ)  # asked once (not per try), refused, said so
     assert 4 in st._held and _velocities(out, 4) == 0
