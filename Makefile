@@ -25,7 +25,7 @@ typecheck: $(STAMP)
 # tests (tests/conftest.py) run after the rest, one at a time, with both cores to themselves.
 pytest: $(STAMP)
 	$(BIN)/python -m pytest -n 2 -m "not fleet" -q; rc=$$?; [ $$rc -eq 5 ] && rc=0; [ $$rc -eq 0 ] || exit $$rc; \
-	$(BIN)/python -m pytest -m fleet -q --durations=5; rc=$$?; [ $$rc -eq 5 ] && rc=0; exit $$rc
+	$(BIN)/python -m pytest -m fleet -q --durations=25; rc=$$?; [ $$rc -eq 5 ] && rc=0; exit $$rc
 
 test: lint typecheck pytest
 
