@@ -36,6 +36,7 @@ def test_sim_60_gathers_every_rover_at_its_leader(tmp_path: Path, leader: int) -
     assert_every_rover_arrived_healthy(s, leader)
 
 
+@pytest.mark.long  # 190-240 s: with it a CI run took 18.5 of its 20 minutes; `make test-long`
 def test_sim_60_gathers_through_a_lossy_slow_station_link(tmp_path: Path) -> None:
     lossy = FaultSpec("gcs_link", rover=0, loss=0.3, latency_s=0.2)
     path = scenario_file.write(tmp_path / "sim-60-lossy.toml", sim_60(), lossy)
