@@ -21,8 +21,8 @@ class HeadlessConfig:
     expect: int | None = None  # start once this many rovers are ready (else: when it settles)
     # Simulated seconds the ready set must stay the same, and G connect it, before starting.
     # A marginal edge can come up seconds after G first connects the fleet (paper-1 in CI:
-    # connected at 17.1 s, started 3 s later, R0-R1 up 0.2 s after that: R2 took R3 for
-    # its parent). 5 s costs a field run 0.1 s of wall time at speedup 20.
+    # connected at 17.1 s, R0-R1 up at 20.25 s, 0.2 s after a start at 3 s; R2 took R3
+    # for its parent). 5 s costs a field run 0.25 s of wall time at speedup 20.
     settle_s: float = 5.0
     fleet_timeout_s: float = 60.0  # wall seconds to wait for the fleet (processes start in
     # wall time, whatever the speedup)
