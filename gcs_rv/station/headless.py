@@ -19,11 +19,7 @@ from gcs_rv.station.station import Phase, Station, StationEvent
 class HeadlessConfig:
     start: bool = True
     expect: int | None = None  # start once this many rovers are ready (else: when it settles)
-    # Simulated seconds the ready set must stay the same, and G connect it, before starting.
-    # A marginal edge can come up seconds after G first connects the fleet (paper-1 in CI:
-    # connected at 17.1 s, R0-R1 up at 20.25 s, 0.2 s after a start at 3 s; R2 took R3
-    # for its parent). 5 s costs a field run 0.25 s of wall time at speedup 20.
-    settle_s: float = 5.0
+    settle_s: float = 3.0  # simulated seconds without a new rover before starting
     fleet_timeout_s: float = 60.0  # wall seconds to wait for the fleet (processes start in
     # wall time, whatever the speedup)
     timeout_s: float = 1800.0  # simulated seconds for the whole run
