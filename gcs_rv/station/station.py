@@ -279,12 +279,8 @@ class Station:
 
     def _engage_late(self, now_s: float) -> None:
         """Engage every ready rover the run has not engaged yet (in the background)."""
-        waiting = self.with_lists() - self._engaged - self._engaging
-        if not waiting:
-            return
-        aps = self.autopilots()
-        for rover in sorted(waiting):
-            if rover not in aps or aps[rover].lost:
+        for rover in self.ready_rovers():
+            if rover in self._engaged or rover in self._engaging:
                 continue
             if rover in self.controller.faulty or self.link.conflicted(rover):
                 continue
@@ -374,7 +370,6 @@ class Station:
         self.phase = Phase.STARTING
         rovers = self.ready_rovers()
         self.emit("phase", detail=f"starting {len(rovers)} rovers: {rovers}")
-        self._engaging.update(rovers)
         ok = await asyncio.gather(*(self._engage_one(r) for r in rovers))
         started = [r for r, good in zip(rovers, ok, strict=True) if good]
         self.feed.start(self.now_s())
