@@ -160,6 +160,21 @@ class Topology:
             link.state = _UP
         return link.state is _UP
 
+    def coming_up(self) -> set[tuple[RoverId, RoverId]]:
+        """Pairs (a < b) not in G of which one end has a fresh PENDING sense of the other:
+        an edge that will be up within `debounce_s` if its samples hold (as of the last
+        `update`)."""
+        now_s, stale_s, g = self.now_s, self.config.stale_s, self.graph
+        found: set[tuple[RoverId, RoverId]] = set()
+        for (a, b), link in self._links.items():
+            if (
+                link.state is _PENDING
+                and now_s - link.last_seen_t_s <= stale_s
+                and not g.has_edge(a, b)
+            ):
+                found.add((min(a, b), max(a, b)))
+        return found
+
     def sensed(self, a: RoverId, b: RoverId, now_s: float) -> Neighbour | None:
         """What `a` last sensed of `b`, if that sample is younger than `stale_s`."""
         link = self._links.get((a, b))

@@ -10,9 +10,9 @@ import asyncio
 import time
 from collections import Counter
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
-from gcs_rv.station.station import Phase, Station, StationEvent
+from gcs_rv.station.station import Phase, Station, StationEvent, rover_label
 
 
 @dataclass(frozen=True, slots=True)
@@ -20,6 +20,7 @@ class HeadlessConfig:
     start: bool = True
     expect: int | None = None  # start once this many rovers are ready (else: when it settles)
     settle_s: float = 3.0  # simulated seconds without a new rover before starting
+    hold_s: float = 10.0  # simulated seconds more, at most, while an edge is coming up
     fleet_timeout_s: float = 60.0  # wall seconds to wait for the fleet (processes start in
     # wall time, whatever the speedup)
     timeout_s: float = 1800.0  # simulated seconds for the whole run
@@ -82,22 +83,60 @@ def connected(station: Station, rovers: list[int]) -> bool:
     return result is not None and all(r in result.tree.members for r in rovers)
 
 
-async def wait_for_fleet(station: Station, cfg: HeadlessConfig) -> list[int]:
-    """The ready rovers, once the expected number is ready and G connects them to the leader
-    (or, without `expect`, once the ready set has not changed for `settle_s`); at the fleet
-    timeout, whatever is ready."""
+@dataclass(slots=True)
+class FleetGate:
+    """When a headless run starts: once `expect` rovers are ready (or, without `expect`, any),
+    G connects them to the leader, and the ready set has stayed so for `settle_s`; and then
+    not while an edge among them is coming up (one end senses the other above the neighbour
+    threshold and its debounce runs), for at most `hold_s` more. A marginal edge can come up
+    seconds after the rest of G, and the tree it makes is the one the run should begin with
+    (the paper's field layout has three such edges near R_m - epsilon); an edge that flaps
+    for ever holds the start only `hold_s`."""
+
+    expect: int | None
+    settle_s: float
+    hold_s: float
+    seen: list[int] = field(default_factory=list)
+    changed_at_s: float = 0.0
+    holding: bool = False  # the last call kept it shut only for an edge coming up
+
+    def ready(self, now_s: float, ready: list[int], connected: bool, coming_up: bool) -> bool:
+        if ready != self.seen or not connected:
+            self.seen, self.changed_at_s = ready, now_s
+        enough = len(ready) >= self.expect if self.expect is not None else bool(ready)
+        held_s = now_s - self.changed_at_s
+        self.holding = False
+        if not (enough and connected and held_s >= self.settle_s):
+            return False
+        self.holding = coming_up and held_s < self.settle_s + self.hold_s
+        return not self.holding
+
+
+def coming_up_among(station: Station, rovers: list[int]) -> list[tuple[int, int]]:
+    members = set(rovers)
+    pairs = station.controller.topology.coming_up()
+    return sorted((a, b) for a, b in pairs if a in members and b in members)
+
+
+async def wait_for_fleet(
+    station: Station, cfg: HeadlessConfig, say: Callable[[str], None] = print
+) -> list[int]:
+    """The ready rovers once `FleetGate` opens; at the fleet timeout, whatever is ready."""
     deadline = time.monotonic() + cfg.fleet_timeout_s
-    seen: list[int] = []
-    changed_at = station.now_s()
+    gate = FleetGate(cfg.expect, cfg.settle_s, cfg.hold_s, changed_at_s=station.now_s())
+    told: set[tuple[int, int]] = set()
     while time.monotonic() < deadline:
         ready = station.ready_rovers()
-        if ready != seen or not connected(station, ready):
-            seen, changed_at = ready, station.now_s()
-        enough = len(ready) >= cfg.expect if cfg.expect is not None else bool(ready)
-        if enough and connected(station, ready) and station.now_s() - changed_at >= cfg.settle_s:
+        pending = coming_up_among(station, ready)
+        if gate.ready(station.now_s(), ready, connected(station, ready), bool(pending)):
             return ready
+        if gate.holding and (new := [p for p in pending if p not in told]):
+            told.update(new)
+            names = station.names()
+            edges = ", ".join(f"{rover_label(a, names)}-{rover_label(b, names)}" for a, b in new)
+            say(f"  {station.now_s():8.1f}s  holding the start: edge {edges} coming up")
         await station.sim_sleep(0.2)
-    return seen
+    return gate.seen
 
 
 async def run_headless(
@@ -108,7 +147,7 @@ async def run_headless(
     """Returns the outcome; the caller builds the summary from the station."""
     station.on_event(lambda e: _say_event(say, e, cfg.verbose, station.names()))
     say(f"waiting for the fleet (expect {cfg.expect or 'any'}) ...")
-    fleet = await wait_for_fleet(station, cfg)
+    fleet = await wait_for_fleet(station, cfg, say)
     station.phase = Phase.READY if fleet else Phase.WAITING
     say(f"fleet: {len(fleet)} rovers ready {fleet}")
     if not fleet:
@@ -117,7 +156,8 @@ async def run_headless(
         say("not started (--start not given): watching only")
     else:
         started = await station.start()
-        say(f"started {len(started)} rovers in GUIDED, leader R{station.controller.root}")
+        leader = rover_label(station.controller.root, station.names())
+        say(f"started {len(started)} rovers in GUIDED, leader {leader}")
     t_end = station.now_s() + cfg.timeout_s
     next_line = time.monotonic()
     while station.now_s() < t_end:

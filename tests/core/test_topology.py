@@ -151,3 +151,28 @@ def test_a_neighbour_left_out_of_a_newer_list_is_down_at_once() -> None:
     assert topo.sensed(1, 2, 2.5) is None
     assert topo.update(2.5).edges_down == ((1, 2),)
     assert topo.sensed(2, 1, 2.5) is not None  # 2 still senses 1: one-sided
+
+
+def test_coming_up_names_a_pending_edge_until_it_is_up_or_dropped() -> None:
+    topo = Topology(CFG)
+    topo.add_report(report(1, 0.0, (2, -60.0)))
+    topo.add_report(report(2, 0.0, (1, -75.0)))  # 2 senses 1, below sense_up: not pending
+    topo.update(0.0)
+    assert topo.coming_up() == {(1, 2)}  # 1's sense of 2 is pending
+    for t in (1.0, 2.0):
+        both(topo, t, -60.0)
+        topo.update(t)
+        assert topo.coming_up() == {(1, 2)}  # up at 2 s, 2's sense of 1 pending from 1 s
+    both(topo, 3.0, -60.0)
+    topo.update(3.0)
+    assert topo.graph.has_edge(1, 2) and topo.coming_up() == set()
+    topo = Topology(CFG)
+    topo.add_report(report(3, 0.0, (1, -60.0)))
+    topo.update(0.0)
+    assert topo.coming_up() == {(1, 3)}
+    topo.add_report(report(3, 1.0, (1, -72.0)))  # a dip below sense_up: back to DOWN
+    topo.update(1.0)
+    assert topo.coming_up() == set()
+    topo.add_report(report(3, 2.0, (1, -60.0)))
+    topo.update(2.0 + CFG.stale_s + 0.1)  # and a pending sense that went stale is not
+    assert topo.coming_up() == set()
