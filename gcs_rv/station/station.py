@@ -375,7 +375,9 @@ class Station:
         self.feed.start(self.now_s())
         self.record.started_s = self.now_s()
         self.phase = Phase.RUNNING
-        self.emit("phase", detail=f"running, leader R{self.controller.root}")
+        self.emit(
+            "phase", detail=f"running, leader {rover_label(self.controller.root, self.names())}"
+        )
         return started
 
     async def _engage_one(self, rover: int, late: bool = False) -> bool:
@@ -405,8 +407,12 @@ class Station:
             try:
                 await self.link.set_message_interval(rover, name, rate_hz)
             except CommandError as exc:
-                self.emit("streams_refused", rover, detail=f"{name} at {rate_hz:g} Hz: {exc}",
-                          warning=True)
+                self.emit(
+                    "streams_refused",
+                    rover,
+                    detail=f"{name} at {rate_hz:g} Hz: {exc}",
+                    warning=True,
+                )
 
     async def _engage_late_one(self, rover: int) -> None:
         await self._engage_one(rover, late=True)

@@ -134,9 +134,7 @@ class GroundStation(App[str]):
         widget.clear()
         roots = kids.get(None, [])
         names = self._names()
-        widget.root.set_label(
-            f"leader {rover_label(roots[0], names)}" if roots else "no tree yet"
-        )
+        widget.root.set_label(f"leader {rover_label(roots[0], names)}" if roots else "no tree yet")
 
         def add(node: object, rover: int) -> None:
             for child in kids.get(rover, []):
@@ -186,9 +184,10 @@ class GroundStation(App[str]):
         elapsed = st.now_s() - started if started is not None else 0.0
         aps = st.autopilots()
         lost = sum(v.lost for v in aps.values())
+        leader = rover_label(st.controller.root, st.names())
         return (
             f" phase: {st.phase.value}   elapsed {elapsed:6.1f} s   gathered {arrived}/{total}"
-            f"   leader R{st.controller.root}   rovers {len(aps)} ({lost} lost)"
+            f"   leader {leader}   rovers {len(aps)} ({lost} lost)"
             f"   edges {st.controller.topology.graph.number_of_edges()}"
             + (f"   {note}" if (note := st.status_note()) else "")
         )
