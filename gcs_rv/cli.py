@@ -52,9 +52,16 @@ def add_station_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--start",
         action="store_true",
-        help="start the rendezvous by itself once the fleet is ready (headless)",
+        help="start the rendezvous by itself once the fleet is ready (headless): the ready "
+        "rovers unchanged for 3 simulated s and connected to the leader in G, and no edge "
+        "among them coming up (waited for 10 s more at most)",
     )
-    p.add_argument("--expect", type=int, default=None, help="start once this many rovers are ready")
+    p.add_argument(
+        "--expect",
+        type=int,
+        default=None,
+        help="wait for this many ready rovers before starting (default: whatever settles)",
+    )
     p.add_argument(
         "--timeout", type=float, default=1800.0, help="give up after this many (simulated) seconds"
     )
