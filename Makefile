@@ -6,7 +6,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: test test-long lint typecheck pytest demo demo-headless clean bench
+.PHONY: test lint typecheck pytest demo demo-headless clean bench
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -25,13 +25,9 @@ typecheck: $(STAMP)
 # tests (tests/conftest.py) run after the rest, one at a time, with both cores to themselves.
 pytest: $(STAMP)
 	$(BIN)/python -m pytest -n 2 -m "not fleet" -q; rc=$$?; [ $$rc -eq 5 ] && rc=0; [ $$rc -eq 0 ] || exit $$rc; \
-	$(BIN)/python -m pytest -m "fleet and not long" -q --durations=25; rc=$$?; [ $$rc -eq 5 ] && rc=0; exit $$rc
+	$(BIN)/python -m pytest -m fleet -q --durations=25; rc=$$?; [ $$rc -eq 5 ] && rc=0; exit $$rc
 
 test: lint typecheck pytest
-
-# The fleet tests too long for CI (marked `long`: sim-60 through a lossy station link, ~4 min).
-test-long: $(STAMP)
-	$(BIN)/python -m pytest -m long -q --durations=5
 
 demo: $(STAMP)
 	$(BIN)/gcs-rv demo --scenario paper-3 --speedup 5
