@@ -51,6 +51,12 @@ def _fmt(values: list[float], how: str) -> str:
     return f"{max(values):.3f}"
 
 
+def _partial(done: list[Done]) -> str:
+    """Runs the station called gathered without every healthy rover, and those rovers."""
+    partial = [x.row for x in done if x.row.outcome == "partial"]
+    return f"{len(partial)} ({sum(r.stranded for r in partial)})"
+
+
 def table(results: dict[str, list[Done]]) -> list[str]:
     names = list(results)
     rows: list[tuple[str, list[str]]] = []
@@ -59,6 +65,7 @@ def table(results: dict[str, list[Done]]) -> list[str]:
         rows.append((label, [fn(results[n]) for n in names]))  # type: ignore[operator]
 
     add("success", lambda d: f"{sum(x.row.outcome == 'gathered' for x in d)}/{len(d)}")
+    add("partial (stranded)", lambda d: _partial(d))
     for how in ("mean", "median", "max"):
         add(f"T / T_lb {how}", lambda d, h=how: _fmt(_ratios(d), h))
     add("T mean (s)", lambda d: _fmt([x.row.T_s for x in d if x.row.T_s is not None], "mean"))

@@ -44,7 +44,9 @@ class RunResult:
     scenario: str
     seed: int
     rovers: int
-    outcome: str  # "gathered" or "timeout"
+    outcome: (
+        str  # "gathered", "partial" (the station gathered, a healthy rover did not) or "timeout"
+    )
     started_s: float  # simulated time at which the rendezvous started
     time_to_gather_s: float | None  # T
     lower_bound_s: float  # T_lb
@@ -61,6 +63,7 @@ class RunResult:
     sim_s: float  # simulated seconds run, warm-up included
     events: list[tuple[float, str, int | None, int | None]] = field(default_factory=list)
     core_inputs: dict[str, int] = field(default_factory=dict)  # what the core was handed
+    stranded: list[int] = field(default_factory=list)  # healthy rovers that never arrived
 
     @property
     def ratio(self) -> float | None:
@@ -103,11 +106,13 @@ def run_scenario(
     timeout = cfg.timeout_s if cfg.timeout_s is not None else scenario.timeout_s
     gathered_s = loop.rendezvous(started_s + timeout)
     station.finish()
+    left = stranded(scenario, station.record.states)
+    outcome = "timeout" if gathered_s is None else "partial" if left else "gathered"
     return RunResult(
         scenario=scenario.name,
         seed=seed,
         rovers=len(sim.rovers),
-        outcome="gathered" if gathered_s is not None else "timeout",
+        outcome=outcome,
         started_s=started_s,
         time_to_gather_s=None if gathered_s is None else round(gathered_s - started_s, 3),
         lower_bound_s=bound.time_s,
@@ -124,6 +129,25 @@ def run_scenario(
         sim_s=sim.now_s,
         events=[(e.t_s, e.kind.value, e.rover_id, e.other_id) for e in loop.events],
         core_inputs=dict(station.inputs),
+        stranded=left,
+    )
+
+
+DISABLING = frozenset({"mobility", "power_off"})  # faults that take a rover out for good
+ARRIVED = frozenset({"arrived", "following"})  # a rover that met the leader, or follows it
+
+
+def stranded(scenario: Scenario, states: dict[int, list[str]]) -> list[int]:
+    """Rovers the scenario left healthy that did not end with the leader: the station may
+    declare the rest gathered without them (one cut off from G, held for `hold_s` and then
+    no longer counted; one wrongly called faulty), but the rendezvous did not gather them."""
+    disabled = {f.rover for f in scenario.faults if f.kind in DISABLING}
+    return sorted(
+        r.system_id
+        for r in scenario.rovers
+        if r.system_id != scenario.leader
+        and r.system_id not in disabled
+        and (states.get(r.system_id) or ["idle"])[-1] not in ARRIVED
     )
 
 

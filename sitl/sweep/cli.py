@@ -3,8 +3,8 @@
     rv-sitl sweep --rovers 60 --runs 100 --jobs 2 --seed 0 --faults mobility:0.1 --out runs/s
 
 Writes DIR/sweep.csv (one row per run) and DIR/success.png, time.png, paths.png; prints a
-one-paragraph summary. Exit 0 when every run gathered with the graph connected throughout,
-1 otherwise, 2 on bad flags (one line on stderr).
+one-paragraph summary. Exit 0 when every run gathered (every healthy rover arrived) with the
+graph connected throughout, 1 otherwise, 2 on bad flags (one line on stderr).
 """
 
 from __future__ import annotations
@@ -128,11 +128,19 @@ def main(argv: list[str] | None = None) -> int:
     plots = write_plots(out, done, title)
     rows = [d.row for d in done]
     gathered = sum(r.outcome == "gathered" for r in rows)
+    partial = [r for r in rows if r.outcome == "partial"]
     violations = sum(r.connectivity_violations for r in rows)
     ratios = [r.T_over_T_lb for r in rows if r.T_over_T_lb is not None]
     mean_ratio = f"{sum(ratios) / len(ratios):.2f}" if ratios else "-"
     print(
-        f"rv-sitl sweep: {gathered}/{len(rows)} gathered, mean T/T_lb {mean_ratio}, "
+        f"rv-sitl sweep: {gathered}/{len(rows)} gathered"
+        + (
+            f" ({len(partial)} partial: {sum(r.stranded for r in partial)} healthy rovers"
+            " never arrived)"
+            if partial
+            else ""
+        )
+        + f", mean T/T_lb {mean_ratio}, "
         f"{violations} connectivity violations, "
         f"{sum(r.collisions for r in rows)} collisions; {csv_path}, "
         f"{', '.join(p.name for p in plots)}"

@@ -1,6 +1,7 @@
 """A sweep's CSV (one row per run) and its figures (matplotlib, Agg: no display needed).
 
-- success.png: the share of runs that gathered (and timed out);
+- success.png: the runs that gathered, that gathered partly (the station declared the rest
+  gathered without a healthy rover: `stranded`) and that timed out;
 - time.png: T against its lower bound T_lb, with T = T_lb drawn (no run can be below it);
 - paths.png: each rover's path driven against its shortest path to the leader in G.
 """
@@ -39,9 +40,12 @@ def write_plots(out: Path, done: Sequence[Done], title: str) -> list[Path]:
     rows = [d.row for d in done]
     written = [out / "success.png", out / "time.png", out / "paths.png"]
     gathered = sum(r.outcome == "gathered" for r in rows)
+    partial = sum(r.outcome == "partial" for r in rows)
     fig, ax = plt.subplots(figsize=(4, 3.5))
     ax.bar(
-        ["gathered", "timeout"], [gathered, len(rows) - gathered], color=["tab:green", "tab:red"]
+        ["gathered", "partial", "timeout"],
+        [gathered, partial, len(rows) - gathered - partial],
+        color=["tab:green", "tab:orange", "tab:red"],
     )
     ax.set_ylabel("runs")
     ax.set_title(f"{title}\nsuccess {gathered}/{len(rows)}", fontsize=9)

@@ -51,6 +51,7 @@ class Row:
     collisions: int
     max_speed_m_s: float
     excluded: int
+    stranded: int  # healthy rovers that never arrived (outcome "partial")
     sim_s: float
     wall_s: float
 
@@ -89,6 +90,7 @@ def row(res: RunResult, faults: str, wall_s: float) -> Row:
         collisions=res.collisions,
         max_speed_m_s=round(res.max_commanded_speed_m_s, 4),
         excluded=len(res.excluded),
+        stranded=len(res.stranded),
         sim_s=round(res.sim_s, 2),
         wall_s=round(wall_s, 2),
     )

@@ -113,3 +113,18 @@ def test_a_wandering_rover_is_excluded_and_the_rest_gather_connected() -> None:
     assert res.connectivity_violations == 0
     for rover in set(range(2, RANDOM_ROVERS + 1)) - {wanderer}:
         assert res.states[rover][-1] == "arrived", rover
+
+
+def test_a_healthy_rover_cut_off_for_good_makes_the_run_partial_not_gathered() -> None:
+    """R2 loses both its links once it has driven a second: it is unreachable, held for, then
+    no longer counted, and the station declares the rest gathered. The run must say that R2,
+    healthy, never arrived."""
+    cut = tuple(
+        FaultSpec("link_cut", rover=R2, other=o, trigger=R2, after_driven_s=1.0) for o in (R1, R3)
+    )
+    res = run_scenario(dataclasses.replace(paper_1(), faults=cut), seed=0, config=FAST)
+    assert res.time_to_gather_s is not None  # the station declared gathered ...
+    assert res.outcome == "partial" and res.stranded == [R2]  # ... without R2
+    assert "unreachable" in res.states[R2]
+    for rover in (R1, R3):
+        assert res.states[rover][-1] == "arrived", rover

@@ -15,18 +15,32 @@ from sitl.sweep.report import read_csv
 
 
 def test_a_tiny_sweep_gathers_every_fleet_no_faster_than_its_bound(tmp_path: Path) -> None:
-    rc = main(["sweep", "--rovers", "8", "--runs", "3", "--jobs", "2", "--seed", "0",
-               "--out", str(tmp_path)])
+    rc = main(
+        [
+            "sweep",
+            "--rovers",
+            "8",
+            "--runs",
+            "3",
+            "--jobs",
+            "2",
+            "--seed",
+            "0",
+            "--out",
+            str(tmp_path),
+        ]
+    )
     assert rc == 0
     rows = read_csv(tmp_path / "sweep.csv")
     assert [int(r["seed"]) for r in rows] == [0, 1, 2]
     for r in rows:
-        assert r["outcome"] == "gathered"
+        assert r["outcome"] == "gathered" and int(r["stranded"]) == 0
         assert int(r["connectivity_violations"]) == 0
         assert int(r["rovers"]) == 8
         assert float(r["T_s"]) >= float(r["T_lb_s"]) > 0
-        assert float(r["T_over_T_lb"]) == pytest.approx(float(r["T_s"]) / float(r["T_lb_s"]),
-                                                        rel=1e-3)
+        assert float(r["T_over_T_lb"]) == pytest.approx(
+            float(r["T_s"]) / float(r["T_lb_s"]), rel=1e-3
+        )
         assert 0 < float(r["path_ratio_mean"]) <= float(r["path_ratio_max"])
     for name in ("success.png", "time.png", "paths.png"):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -45,8 +59,9 @@ def test_the_fault_mix_takes_its_share_of_the_fleet_never_the_leader() -> None:
     assert str(parse_faults("none")) == "none" and parse_faults("").fractions == ()
 
 
-@pytest.mark.parametrize("text", ["mobility", "teleport:0.1", "mobility:x", "mobility:1.5",
-                                  "mobility:0.6,stuck:0.6"])
+@pytest.mark.parametrize(
+    "text", ["mobility", "teleport:0.1", "mobility:x", "mobility:1.5", "mobility:0.6,stuck:0.6"]
+)
 def test_a_bad_fault_mix_is_refused(text: str) -> None:
     with pytest.raises(FaultMixError, match="--faults"):
         parse_faults(text)
