@@ -129,13 +129,14 @@ def main(argv: list[str] | None = None) -> int:
     rows = [d.row for d in done]
     gathered = sum(r.outcome == "gathered" for r in rows)
     partial = [r for r in rows if r.outcome == "partial"]
+    left = sum(r.stranded for r in partial)
     violations = sum(r.connectivity_violations for r in rows)
     ratios = [r.T_over_T_lb for r in rows if r.T_over_T_lb is not None]
     mean_ratio = f"{sum(ratios) / len(ratios):.2f}" if ratios else "-"
     print(
         f"rv-sitl sweep: {gathered}/{len(rows)} gathered"
         + (
-            f" ({len(partial)} partial: {sum(r.stranded for r in partial)} healthy rovers"
+            f" ({len(partial)} partial: {left} healthy rover{'' if left == 1 else 's'}"
             " never arrived)"
             if partial
             else ""
