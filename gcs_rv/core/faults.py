@@ -34,6 +34,7 @@ class FaultConfig:
     min_range_gain_m: float = 0.3
     min_rssi_gain_db: float = 2.0
     rssi_smoothing: float = 0.3  # weight of a new sample in the RSSI/range filter
+    level_s: float = 3.0  # after a new best, its level is the lowest the filter reads this long
 
 
 @dataclass(frozen=True, slots=True)
@@ -50,6 +51,7 @@ class _Progress:
     filtered: float
     seen_t_s: float  # when it was last judged
     left_t_s: dict[RoverId, float] = field(default_factory=dict)  # earlier targets, when left
+    level_t_s: float = -math.inf  # when `best` was last set (it settles for `level_s`)
 
 
 @dataclass(slots=True)
@@ -148,7 +150,7 @@ class FaultMonitor:
         sample = -obs.range_m if obs.range_m is not None else obs.rssi_dbm
         gain = cfg.min_range_gain_m if obs.range_m is not None else cfg.min_rssi_gain_db
         if prog is None:
-            self._progress[rover] = _Progress(target, sample, now_s, sample, now_s)
+            self._progress[rover] = _Progress(target, sample, now_s, sample, now_s, level_t_s=now_s)
             return None
         prog.best_t_s += max(now_s - prog.seen_t_s - 1.0, 0.0)  # a pause does not count
         prog.seen_t_s = now_s
@@ -158,11 +160,18 @@ class FaultMonitor:
             if not recent:  # a parent it has not had lately: a whole window toward it
                 prog.best_t_s = now_s
             prog.target, prog.best, prog.filtered = target, sample, sample
+            prog.level_t_s = now_s
             return None
         prog.filtered += cfg.rssi_smoothing * (sample - prog.filtered)
         if prog.filtered >= prog.best + gain:
-            prog.best, prog.best_t_s = prog.filtered, now_s
-        elif now_s - prog.best_t_s >= cfg.progress_window_s:
+            prog.best, prog.best_t_s, prog.level_t_s = prog.filtered, now_s, now_s
+            return None
+        if now_s - prog.level_t_s < cfg.level_s:
+            # A best is set by one sample (the first, or the one that crossed the gain: a high
+            # one, by selection): its level is where the filter settles, or a healthy rover
+            # far out, where RSSI rises slowest, must close the noise as well as the gain.
+            prog.best = min(prog.best, prog.filtered)
+        if now_s - prog.best_t_s >= cfg.progress_window_s:
             return f"no progress toward {target} for {now_s - prog.best_t_s:.0f} s"
         return None
 

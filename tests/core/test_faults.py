@@ -173,3 +173,32 @@ def test_a_rover_re_parented_to_a_new_parent_gets_a_whole_window_toward_it() -> 
             first = (t, found[0].reason)
     # 2 dB gained toward R3 by t=12 (-76 dB), then no more: faulty 10 s later, not at t=10.
     assert first is not None and first[0] == 22 and "no progress toward 4" in first[1]
+
+
+def test_a_high_first_sample_does_not_raise_the_bar_for_a_slow_healthy_rover() -> None:
+    """Far out, RSSI rises slowest (paper-1's R1 sets off 37 m from R0: about 3 dB in 30 s
+    against the 2 dB asked). The first sample, 1 dB high by noise, was the best to beat: the
+    rover had to close 3 dB in the window. Its level is where the readings settle instead."""
+    mon = FaultMonitor(CFG)
+    found = []
+    for t in range(25):
+        rssi = -80.0 + 0.25 * t + (1.0 if t == 0 else 0.0)  # 2.5 dB a window, 1 dB high first
+        inputs = {
+            3: RoverInputs(S.MOVING, 2, 0.2, seen(2, rssi=rssi)),
+            2: RoverInputs(S.WAITING, 1, 0.0, None),
+        }
+        found += mon.check(inputs, float(t))
+    assert found == []
+    # A rover that only holds its level is still faulty a window after it started.
+    mon = FaultMonitor(CFG)
+    stuck = [
+        mon.check(
+            {
+                3: RoverInputs(S.MOVING, 2, 0.2, seen(2, rssi=-80.0 + (1.0 if t == 0 else 0.0))),
+                2: RoverInputs(S.WAITING, 1, 0.0, None),
+            },
+            float(t),
+        )
+        for t in range(15)
+    ]
+    assert [t for t, f in enumerate(stuck) if f] == [10]
