@@ -33,6 +33,7 @@ import argparse
 import dataclasses
 import math
 import os
+import resource
 import statistics
 import time
 from collections.abc import Callable, Hashable
@@ -46,6 +47,7 @@ from gcs_rv.core.profile import SIM
 from gcs_rv.core.record import Record
 from gcs_rv.link import Link, LinkConfig, PeerCodec, Received
 from gcs_rv.protocol import NeighbourEntry, encode_neighbour_list, load_dialect
+from gcs_rv.station.collector import tune_collector
 from gcs_rv.station.inputs import AUTOPILOT, COMPANION, Inbound
 from gcs_rv.station.recording import CoreFeed, NullRecorder
 from gcs_rv.station.station import INBOUND, _from_core
@@ -306,10 +308,14 @@ class Timing:
     stages_s: tuple[float, float, float, float]  # receive, step, station, send
 
 
-def run(n: int, ticks: int, creep_m_s: float, seed: int) -> tuple[list[Timing], int]:
+def run(
+    n: int, ticks: int, creep_m_s: float, seed: int, station_gc: bool = True
+) -> tuple[list[Timing], int]:
     fleet = Fleet.random(n, seed)
     rng = np.random.default_rng(seed + 1)
     station = StationTick(n)
+    if station_gc:  # as `gcs-rv run` does once the station is up
+        tune_collector()
     mav = D.MAVLink(None)
     graph = station.controller_feed.controller.topology.graph
     out: list[Timing] = []
@@ -359,13 +365,19 @@ def main() -> None:
     parser.add_argument("--ticks", type=int, default=30, help="ticks per phase (creep, still)")
     parser.add_argument("--creep", type=float, default=0.05, help="creep speed, m/s")
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument(
+        "--default-gc",
+        action="store_true",
+        help="leave the garbage collector as CPython sets it, not as the station tunes it",
+    )
     args = parser.parse_args()
     sizes = [int(s) for s in args.rovers.split(",")]
     print(
         f"one station tick; profile sim (R_m {SIM.sensing_range_m} m, ranges), mean degree "
         f"~{MEAN_DEGREE:.0f}, creep {args.creep} m/s, {args.ticks} ticks creeping + "
         f"{args.ticks} still; CPU ms per tick (median); % core = share of one core at "
-        f"{RATE_HZ:.0f} Hz; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores"
+        f"{RATE_HZ:.0f} Hz; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; "
+        f"garbage collector {'default' if args.default_gc else 'tuned (tune_collector)'}"
     )
     header = (
         f"{'N':>5} {'E':>5} {'rebuilt':>8}  {'ours creep':>10} {'ours still':>10} "
@@ -375,7 +387,7 @@ def main() -> None:
     rows = []
     split_rows = []
     for n in sizes:
-        timings, _ = run(n, args.ticks, args.creep, args.seed)
+        timings, _ = run(n, args.ticks, args.creep, args.seed, not args.default_gc)
         creep = [t for t in timings if t.phase == "creep"]
         still = [t.ours_s for t in timings if t.phase == "still" and not t.rebuilt]
         rebuild = [t.ours_s for t in timings if t.rebuilt]
@@ -411,6 +423,8 @@ def main() -> None:
                 f"growth exponent of the {label} against E*log V: {slope:.2f} "
                 f"(1.0 = O(E log V)); between sizes {local}"
             )
+    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    print(f"peak RSS of the process: {peak_mb:.0f} MB")
 
 
 if __name__ == "__main__":

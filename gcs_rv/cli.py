@@ -26,6 +26,7 @@ from gcs_rv.link.transport import LinkOpenError
 from gcs_rv.log import Recorder, open_recorder, run_attachments, run_metadata
 from gcs_rv.log import cli as log_cli
 from gcs_rv.log.watch import watch_recorder
+from gcs_rv.station.collector import tune_collector
 from gcs_rv.station.headless import HeadlessConfig, run_headless
 from gcs_rv.station.profiles import PROFILES
 from gcs_rv.station.recording import NullRecorder
@@ -312,6 +313,7 @@ async def serve(
     try:
         async with Link.open(link_cfg) as link:
             async with Station(link, cfg, recorder=rec) as station:
+                tune_collector()  # start-up is over: freeze its heap, space collections out
                 station.emit("log", detail=f"recording to {path}")
                 watch = asyncio.create_task(_watch_log(station, rec))
                 try:
