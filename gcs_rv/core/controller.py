@@ -213,13 +213,12 @@ class RendezvousController:
             rebuilt = True
             self._lead(h, now_s)  # the plan changed
         events += self._drive_goal(now_s)
-        commands = tuple(self._command(v, now_s) for v in h.views() if _commanded(v.state))
+        views = tuple(h.views())  # once a step: nothing changes the plan from here on
+        commands = tuple(self._command(v, now_s) for v in views if _commanded(v.state))
         for cmd in commands:
             if cmd.avoiding_obstacle:
                 self._avoided_t_s[cmd.rover_id] = now_s
-        return StepResult(
-            now_s, commands, tuple(events), tuple(h.views()), self.tree, rebuilt, h.gathered
-        )
+        return StepResult(now_s, commands, tuple(events), views, self.tree, rebuilt, h.gathered)
 
     def _watch_root(self, now_s: float, events: list[Event]) -> None:
         """The leader lost mid-run: with no root there is no tree, every rover is unreachable
@@ -264,17 +263,18 @@ class RendezvousController:
         h = self.hierarchy
         assert h is not None
         inputs = {}
-        for view in h.views():
-            if view.state in (RoverState.FAULTY, RoverState.LOST):
+        # each rover's state and target, in the order of h.views() (without building them)
+        for rover, role in sorted(h.roles.items()):
+            if role.state in (RoverState.FAULTY, RoverState.LOST):
                 continue
-            tel = self._latest.telemetry.get(view.rover_id)
-            to_target = self._sensed(view.rover_id, view.target_id, now_s)
+            tel = self._latest.telemetry.get(rover)
+            to_target = self._sensed(rover, role.target, now_s)
             speed = tel.ground_speed_m_s if tel is not None else None
-            avoided = self._avoided_t_s.get(view.rover_id, -math.inf)
+            avoided = self._avoided_t_s.get(rover, -math.inf)
             avoiding = now_s - avoided <= self.config.faults.still_window_s
             # a rover that sets off early is judged as a moving one (it makes progress)
-            state = RoverState.MOVING if view.rover_id in self._leading else view.state
-            inputs[view.rover_id] = RoverInputs(state, view.target_id, speed, to_target, avoiding)
+            state = RoverState.MOVING if rover in self._leading else role.state
+            inputs[rover] = RoverInputs(state, role.target, speed, to_target, avoiding)
         faults = [f for f in self.monitor.check(inputs, now_s) if f.rover_id != self.root]
         if not faults:
             return False
