@@ -137,32 +137,43 @@ class Hierarchy:
             return old, target
         if not senses(rover, target):
             return RoverState.MOVING, parent
-        if old is RoverState.MERGED and rover not in tree.path_to_root(target):
+        if old is RoverState.MERGED and not tree.on_path(rover, target):
             return old, target  # still beside it, and no loop
-        if old is not RoverState.MERGED and target in tree.path_to_root(rover):
+        if old is not RoverState.MERGED and tree.on_path(target, rover):
             return old, target  # heading for an ancestor it still senses
         return RoverState.MOVING, parent
 
     def _break_cycles(self, tree: Tree, t_s: float, events: list[Event]) -> None:
-        """Targets kept across a replan must still lead to the root; reset any that loop."""
+        """Targets kept across a replan must still lead to the root; reset any that loop.
+
+        Each rover's walk stops at a rover already known to lead to the root (`sound`): a
+        reset only changes the targets of rovers on a loop, never on a sound chain, so what
+        was sound stays sound and each target is followed about once, O(V) in all
+        (tests/core/test_hierarchy_reference.py holds it equal to the plain walk)."""
+        sound: set[RoverId] = set()
+        roles = self.roles
+        root = tree.root
         for start in sorted(tree.parent):
-            seen: list[RoverId] = []
+            seen: dict[RoverId, None] = {}  # the walk, in order
             rover: RoverId | None = start
-            while rover is not None and rover != tree.root and rover not in seen:
-                seen.append(rover)
-                role = self.roles.get(rover)
+            while rover is not None and rover != root and rover not in seen and rover not in sound:
+                seen[rover] = None
+                role = roles.get(rover)
                 rover = role.target if role else None
-            if rover is not None and rover in seen:
-                for member in seen[seen.index(rover) :]:
-                    if member in tree.parent:
-                        self._set(
-                            member,
-                            RoverState.MOVING,
-                            tree.parent[member],
-                            t_s,
-                            events,
-                            "replanned: targets formed a loop",
-                        )
+            if rover is None or rover not in seen:
+                sound.update(seen)
+                continue
+            walk = list(seen)
+            for member in walk[walk.index(rover) :]:
+                if member in tree.parent:
+                    self._set(
+                        member,
+                        RoverState.MOVING,
+                        tree.parent[member],
+                        t_s,
+                        events,
+                        "replanned: targets formed a loop",
+                    )
 
     # -- stepping ---------------------------------------------------------------------------
 

@@ -40,6 +40,10 @@ class Tree:
     unreachable: frozenset[RoverId]
     _members: frozenset[RoverId] = field(init=False, repr=False, compare=False)
     _children: dict[RoverId, tuple[RoverId, ...]] = field(init=False, repr=False, compare=False)
+    # each member's (entry, exit) in a depth-first walk from the root, built on first use
+    _spans: dict[RoverId, tuple[int, int]] | None = field(
+        init=False, repr=False, compare=False, default=None
+    )
 
     def __post_init__(self) -> None:
         kids: dict[RoverId, list[RoverId]] = {}
@@ -56,6 +60,36 @@ class Tree:
         while path[-1] != self.root:
             path.append(self.parent[path[-1]])
         return path
+
+    def on_path(self, rover: RoverId, start: RoverId) -> bool:
+        """`rover in self.path_to_root(start)` (start itself included) in O(1): a depth-first
+        walk numbers the members once, and rover is on start's path to the root when start's
+        span lies within rover's. KeyError if start is not a member, as path_to_root."""
+        if start == self.root:
+            return rover == start
+        spans = self._spans if self._spans is not None else self._walk()
+        enter, leave = spans[start]
+        span = spans.get(rover)
+        return span is not None and span[0] <= enter and leave <= span[1]
+
+    def _walk(self) -> dict[RoverId, tuple[int, int]]:
+        spans: dict[RoverId, tuple[int, int]] = {}
+        if self.root in self._members:
+            clock = 0
+            enter = {self.root: 0}
+            stack = [(self.root, iter(self.children(self.root)))]
+            while stack:
+                rover, kids = stack[-1]
+                kid = next(kids, None)
+                clock += 1
+                if kid is None:
+                    stack.pop()
+                    spans[rover] = (enter[rover], clock)
+                else:
+                    enter[kid] = clock
+                    stack.append((kid, iter(self.children(kid))))
+        object.__setattr__(self, "_spans", spans)
+        return spans
 
     def depth(self, rover: RoverId) -> int:
         return len(self.path_to_root(rover)) - 1
