@@ -18,6 +18,7 @@ from operator import attrgetter
 from typing import Any
 
 from gcs_rv.core.model import NeighbourReport
+from gcs_rv.labels import rover_label
 from gcs_rv.log.schemas import field_plan
 from gcs_rv.log.topics import WORLD_FRAME
 from gcs_rv.station.recording import report_payload
@@ -151,8 +152,8 @@ LEVEL_INFO, LEVEL_WARNING = 2, 3
 
 def log_message(t_ns: int, event: dict[str, Any]) -> dict[str, Any]:
     """A station event as foxglove.Log: the kind names it, the text is what the TUI shows."""
-    who = "" if event.get("rover_id") is None else f"R{event['rover_id']} "
-    other = "" if event.get("other_id") is None else f"-> R{event['other_id']} "
+    who = "" if event.get("rover_id") is None else f"{rover_label(int(event['rover_id']))} "
+    other = "" if event.get("other_id") is None else f"-> {rover_label(int(event['other_id']))} "
     kind = str(event.get("kind", "event"))
     text = f"{who}{kind.replace('_', ' ')} {other}{event.get('detail', '')}".strip()
     return {
@@ -315,7 +316,7 @@ def rover_entities(t_ns: int, frame: dict[str, Any]) -> list[dict[str, Any]]:
                 "font_size": 14.0,
                 "scale_invariant": True,
                 "color": _color(1.0, 1.0, 1.0),
-                "text": str(r.get("name") or f"R{r['id']}"),
+                "text": str(r.get("name") or rover_label(int(r["id"]))),
             }
         )
     links = [

@@ -26,7 +26,7 @@ def _figure() -> Figure:
 
 
 def _label(data: ReportData, rover: int) -> str:
-    name = data.names.get(rover, f"R{rover}")
+    name = data.names.get(rover, f"#{rover}")
     return f"{name} (id {rover})" + (" leader" if rover == data.root else "")
 
 
@@ -90,7 +90,7 @@ def initial_graph(data: ReportData, path: Path) -> None:
     for n, (x, y) in pos.items():
         color = "tab:red" if n == data.root else "tab:blue"
         ax.plot(x, y, "o", ms=14, color=color)
-        ax.annotate(data.names.get(n, f"R{n}"), (x, y), xytext=(8, 8), textcoords="offset points")
+        ax.annotate(data.names.get(n, f"#{n}"), (x, y), xytext=(8, 8), textcoords="offset points")
     ax.set_aspect("equal", adjustable="datalim")
     fig.savefig(path)
 

@@ -130,7 +130,7 @@ class ReportData:
         powered = set()
         for r in frame["rovers"]:
             rover = int(r["id"])
-            self.names.setdefault(rover, str(r.get("name") or f"R{rover}"))
+            self.names.setdefault(rover, str(r.get("name") or f"#{rover}"))
             self.trajectories[rover].append((float(r["x_m"]), float(r["y_m"])))
             self.actual_truth[rover].append((t_s, float(r.get("speed_m_s") or 0.0)))
             if r.get("powered", True):

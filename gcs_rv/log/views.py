@@ -13,6 +13,7 @@ from typing import Any
 
 from rich.text import Text
 
+from gcs_rv.labels import rover_label
 from gcs_rv.log.timeline import Snapshot
 
 COLUMNS = (
@@ -42,6 +43,13 @@ STATE_STYLE = {
 }
 
 
+def names(snap: Snapshot) -> dict[int, str]:
+    """The rovers' names in the snapshot's ground truth (display only)."""
+    return {
+        int(r["id"]): str(r["name"]) for r in (snap.truth or {}).get("rovers", []) if r.get("name")
+    }
+
+
 def _num(value: Any, spec: str) -> str:
     if not isinstance(value, int | float) or not math.isfinite(value):
         return "-"
@@ -53,6 +61,7 @@ def vehicle_rows(snap: Snapshot) -> list[tuple[str | Text, ...]]:
     states, targets, parent = d.get("states", {}), d.get("targets", {}), d.get("parent", {})
     commands = d.get("commands", {})
     truth = {str(r["id"]): r for r in (snap.truth or {}).get("rovers", [])}
+    named = names(snap)
     rows: list[tuple[str | Text, ...]] = []
     for key in sorted(set(states) | set(truth), key=int):
         t = truth.get(key, {})
@@ -60,11 +69,11 @@ def vehicle_rows(snap: Snapshot) -> list[tuple[str | Text, ...]]:
         cmd = commands.get(key)
         rows.append(
             (
-                f"R{key}",
+                f"#{key}",
                 str(t.get("name") or "-"),
                 Text(state, style=STATE_STYLE.get(state, "")),
-                f"R{targets[key]}" if targets.get(key) else "-",
-                f"R{parent[key]}" if parent.get(key) else "-",
+                rover_label(int(targets[key]), named) if targets.get(key) else "-",
+                rover_label(int(parent[key]), named) if parent.get(key) else "-",
                 _num(math.hypot(cmd[0] or 0.0, cmd[1] or 0.0), ".2f") if cmd else "-",
                 _num(t.get("x_m"), ".1f"),
                 _num(t.get("y_m"), ".1f"),
@@ -84,18 +93,22 @@ def tree_text(snap: Snapshot) -> Text:
     for child, par in d.get("parent", {}).items():
         kids.setdefault(int(par), []).append(int(child))
     states = d.get("states", {})
+    named = names(snap)
     text = Text()
 
     def walk(node: int, depth: int) -> None:
         state = states.get(str(node), "")
-        text.append("  " * depth + f"R{node} ", style="bold" if depth == 0 else "")
+        text.append(
+            "  " * depth + f"{rover_label(node, named)} ", style="bold" if depth == 0 else ""
+        )
         text.append(f"{state}\n", style=STATE_STYLE.get(state, "dim"))
         for child in sorted(kids.get(node, [])):
             walk(child, depth + 1)
 
     walk(int(d["root"]), 0)
     if d.get("unreachable"):
-        text.append("unreachable: " + " ".join(f"R{r}" for r in d["unreachable"]), style="magenta")
+        lost = " ".join(rover_label(int(r), named) for r in d["unreachable"])
+        text.append(f"unreachable: {lost}", style="magenta")
     return text
 
 
@@ -142,9 +155,10 @@ def topology_text(snap: Snapshot, width: int, height: int) -> Text:
                 grid[r][c] = "•" if is_tree else "·"
                 styles[(r, c)] = "blue" if is_tree else "dim"
     root = (snap.decision or {}).get("root")
+    named = names(snap)
     for n in nodes:
         c, r = cells[n]
-        for i, ch in enumerate(f"R{n}"):
+        for i, ch in enumerate(rover_label(n, named)):
             if 0 <= r < height and 0 <= c + i < width:
                 grid[r][c + i] = ch
                 styles[(r, c + i)] = "bold cyan" if n == root else "bold"
@@ -168,9 +182,10 @@ def _styled(grid: list[list[str]], styles: dict[tuple[int, int], str]) -> Text:
 
 def event_text(snap: Snapshot, lines: int = 12) -> Text:
     text = Text()
+    named = names(snap)
     for e in snap.events[-lines:]:
-        who = "" if e.get("rover_id") is None else f"R{e['rover_id']} "
-        other = "" if e.get("other_id") is None else f"-> R{e['other_id']} "
+        who = "" if e.get("rover_id") is None else f"{rover_label(int(e['rover_id']), named)} "
+        other = "" if e.get("other_id") is None else f"-> {rover_label(int(e['other_id']), named)} "
         line = f"{e.get('t_s', 0.0):8.1f}  {who}{str(e.get('kind', '')).replace('_', ' ')} "
         text.append(
             line + f"{other}{e.get('detail', '')}".rstrip() + "\n",

@@ -12,7 +12,8 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from gcs_rv.station.station import Phase, Station, StationEvent, rover_label
+from gcs_rv.labels import rover_label
+from gcs_rv.station.station import Phase, Station, StationEvent
 
 
 @dataclass(frozen=True, slots=True)

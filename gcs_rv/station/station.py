@@ -26,6 +26,7 @@ from gcs_rv.core.controller import RendezvousController, StepResult
 from gcs_rv.core.leader import RULE, next_leader
 from gcs_rv.core.model import Event, EventKind, RoverState, VelocityCommand
 from gcs_rv.core.record import Record
+from gcs_rv.labels import rover_label
 from gcs_rv.link import CommandError, Link, SourceConflict
 from gcs_rv.link.registry import VehicleState
 from gcs_rv.link.transport import PeerId
@@ -98,13 +99,6 @@ class StationEvent:
         who = "" if self.rover_id is None else f"{rover_label(self.rover_id, names)} "
         other = "" if self.other_id is None else f"-> {rover_label(self.other_id, names)} "
         return f"{who}{self.kind.replace('_', ' ')} {other}{self.detail}".strip()
-
-
-def rover_label(rover_id: int, names: Mapping[int, str] | None = None) -> str:
-    """A rover as the operator reads it: its system id, after its name where one is known
-    (the simulator calls the paper's rovers R0-R3, system ids 1-4): `R1#2`, else `#2`."""
-    name = (names or {}).get(rover_id, "")
-    return f"{name}#{rover_id}" if name else f"#{rover_id}"
 
 
 class Station:

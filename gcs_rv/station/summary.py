@@ -50,7 +50,7 @@ def summary(
         state = view.state.value if view else None
         truth_row = truth.rover(rover) if truth else None
         rovers[str(rover)] = {
-            "name": truth_row["name"] if truth_row and truth_row.get("name") else f"R{rover}",
+            "name": truth_row["name"] if truth_row and truth_row.get("name") else f"#{rover}",
             "arrived": state in DONE_STATES or rover == ctl.root,
             "faulty": rover in ctl.faulty,
             "fault": next(

@@ -17,7 +17,8 @@ from textual.containers import Horizontal, Vertical
 from textual.screen import Screen
 from textual.widgets import DataTable, Footer, Header, RichLog, Static, Tree
 
-from gcs_rv.station.station import DRIVING, Phase, Station, StationEvent, rover_label
+from gcs_rv.labels import rover_label
+from gcs_rv.station.station import DRIVING, Phase, Station, StationEvent
 from gcs_rv.station.truth import TruthState
 from gcs_rv.tui.screens import ConfirmScreen, GoalScreen, HelpScreen, ModeScreen
 from gcs_rv.tui.widgets import COLUMNS, draw_topology, tree_lines, vehicle_rows
@@ -266,7 +267,7 @@ class GroundStation(App[str]):
 
     def action_mode(self) -> None:
         if (rover := self.selected()) is not None:
-            self._mode([rover], f"R{rover}")
+            self._mode([rover], rover_label(rover, self.station.names()))
 
     def action_mode_all(self) -> None:
         self._mode(sorted(self.station.autopilots()), "all rovers")

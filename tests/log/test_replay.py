@@ -37,13 +37,14 @@ def test_the_timeline_spans_the_run_and_seeks_to_what_was_known(
 def test_the_views_show_vehicles_tree_topology_and_events(timeline: Timeline) -> None:
     snap = timeline.at(100 * 10**9)
     rows = {str(r[0]): r for r in vehicle_rows(snap)}
-    assert set(rows) == {"R1", "R2", "R3", "R4"}  # system ids, as the station's TUI shows them
-    assert str(rows["R1"][1]) == "R0"  # the simulator's name
-    assert str(rows["R1"][2]) == "root" and str(rows["R2"][10]) == "OFF"
+    assert set(rows) == {"#1", "#2", "#3", "#4"}  # system ids
+    assert str(rows["#1"][1]) == "R0"  # the simulator's name
+    assert str(rows["#1"][2]) == "root" and str(rows["#2"][10]) == "OFF"
+    assert str(rows["#3"][3]) in ("R0#1", "R3#4")  # targets by name and id, as the TUI says
     tree = tree_text(snap).plain
-    assert tree.startswith("R1 root") and "R4" in tree
+    assert tree.startswith("R0#1 root") and "R3#4" in tree
     drawing = topology_text(snap, 60, 16).plain
-    assert "R1" in drawing and "R4" in drawing and len(drawing.splitlines()) == 16
+    assert "R0#1" in drawing and "R3#4" in drawing and len(drawing.splitlines()) == 16
     assert "lost" in event_text(snap).plain
     assert "paused" in status_line(5.0, 0.0, 10.0, 2.0, False)
 

@@ -106,7 +106,7 @@ def test_events_become_foxglove_logs() -> None:
     log = convert.log_message(1_500_000_000, event | {"warning": True})
     jsonschema.validate(log, schemas.LOG)
     assert log["timestamp"] == {"sec": 1, "nsec": 500_000_000}
-    assert log["level"] == convert.LEVEL_WARNING and log["message"] == "R2 fault no progress"
+    assert log["level"] == convert.LEVEL_WARNING and log["message"] == "#2 fault no progress"
     assert convert.log_message(0, event | {"warning": False})["level"] == convert.LEVEL_INFO
 
 

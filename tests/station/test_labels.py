@@ -3,7 +3,8 @@ where ground truth gives one (the paper's R0-R3 are system ids 1-4, so "R2" alon
 
 from __future__ import annotations
 
-from gcs_rv.station.station import StationEvent, rover_label
+from gcs_rv.labels import rover_label
+from gcs_rv.station.station import StationEvent
 from gcs_rv.station.truth import TruthState
 
 
