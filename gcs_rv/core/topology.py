@@ -7,6 +7,12 @@ not flap (DESIGN decision 6):
     DOWN --rssi >= sense_up--> PENDING --held >= debounce_s--> UP
     UP --rssi < sense_down, a newer list without b, or no sample for stale_s--> DOWN
     PENDING --rssi < sense_up, or stale--> DOWN
+    DOWN, from UP by silence alone --a sample >= sense_down within lost_s of the last--> UP
+
+Silence is no evidence that a link got weak: a companion that stalls for a few seconds (a
+loaded computer, a radio hiccup) takes its rover's edges out of G at `stale_s`, and they come
+back with its next list, as they were, instead of through a fresh debounce -- which for a
+marginal edge can take many lists, and re-parents the rover meanwhile.
 
 The weight of an edge is the mean of both ends' ranges where both report one, else 1, so
 without range sensors the shortest-path tree is the BFS tree of the field experiment. A rover
@@ -63,6 +69,7 @@ class _Directed:
     state: _Sense = _Sense.DOWN
     since_t_s: float = 0.0
     omitted: bool = False  # a newer list of a's left b out
+    resume_by_t_s: float = -math.inf  # went DOWN by silence alone: a sample by then resumes
 
 
 @dataclass(frozen=True, slots=True)
@@ -131,7 +138,11 @@ class Topology:
             elif t_s < link.last_seen_t_s:
                 continue  # an older sample arriving late changes nothing
             link.last, link.last_seen_t_s, link.omitted = n, t_s, False
-            if rssi >= up_dbm:
+            resumes = t_s <= link.resume_by_t_s and rssi >= down_dbm
+            link.resume_by_t_s = -math.inf
+            if link.state is _DOWN and resumes:
+                link.state = _UP
+            elif rssi >= up_dbm:
                 if link.state is _DOWN:
                     link.state, link.since_t_s = _PENDING, t_s
             elif rssi < down_dbm or link.state is _PENDING:
@@ -146,6 +157,7 @@ class Topology:
             link = links.get((a, b))
             if link is not None and link.last_seen_t_s < t_s:
                 link.state, link.omitted = _DOWN, True
+                link.resume_by_t_s = -math.inf
         self._heard[a] = listed | {b for b in before if (a, b) in links}
 
     def _direction_up(self, link: _Directed, now_s: float) -> bool:
@@ -155,6 +167,8 @@ class Topology:
         """
         cfg = self.config
         if now_s - link.last_seen_t_s > cfg.stale_s:
+            if link.state is _UP:
+                link.resume_by_t_s = link.last_seen_t_s + cfg.lost_s
             link.state = _DOWN
         elif link.state is _PENDING and link.last_seen_t_s - link.since_t_s >= cfg.debounce_s:
             link.state = _UP
@@ -208,7 +222,11 @@ class Topology:
         the order of advances and samples decides the machine, so it must not change)."""
         links = self._links
         get = links.get
-        stale_s, debounce_s = self.config.stale_s, self.config.debounce_s
+        stale_s, debounce_s, lost_s = (
+            self.config.stale_s,
+            self.config.debounce_s,
+            self.config.lost_s,
+        )
         up, pending, down = _UP, _PENDING, _DOWN
         edges: dict[tuple[RoverId, RoverId], float] = {}
         for key, link in links.items():
@@ -218,6 +236,8 @@ class Topology:
                     continue
                 seen = link.last_seen_t_s
                 if now_s - seen > stale_s:
+                    if link.state is up:
+                        link.resume_by_t_s = seen + lost_s
                     link.state = down
                     continue
                 if link.state is pending and seen - link.since_t_s >= debounce_s:
@@ -229,6 +249,8 @@ class Topology:
                     continue
                 seen = back.last_seen_t_s
                 if now_s - seen > stale_s:
+                    if back.state is up:
+                        back.resume_by_t_s = seen + lost_s
                     back.state = down
                     continue
                 if back.state is pending and seen - back.since_t_s >= debounce_s:
@@ -240,6 +262,8 @@ class Topology:
             elif (b, a) not in links:  # keep its state current for `sensed`
                 seen = link.last_seen_t_s
                 if now_s - seen > stale_s:
+                    if link.state is up:
+                        link.resume_by_t_s = seen + lost_s
                     link.state = down
                 elif link.state is pending and seen - link.since_t_s >= debounce_s:
                     link.state = up

@@ -176,3 +176,35 @@ def test_coming_up_names_a_pending_edge_until_it_is_up_or_dropped() -> None:
     topo.add_report(report(3, 2.0, (1, -60.0)))
     topo.update(2.0 + CFG.stale_s + 0.1)  # and a pending sense that went stale is not
     assert topo.coming_up() == set()
+
+
+def silent_then(gap_s: float, rssi: float) -> tuple[Topology, bool]:
+    """1 and 2 up by t=2 s; then 1 falls silent for gap_s while 2 keeps listing it; then both
+    list each other at `rssi`. Did the edge come straight back?"""
+    topo = Topology(CFG)
+    for t in (0.0, 1.0, 2.0):
+        both(topo, t, -60.0)
+        topo.update(t)
+    assert topo.graph.has_edge(1, 2)
+    t = 2.5
+    while t < 2.0 + gap_s:
+        topo.add_report(report(2, t, (1, -75.0)))
+        topo.update(t)
+        t += 0.5
+    assert not topo.graph.has_edge(1, 2)  # 1's sense of 2 went stale
+    both(topo, 2.0 + gap_s, rssi)
+    return topo, bool(topo.update(2.0 + gap_s).edges_up)
+
+
+def test_an_edge_down_by_silence_alone_comes_back_with_the_next_list() -> None:
+    assert silent_then(4.0, -75.0)[1]  # between the thresholds: back at once, no debounce
+    assert silent_then(4.0, -60.0)[1]
+    # A silence longer than lost_s, or a weak first sample, goes through the debounce again.
+    assert not silent_then(CFG.lost_s + 1.0, -75.0)[1]
+    assert not silent_then(4.0, -81.0)[1]
+    topo, back = silent_then(CFG.lost_s + 1.0, -60.0)
+    assert not back
+    for t in (CFG.lost_s + 4.0, CFG.lost_s + 5.0):  # the usual way
+        both(topo, t, -60.0)
+        topo.update(t)
+    assert topo.graph.has_edge(1, 2)

@@ -50,7 +50,7 @@ def state(topo: Topology | ref.Topology, now_s: float) -> object:
         sorted(g.nodes),
         sorted((min(a, b), max(a, b), d["weight"]) for a, b, d in g.edges(data=True)),
         {
-            k: (v.state.value, v.since_t_s, v.last_seen_t_s, v.omitted)
+            k: (v.state.value, v.since_t_s, v.last_seen_t_s, v.omitted, v.resume_by_t_s)
             for k, v in topo._links.items()
         },
         {(a, b): topo.sensed(a, b, now_s) for a in ROVERS for b in ROVERS},
@@ -100,7 +100,8 @@ def test_fast_topology_says_what_the_reference_says(ticks: list[Tick], period: f
 
 def test_a_silent_end_goes_down_even_while_its_peer_still_hears_it() -> None:
     """1 and 2 are up; 2 falls silent (heartbeats only) past stale_s while 1 still lists it:
-    2's direction goes DOWN, and a sample between the thresholds does not bring it back."""
+    2's direction goes DOWN, and after a silence longer than lost_s a sample between the
+    thresholds does not bring it back (after a shorter one it would: test_topology.py)."""
 
     def tick(rssi_2: float | None, beats: set[int]) -> Tick:
         lists: dict[int, tuple[list[tuple[int, float, float | None]], float]] = {
@@ -110,7 +111,7 @@ def test_a_silent_end_goes_down_even_while_its_peer_still_hears_it() -> None:
             lists[2] = ([(1, rssi_2, None)], 0.0)
         return (lists, {}, beats)
 
-    ticks = [tick(-60.0, set())] * 5 + [tick(None, {2})] * 7 + [tick(-75.0, set())] * 3
+    ticks = [tick(-60.0, set())] * 5 + [tick(None, {2})] * 9 + [tick(-75.0, set())] * 3
     run_both(ticks, 0.1)
     fast = Topology(TopologyConfig(**CFG))
     for i, (lists, _, beats) in enumerate(ticks):

@@ -45,6 +45,7 @@ class _Directed:
     state: _Sense = _Sense.DOWN
     since_t_s: float = 0.0
     omitted: bool = False  # a newer list of a's left b out
+    resume_by_t_s: float = -math.inf  # went DOWN by silence alone: a sample by then resumes
 
 
 @dataclass(frozen=True, slots=True)
@@ -107,6 +108,7 @@ class Topology:
             link = self._links.get((report.rover_id, b))
             if link is not None and link.last_seen_t_s < report.t_s:
                 link.state, link.omitted = _Sense.DOWN, True
+                link.resume_by_t_s = -math.inf
         self._heard[report.rover_id] = listed | {
             b
             for b in self._heard.get(report.rover_id, set())
@@ -121,7 +123,11 @@ class Topology:
         elif t_s < link.last_seen_t_s:
             return  # an older sample arriving late changes nothing
         link.last, link.last_seen_t_s, link.omitted = n, t_s, False
-        if n.rssi_dbm >= cfg.sense_up_dbm:
+        resumes = t_s <= link.resume_by_t_s and n.rssi_dbm >= cfg.sense_down_dbm
+        link.resume_by_t_s = -math.inf
+        if link.state is _Sense.DOWN and resumes:
+            link.state = _Sense.UP
+        elif n.rssi_dbm >= cfg.sense_up_dbm:
             if link.state is _Sense.DOWN:
                 link.state, link.since_t_s = _Sense.PENDING, t_s
         elif n.rssi_dbm < cfg.sense_down_dbm or link.state is _Sense.PENDING:
@@ -130,6 +136,8 @@ class Topology:
     def _direction_up(self, link: _Directed, now_s: float) -> bool:
         cfg = self.config
         if now_s - link.last_seen_t_s > cfg.stale_s:
+            if link.state is _Sense.UP:
+                link.resume_by_t_s = link.last_seen_t_s + cfg.lost_s
             link.state = _Sense.DOWN
         elif link.state is _Sense.PENDING and link.last_seen_t_s - link.since_t_s >= cfg.debounce_s:
             link.state = _Sense.UP
