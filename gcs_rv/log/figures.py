@@ -134,7 +134,7 @@ def speeds(data: ReportData, path: Path) -> None:
         actual = data.actual_hud.get(rover) or data.actual_truth.get(rover) or []
         source = "VFR_HUD" if data.actual_hud.get(rover) else "ground truth"
         ax.plot([p[0] for p in actual], [p[1] for p in actual], label=f"actual ({source})")
-        ax.set_ylabel(f"{data.names.get(rover, f'R{rover}')}\nm/s")
+        ax.set_ylabel(f"{data.names.get(rover, f'#{rover}')}\nm/s")
         ax.legend(loc="upper right", fontsize="x-small")
     axes[-1].set_xlabel("time (s)")
     fig.savefig(path)

@@ -292,7 +292,9 @@ class Station:
                 self._leader_lost(event.rover_id)
         if result.gathered and self.phase is Phase.RUNNING:
             self.phase = Phase.GATHERED
-            self.emit("phase", detail=f"gathered at R{self.controller.root}")
+            self.emit(
+                "phase", detail=f"gathered at {rover_label(self.controller.root, self.names())}"
+            )
             if self.config.hold_when_gathered and self.controller.goal is None:
                 self._spawn(self.finish(Phase.DONE))
         if self.phase is Phase.GATHERED and self.controller.goal is not None:
