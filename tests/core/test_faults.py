@@ -176,9 +176,10 @@ def test_a_rover_re_parented_to_a_new_parent_gets_a_whole_window_toward_it() -> 
 
 
 def test_a_high_first_sample_does_not_raise_the_bar_for_a_slow_healthy_rover() -> None:
-    """Far out, RSSI rises slowest (paper-1's R1 sets off 37 m from R0: about 3 dB in 30 s
-    against the 2 dB asked). The first sample, 1 dB high by noise, was the best to beat: the
-    rover had to close 3 dB in the window. Its level is where the readings settle instead."""
+    """Far out, RSSI rises slowest (paper-1's R1 sets off 37 m from R0: about 3 dB in 30 s,
+    against the field profile's 1.5 dB). Here the window asks 2 dB and the rover closes 2.5:
+    with the first sample, 1 dB high by noise, as the best to beat, it had to close 3 dB.
+    Its level is where the readings settle instead."""
     mon = FaultMonitor(CFG)
     found = []
     for t in range(25):
