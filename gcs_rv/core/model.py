@@ -117,6 +117,10 @@ class RoverState(enum.StrEnum):
     LOST = "lost"  # silent: left G
 
 
+# A rover that has met the leader, or follows it (as a summary reads a final state's value)
+DONE_STATES = frozenset({RoverState.ARRIVED.value, RoverState.FOLLOWING.value})
+
+
 class EventKind(enum.StrEnum):
     EDGE_UP = "edge_up"
     EDGE_DOWN = "edge_down"

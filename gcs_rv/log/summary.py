@@ -10,10 +10,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from gcs_rv.core.model import RoverState
+from gcs_rv.core.model import DONE_STATES, RoverState
 from gcs_rv.log.report_data import ReportData
-
-DONE_STATES = (RoverState.ARRIVED.value, RoverState.FOLLOWING.value)
 
 
 def outcome(data: ReportData) -> str:

@@ -9,11 +9,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from gcs_rv.core.model import RoverState
+from gcs_rv.core.model import DONE_STATES, RoverState
 from gcs_rv.station.station import Station
 from gcs_rv.station.truth import TruthState
-
-DONE_STATES = (RoverState.ARRIVED.value, RoverState.FOLLOWING.value)
 
 
 def link_counts(station: Station) -> dict[str, Any]:

@@ -17,6 +17,7 @@ from typing import Any
 import networkx as nx
 
 from gcs_rv.core.controller import RendezvousConfig
+from gcs_rv.core.model import DONE_STATES
 from gcs_rv.core.profile import FIELD, SIM, Profile
 from gcs_rv.protocol import load_dialect
 from sitl.autopilot import AutopilotConfig
@@ -134,7 +135,6 @@ def run_scenario(
 
 
 DISABLING = frozenset({"mobility", "power_off"})  # faults that take a rover out for good
-ARRIVED = frozenset({"arrived", "following"})  # a rover that met the leader, or follows it
 
 
 def stranded(scenario: Scenario, states: dict[int, list[str]]) -> list[int]:
@@ -147,7 +147,7 @@ def stranded(scenario: Scenario, states: dict[int, list[str]]) -> list[int]:
         for r in scenario.rovers
         if r.system_id != scenario.leader
         and r.system_id not in disabled
-        and (states.get(r.system_id) or ["idle"])[-1] not in ARRIVED
+        and (states.get(r.system_id) or ["idle"])[-1] not in DONE_STATES
     )
 
 
