@@ -26,7 +26,7 @@ def _figure() -> Figure:
 
 
 def _label(data: ReportData, rover: int) -> str:
-    name = data.names.get(rover, f"#{rover}")
+    name = data.name(rover)
     return f"{name} (id {rover})" + (" leader" if rover == data.root else "")
 
 
@@ -90,7 +90,7 @@ def initial_graph(data: ReportData, path: Path) -> None:
     for n, (x, y) in pos.items():
         color = "tab:red" if n == data.root else "tab:blue"
         ax.plot(x, y, "o", ms=14, color=color)
-        ax.annotate(data.names.get(n, f"#{n}"), (x, y), xytext=(8, 8), textcoords="offset points")
+        ax.annotate(data.name(n), (x, y), xytext=(8, 8), textcoords="offset points")
     ax.set_aspect("equal", adjustable="datalim")
     fig.savefig(path)
 
@@ -134,7 +134,7 @@ def speeds(data: ReportData, path: Path) -> None:
         actual = data.actual_hud.get(rover) or data.actual_truth.get(rover) or []
         source = "VFR_HUD" if data.actual_hud.get(rover) else "ground truth"
         ax.plot([p[0] for p in actual], [p[1] for p in actual], label=f"actual ({source})")
-        ax.set_ylabel(f"{data.names.get(rover, f'#{rover}')}\nm/s")
+        ax.set_ylabel(f"{data.name(rover)}\nm/s")
         ax.legend(loc="upper right", fontsize="x-small")
     axes[-1].set_xlabel("time (s)")
     fig.savefig(path)

@@ -17,6 +17,7 @@ from typing import Any
 
 import networkx as nx
 
+from gcs_rv.labels import rover_label
 from gcs_rv.log import topics
 
 Series = dict[int, list[tuple[float, float]]]
@@ -40,7 +41,7 @@ def _series() -> Series:
 
 @dataclass
 class ReportData:
-    names: dict[int, str] = field(default_factory=dict)
+    names: dict[int, str] = field(default_factory=dict)  # the simulator's names, where given
     trajectories: dict[int, list[tuple[float, float]]] = field(default_factory=_series)
     obstacles: list[dict[str, Any]] = field(default_factory=list)
     start_positions: dict[int, tuple[float, float]] = field(default_factory=dict)
@@ -64,6 +65,10 @@ class ReportData:
     events: list[dict[str, Any]] = field(default_factory=list)
     disconnected_at_s: list[float] = field(default_factory=list)
     _targets_now: dict[int, int] = field(default_factory=dict)
+
+    def name(self, rover: int) -> str:
+        """The rover's name, else its label (`#id`)."""
+        return self.names.get(rover) or rover_label(rover)
 
     def add(self, topic: str, t_s: float, obj: dict[str, Any]) -> None:
         if topic == topics.CORE_DECISION:
@@ -130,7 +135,8 @@ class ReportData:
         powered = set()
         for r in frame["rovers"]:
             rover = int(r["id"])
-            self.names.setdefault(rover, str(r.get("name") or f"#{rover}"))
+            if r.get("name"):
+                self.names.setdefault(rover, str(r["name"]))
             self.trajectories[rover].append((float(r["x_m"]), float(r["y_m"])))
             self.actual_truth[rover].append((t_s, float(r.get("speed_m_s") or 0.0)))
             if r.get("powered", True):

@@ -24,7 +24,7 @@ def _rover(data: ReportData, rover: int, final_states: dict[str, str]) -> dict[s
     state = final_states.get(str(rover))
     truth = {int(r["id"]): r for r in (data.last_truth or {}).get("rovers", [])}.get(rover)
     return {
-        "name": data.names.get(rover, f"#{rover}"),
+        "name": data.name(rover),
         "arrived": state in DONE_STATES or rover == data.root,
         "faulty": state == RoverState.FAULTY.value,
         "fault": next(

@@ -69,7 +69,7 @@ def vehicle_rows(snap: Snapshot) -> list[tuple[str | Text, ...]]:
         cmd = commands.get(key)
         rows.append(
             (
-                f"#{key}",
+                rover_label(int(key)),
                 str(t.get("name") or "-"),
                 Text(state, style=STATE_STYLE.get(state, "")),
                 rover_label(int(targets[key]), named) if targets.get(key) else "-",

@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 from gcs_rv.core.model import DONE_STATES, RoverState
+from gcs_rv.labels import rover_label
 from gcs_rv.station.station import Station
 from gcs_rv.station.truth import TruthState
 
@@ -48,7 +49,7 @@ def summary(
         state = view.state.value if view else None
         truth_row = truth.rover(rover) if truth else None
         rovers[str(rover)] = {
-            "name": truth_row["name"] if truth_row and truth_row.get("name") else f"#{rover}",
+            "name": (truth_row or {}).get("name") or rover_label(rover),
             "arrived": state in DONE_STATES or rover == ctl.root,
             "faulty": rover in ctl.faulty,
             "fault": next(
