@@ -164,16 +164,14 @@ class Hierarchy:
                 sound.update(seen)
                 continue
             walk = list(seen)
-            for member in walk[walk.index(rover) :]:
-                if member in tree.parent:
-                    self._set(
-                        member,
-                        RoverState.MOVING,
-                        tree.parent[member],
-                        t_s,
-                        events,
-                        "replanned: targets formed a loop",
-                    )
+            self._reset_loop(walk[walk.index(rover) :], tree, t_s, events)
+
+    def _reset_loop(self, loop: list[RoverId], tree: Tree, t_s: float, events: list[Event]) -> None:
+        """Every rover of a loop of targets heads for its tree parent again."""
+        for member in loop:
+            if member in tree.parent:
+                reason = "replanned: targets formed a loop"
+                self._set(member, RoverState.MOVING, tree.parent[member], t_s, events, reason)
 
     # -- stepping ---------------------------------------------------------------------------
 
