@@ -65,7 +65,7 @@ def table(results: dict[str, list[Done]]) -> list[str]:
         rows.append((label, [fn(results[n]) for n in names]))  # type: ignore[operator]
 
     add("success", lambda d: f"{sum(x.row.outcome == 'gathered' for x in d)}/{len(d)}")
-    add("partial (stranded)", lambda d: _partial(d))
+    add("partial (stranded)", _partial)
     for how in ("mean", "median", "max"):
         add(f"T / T_lb {how}", lambda d, h=how: _fmt(_ratios(d), h))
     add("T mean (s)", lambda d: _fmt([x.row.T_s for x in d if x.row.T_s is not None], "mean"))

@@ -54,8 +54,9 @@ def add_station_options(p: argparse.ArgumentParser) -> None:
         "--start",
         action="store_true",
         help="start the rendezvous by itself once the fleet is ready (headless): the ready "
-        "rovers unchanged for 3 simulated s and connected to the leader in G, and no edge "
-        "among them coming up (waited for 10 s more at most)",
+        f"rovers unchanged for {HeadlessConfig().settle_s:g} simulated s and connected to the "
+        f"leader in G, and no edge among them coming up (waited for {HeadlessConfig().hold_s:g} s "
+        "more at most)",
     )
     p.add_argument(
         "--expect",

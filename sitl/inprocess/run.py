@@ -45,9 +45,8 @@ class RunResult:
     scenario: str
     seed: int
     rovers: int
-    outcome: (
-        str  # "gathered", "partial" (the station gathered, a healthy rover did not) or "timeout"
-    )
+    # "gathered", "partial" (the station declared it, a healthy rover never arrived), "timeout"
+    outcome: str
     started_s: float  # simulated time at which the rendezvous started
     time_to_gather_s: float | None  # T
     lower_bound_s: float  # T_lb
