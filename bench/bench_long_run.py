@@ -37,6 +37,7 @@ from typing import Any
 # -- the child side: a program under watch ------------------------------------------------
 
 _LOOPS: list[asyncio.AbstractEventLoop] = []
+_RECORDERS: list[Any] = []  # the station's MCAP recorders, to say how far behind each is
 
 
 class _WatchedPolicy(asyncio.DefaultEventLoopPolicy):
@@ -55,13 +56,30 @@ def _rss_kb() -> int:
 
 def _stats() -> dict[str, Any]:
     tasks = sum(len(asyncio.all_tasks(lp)) for lp in _LOOPS if not lp.is_closed())
-    return {
+    out: dict[str, Any] = {
         "wall_s": time.monotonic(),
         "rss_kb": _rss_kb(),
         "fds": len(os.listdir("/proc/self/fd")),
         "threads": threading.active_count(),
         "tasks": tasks,
     }
+    for rec in _RECORDERS:
+        h = rec.health()
+        out |= {"log_written": h.written, "log_queued": h.queued, "log_dropped": h.dropped}
+    return out
+
+
+def _watch_recorders() -> None:
+    """Every Recorder the program starts is remembered (their queue is a place to grow)."""
+    from gcs_rv.log import recorder
+
+    start = recorder.Recorder.start
+
+    def watched_start(self: Any) -> Any:
+        _RECORDERS.append(self)
+        return start(self)
+
+    recorder.Recorder.start = watched_start  # type: ignore[method-assign]
 
 
 def child(stats_path: str, module: str, args: list[str]) -> None:
@@ -72,6 +90,8 @@ def child(stats_path: str, module: str, args: list[str]) -> None:
             f.write(json.dumps(_stats()) + "\n")
 
     asyncio.set_event_loop_policy(_WatchedPolicy())
+    if module == "gcs_rv.cli":
+        _watch_recorders()
     signal.signal(signal.SIGUSR1, dump)
     sys.argv = [module, *args]
     runpy.run_module(module, run_name="__main__", alter_sys=True)
@@ -230,6 +250,7 @@ def run(
             sizes[t] = log.stat().st_size if log.exists() else 0
     finally:
         wall_s = time.monotonic() - wall0
+        _stop_station_first(children, grace_s=600.0)
         children.stop(grace_s=10.0)
     return {
         "scenario": scenario,
@@ -240,6 +261,20 @@ def run(
         "sizes": sizes,
         "processes": {w.name: w.samples for w in watched},
     }
+
+
+def _stop_station_first(children: Any, grace_s: float) -> None:
+    """The station finishes its log (the queue, then the summary: minutes for GBs) while the
+    fleet still runs, so that nothing it records is cut short by the others going away."""
+    for name, proc, _ in children.procs:
+        if name == "gcs-rv" and proc.poll() is None:
+            t0 = time.monotonic()
+            proc.send_signal(signal.SIGTERM)
+            try:
+                proc.wait(grace_s)
+                print(f"station finished its log in {time.monotonic() - t0:.0f} s", flush=True)
+            except Exception:
+                print(f"station still writing after {grace_s:.0f} s: killed", flush=True)
 
 
 def report(result: dict[str, Any], first_s: float) -> list[str]:
@@ -280,8 +315,15 @@ def report(result: dict[str, Any], first_s: float) -> list[str]:
     lines.append("")
     lines.append("RSS (MB) every sample, per process:")
     for name, samples in result["processes"].items():
-        row = " ".join(f"{s['rss_kb'] / 1024:.0f}" for _, s in sorted(samples.items()))
+        row = " ".join(f"{s['rss_kb'] / 1024:.1f}" for _, s in sorted(samples.items()))
         lines.append(f"  {name:16s} {row}")
+    for name, samples in result["processes"].items():
+        if any("log_queued" in s for s in samples.values()):
+            row = " ".join(
+                f"{s.get('log_queued', '?')}/{s.get('log_dropped', '?')}"
+                for _, s in sorted(samples.items())
+            )
+            lines.append(f"  {name} log records queued/dropped every sample: {row}")
     return lines
 
 

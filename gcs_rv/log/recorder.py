@@ -9,6 +9,14 @@ every `flush_period_s` of wall time, so a station killed with SIGKILL leaves a f
 `gcs-rv log check` can recover up to its last second. A write that fails (disk full, I/O
 error) stops the writing, never the run: `health()` says what happened and how much was lost.
 
+The file has chunk, attachment and metadata indexes but no per-chunk message indexes
+(`INDEXES`): the writer keeps every chunk's index in memory for the summary it writes at the
+end, and with one message index per channel that was about 2.3 kB a chunk, two chunks a wall
+second -- some 17 MB an hour that a long run's station grew by. Without them it is about
+340 B a chunk. Readers lose nothing they use: a chunk is only a second long, so nearly every
+chunk holds nearly every topic, and the mcap reader scans a chunk that has no message index
+for the topics asked (`mcap.reader._chunks_matching_topics`).
+
     with open_recorder("runs/x.mcap", metadata={...}, attachments={...}) as rec:
         async with Station(link, cfg, recorder=rec) as station: ...
 """
@@ -27,7 +35,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
-from mcap.writer import CompressionType, Writer
+from mcap.writer import CompressionType, IndexType, Writer
 
 import gcs_rv
 from gcs_rv.core.model import NeighbourReport
@@ -73,6 +81,9 @@ class RecorderHealth:
         why = f": {self.last_error}" if self.last_error else ""
         state = "log writing stopped" if self.failed else "log behind (disk slow?)"
         return f"{state}, {self.dropped} records dropped{why}"
+
+
+INDEXES = IndexType.CHUNK | IndexType.ATTACHMENT | IndexType.METADATA
 
 
 def versions() -> dict[str, str]:
@@ -135,7 +146,10 @@ class Recorder:
         else:
             self._stream = self._output
         self._writer = Writer(
-            self._stream, chunk_size=self._chunk_size, compression=self._compression
+            self._stream,
+            chunk_size=self._chunk_size,
+            compression=self._compression,
+            index_types=INDEXES,
         )
         self._writer.start(library=f"gcs-rv/{gcs_rv.__version__}")
         self._channels = Channels(self._writer)

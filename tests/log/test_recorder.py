@@ -9,6 +9,7 @@ import json
 import threading
 import time
 from collections import Counter
+from pathlib import Path
 from typing import Any
 
 import jsonschema
@@ -210,3 +211,60 @@ def test_mavlink_topics_are_per_direction_and_type(direction: str) -> None:
     assert msgs[0].json()["groundspeed"] == pytest.approx(0.4)
     assert msgs[0].json()["header"]["system_id"] == 4
     assert msgs[0].log_time_ns == 2_000_000_000
+
+
+def _chunked_run(rec: Any, rounds: int) -> None:
+    """`rounds` rounds of five MAVLink types in and an event: eleven topics a round."""
+    for i in range(rounds):
+        for msg in (
+            D.MAVLink_vfr_hud_message(0.0, 0.4, 90, 10, 0.0, 0.0),
+            D.MAVLink_attitude_message(i, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0),
+            D.MAVLink_heartbeat_message(10, 3, 0, 15, 4, 3),
+            D.MAVLink_local_position_ned_message(i, 1.0, 2.0, 0.0, 0.0, 0.0, 0.0),
+            D.MAVLink_ekf_status_report_message(0, 0.1, 0.1, 0.1, 0.1, 0.1),
+        ):
+            msg.pack(D.MAVLink(None, 4, 1))
+            rec.mavlink(float(i), "in", msg)
+        rec.event(float(i), {"kind": "tick", "i": i})
+
+
+def test_chunks_carry_no_message_index_and_a_topic_still_reads_alone() -> None:
+    buf = io.BytesIO()
+    with open_recorder(buf, metadata={}, attachments={}, chunk_size=1) as rec:
+        _chunked_run(rec, 10)
+    reader = make_reader(io.BytesIO(buf.getvalue()))
+    summary = reader.get_summary()
+    assert summary is not None and len(summary.chunk_indexes) >= 100  # a message a chunk
+    assert all(not ci.message_index_offsets for ci in summary.chunk_indexes)
+    got = [ch.topic for _, ch, _ in reader.iter_messages(topics=["/mavlink/in/VFR_HUD"])]
+    assert got == ["/mavlink/in/VFR_HUD"] * 10
+
+
+def test_what_the_writer_keeps_per_chunk_is_small(tmp_path: Path) -> None:
+    """The writer holds every chunk's index until the file is finished: a long run's station
+    grew by it (2.3 kB a chunk with message indexes over 27 channels, two chunks a second).
+    Measured once the file is finished, while the recorder (and its writer) still exist:
+    here about 0.7 kB a chunk, and 1.3 kB with message indexes."""
+    import tracemalloc
+
+    path = tmp_path / "run.mcap"  # a file: the data itself must not count
+    # about a round a chunk (chunks close by size here, not by time): 6-11 channels each
+    rec = open_recorder(path, metadata={}, attachments={}, chunk_size=1500, flush_period_s=3600.0)
+    try:
+        _chunked_run(rec, 20)  # warm: topics registered, caches filled
+        deadline = time.monotonic() + 10.0
+        while rec.health().queued and time.monotonic() < deadline:
+            time.sleep(0.01)
+        tracemalloc.start()
+        before = tracemalloc.get_traced_memory()[0]
+        _chunked_run(rec, 400)
+    finally:
+        rec.close()
+    kept = tracemalloc.get_traced_memory()[0] - before
+    tracemalloc.stop()
+    reader = make_reader(io.BytesIO(path.read_bytes()))
+    summary = reader.get_summary()
+    assert summary is not None
+    chunks = len(summary.chunk_indexes)
+    assert chunks >= 200
+    assert kept / chunks < 1000, f"{kept / chunks:.0f} B per chunk"
