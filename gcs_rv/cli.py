@@ -53,7 +53,7 @@ def add_station_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--start",
         action="store_true",
-        help="start the rendezvous by itself once the fleet is ready (headless): the ready "
+        help="start the rendezvous by itself, unasked, once the fleet is ready: the ready "
         f"rovers unchanged for {HeadlessConfig().settle_s:g} simulated s and connected to the "
         f"leader in G, and no edge among them coming up (waited for {HeadlessConfig().hold_s:g} s "
         "more at most)",

@@ -7,6 +7,7 @@ leader, goal, mode, arm); anything that moves rovers asks for confirmation first
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Iterable
 
@@ -18,6 +19,7 @@ from textual.screen import Screen
 from textual.widgets import DataTable, Footer, Header, RichLog, Static, Tree
 
 from gcs_rv.labels import rover_label
+from gcs_rv.station.headless import HeadlessConfig, wait_for_fleet
 from gcs_rv.station.station import DRIVING, Phase, Station, StationEvent
 from gcs_rv.station.truth import TruthState
 from gcs_rv.tui.screens import ConfirmScreen, GoalScreen, HelpScreen, ModeScreen
@@ -64,10 +66,13 @@ class GroundStation(App[str]):
         station: Station,
         truth: TruthState | None = None,
         wall_clock: Callable[[], float] = time.monotonic,
+        auto_start: HeadlessConfig | None = None,
     ) -> None:
+        """`auto_start` (`gcs-rv run --start`): start by the headless run's rule, unasked."""
         super().__init__()
         self.station, self.truth, self._wall = station, truth, wall_clock
         self._events_shown = 0
+        self._auto_start = auto_start
 
     # -- layout -----------------------------------------------------------------------------
 
@@ -99,6 +104,8 @@ class GroundStation(App[str]):
         self.set_interval(0.25, self.refresh_view)
         # After the first layout: the event log wraps lines to its width, so it must have one.
         self.call_after_refresh(self.refresh_view)
+        if self._auto_start is not None:
+            self._start_when_ready(self._auto_start)
 
     # -- attributes down ----------------------------------------------------------------------
 
@@ -218,6 +225,21 @@ class GroundStation(App[str]):
         if await self.push_screen_wait(ConfirmScreen(question)):
             await st.start()
 
+    @work(group="auto-start")
+    async def _start_when_ready(self, cfg: HeadlessConfig) -> None:
+        """Once the fleet is ready (`FleetGate`, as headless), start without asking: the
+        operator asked on the command line. Pressing s first, or x, makes this a no-op."""
+        self.notify(f"--start: the run starts once {cfg.expect or 'the'} rovers are ready")
+        fleet = await wait_for_fleet(self.station, cfg, say=lambda text: self.notify(text.strip()))
+        if self.station.phase not in (Phase.WAITING, Phase.READY):
+            return  # started, paused or aborted by the operator meanwhile
+        if not fleet:
+            self.notify("--start: no rover is ready; press s when they are", severity="warning")
+            return
+        started = await self.station.start()
+        leader = rover_label(self.station.controller.root, self._names())
+        self.notify(f"started {len(started)} rovers in GUIDED, leader {leader}")
+
     @work(exclusive=True, group="actions")
     async def action_pause(self) -> None:
         if self.station.phase is Phase.PAUSED:
@@ -318,10 +340,19 @@ class GroundStation(App[str]):
         self.refresh_view()
 
 
+def tui_app(
+    station: Station, truth: TruthState | None, start: bool, expect: int | None
+) -> GroundStation:
+    """`start`: start by itself once `expect` rovers (or whatever settles) are ready; the
+    operator's keys work as ever, before and after. The TUI waits for the fleet for ever."""
+    auto = HeadlessConfig(expect=expect, fleet_timeout_s=math.inf) if start else None
+    return GroundStation(station, truth, auto_start=auto)
+
+
 async def run_tui(
     station: Station, truth: TruthState | None, start: bool = False, expect: int | None = None
 ) -> str:
-    app = GroundStation(station, truth)
+    app = tui_app(station, truth, start, expect)
     station.on_event(lambda e: _wake(app, e))
     outcome = await app.run_async()
     return outcome or app.outcome()

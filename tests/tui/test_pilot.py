@@ -6,7 +6,7 @@ import asyncio
 
 import pytest
 
-from gcs_rv.tui.app import GroundStation
+from gcs_rv.tui.app import GroundStation, tui_app
 from gcs_rv.tui.screens import ConfirmScreen
 from tests.link.live import until
 from tests.tui.stack import fleet
@@ -33,6 +33,30 @@ async def test_start_asks_first_then_guides_and_arms_every_rover() -> None:
             )
             await until(lambda: stack.station.controller.started, 5.0)
             assert stack.station.phase.value == "running"
+
+
+async def test_with_start_it_starts_by_itself_once_the_fleet_is_ready() -> None:
+    """`gcs-rv run --start --expect 4` in the TUI: no key, no question, the headless rule."""
+    async with fleet() as stack:
+        app = tui_app(stack.station, None, start=True, expect=4)
+        async with app.run_test(size=(160, 48)):
+            rovers = stack.sim.rovers.values()
+            await until(
+                lambda: all(r.autopilot.mode == GUIDED and r.autopilot.armed for r in rovers), 20.0
+            )
+            assert not isinstance(app.screen, ConfirmScreen)
+            await until(lambda: stack.station.phase.value == "running", 5.0)
+            assert stack.station.controller.started
+
+
+async def test_with_start_it_waits_for_the_rovers_expected() -> None:
+    async with fleet() as stack:
+        app = tui_app(stack.station, None, start=True, expect=5)  # paper-1 has four
+        async with app.run_test(size=(160, 48)) as pilot:
+            await asyncio.sleep(2.0)  # 20 simulated s: the gate would have opened for four
+            await pilot.pause()
+            assert {a.autopilot.mode for a in stack.sim.rovers.values()} == {HOLD}
+            assert stack.station.phase.value == "waiting for the fleet"
 
 
 async def test_pause_puts_every_simulated_rover_in_hold() -> None:
