@@ -61,41 +61,71 @@ def setups(quick: bool) -> list[Setup]:
     field = paper_1()
     sim = sim_60()
     return [
-        Setup("field: 180 deg sweep, R_m 40 m, 1 dB fading", field, 180,
-              (10.0, 40.0) if quick else (5.0, 20.0, 40.0, 55.0),
-              (0.0, 8.0) if quick else (0.0, 4.0, 8.0), 20.0, ScanConfig(sweep_deg=180)),
-        Setup("sim: 360 deg sweep, R_m 5 m, 0.5 dB fading", sim, 360,
-              (2.0, 5.0) if quick else (1.0, 3.0, 5.0, 6.5),
-              (0.0, 8.0) if quick else (0.0, 4.0, 8.0), 3.0,
-              ScanConfig(sweep_deg=360, step_deg=10, sweep_s=0.5)),
+        Setup(
+            "field: 180 deg sweep, R_m 40 m, 1 dB fading",
+            field,
+            180,
+            (10.0, 40.0) if quick else (5.0, 20.0, 40.0, 55.0),
+            (0.0, 8.0) if quick else (0.0, 4.0, 8.0),
+            20.0,
+            ScanConfig(sweep_deg=180),
+        ),
+        Setup(
+            "sim: 360 deg sweep, R_m 5 m, 0.5 dB fading",
+            sim,
+            360,
+            (2.0, 5.0) if quick else (1.0, 3.0, 5.0, 6.5),
+            (0.0, 8.0) if quick else (0.0, 4.0, 8.0),
+            3.0,
+            ScanConfig(sweep_deg=360, step_deg=10, sweep_s=0.5),
+        ),
     ]
 
 
 FADING_DB = (0.5, 1.0, 2.0, 4.0)
 
 
-def scenario(setup: Setup, distance_m: float, shadowing_db: float, seed: int,
-             fading_db: float | None = None) -> Scenario:
+def scenario(
+    setup: Setup, distance_m: float, shadowing_db: float, seed: int, fading_db: float | None = None
+) -> Scenario:
     """Rover 1 at the origin facing north; 12 neighbours at distance_m over its sweep."""
     rng = np.random.default_rng(seed)
     span = 170.0 if setup.sweep_deg == 180 else 360.0
     start = -85.0 if setup.sweep_deg == 180 else -180.0
     slots = start + (np.arange(NEIGHBOURS) + rng.uniform(0, 1, NEIGHBOURS)) * span / NEIGHBOURS
     rovers = [RoverSpec(1, 0.0, 0.0, 0.0, "centre")] + [
-        RoverSpec(2 + i, distance_m * math.cos(math.radians(b)),
-                  distance_m * math.sin(math.radians(b)), float(rng.uniform(-180, 180)))
+        RoverSpec(
+            2 + i,
+            distance_m * math.cos(math.radians(b)),
+            distance_m * math.sin(math.radians(b)),
+            float(rng.uniform(-180, 180)),
+        )
         for i, b in enumerate(slots)
     ]
     radio = FIELD_RADIO if setup.base.name.startswith("paper") else SIM_RADIO
     radio = replace(radio, shadowing_db=shadowing_db)
     if fading_db is not None:
         radio = replace(radio, noise_db=fading_db)
-    return replace(setup.base, rovers=tuple(rovers), obstacles=(), faults=(), leader=1,
-                   radio=radio, with_range=False, scan=setup.scan)
+    return replace(
+        setup.base,
+        rovers=tuple(rovers),
+        obstacles=(),
+        faults=(),
+        leader=1,
+        radio=radio,
+        with_range=False,
+        scan=setup.scan,
+    )
 
 
-def errors_deg(setup: Setup, distance_m: float, shadowing_db: float, seeds: int,
-               sweeps: int, fading_db: float | None = None) -> dict[str, list[float]]:
+def errors_deg(
+    setup: Setup,
+    distance_m: float,
+    shadowing_db: float,
+    seeds: int,
+    sweeps: int,
+    fading_db: float | None = None,
+) -> dict[str, list[float]]:
     out: dict[str, list[float]] = {name: [] for name, _, _ in ESTIMATORS}
     dialect = load_dialect()
     for seed in range(seeds):
@@ -115,23 +145,26 @@ def errors_deg(setup: Setup, distance_m: float, shadowing_db: float, seeds: int,
                 if sweep.bearings_rad:  # every estimator would return the sensor's bearing
                     raise SystemExit("bench_doa: a bearing sensor's sweep, no DOA to compare")
                 taken += 1
-                loud = {n for n in sweep.heard if max(
-                    s.rssi_dbm.get(n, -math.inf) for s in sweep.steps) >= MIN_PEAK_DBM}
+                loud = {
+                    n
+                    for n in sweep.heard
+                    if max(s.rssi_dbm.get(n, -math.inf) for s in sweep.steps) >= MIN_PEAK_DBM
+                }
                 for name, kind, gamma1 in ESTIMATORS:
                     cfg = DoaConfig(estimator=kind, gamma1_db=gamma1, min_peak_dbm=MIN_PEAK_DBM)
                     for n, est in estimate(sweep, cfg).items():
                         if n in loud:
                             body = sim.rovers[n].body
                             truth = math.atan2(body.y_m, body.x_m) - centre.body.yaw_rad
-                            out[name].append(
-                                abs(math.degrees(wrap_rad(est.bearing_rad - truth))))
+                            out[name].append(abs(math.degrees(wrap_rad(est.bearing_rad - truth))))
     return out
 
 
 def row(label: str, errs: dict[str, list[float]]) -> str:
     n = min(len(v) for v in errs.values())
-    cells = [f"{np.median(v):6.1f} / {np.percentile(v, 95):5.1f}" if v else "-"
-             for v in errs.values()]
+    cells = [
+        f"{np.median(v):6.1f} / {np.percentile(v, 95):5.1f}" if v else "-" for v in errs.values()
+    ]
     return f"{label} {n:5d} " + " ".join(f"{c:>15}" for c in cells)
 
 
@@ -155,8 +188,10 @@ def main() -> None:
         for fading in FADING_DB:
             errs = errors_deg(setup, setup.fading_at_m, 4.0, args.seeds, args.sweeps, fading)
             print(row(f"{fading:16.1f}", errs))
-    print(f"\n({time.perf_counter() - t0:.0f} s; {args.seeds} seeds x {args.sweeps} sweeps "
-          f"x {NEIGHBOURS} neighbours per row)")
+    print(
+        f"\n({time.perf_counter() - t0:.0f} s; {args.seeds} seeds x {args.sweeps} sweeps "
+        f"x {NEIGHBOURS} neighbours per row)"
+    )
 
 
 if __name__ == "__main__":

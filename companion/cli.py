@@ -48,11 +48,22 @@ def _add(p: argparse.ArgumentParser | Any, section: str | None, cls: type[Any]) 
         dest = f"{section}.{name}" if section else name
         text = f"{field.metadata['help']} (default: {getattr(defaults, name)!r})"
         if kind is bool:
-            p.add_argument(_flag(section, name), dest=dest, default=argparse.SUPPRESS,
-                           action=argparse.BooleanOptionalAction, help=text)
+            p.add_argument(
+                _flag(section, name),
+                dest=dest,
+                default=argparse.SUPPRESS,
+                action=argparse.BooleanOptionalAction,
+                help=text,
+            )
         else:
-            p.add_argument(_flag(section, name), dest=dest, type=kind,
-                           default=argparse.SUPPRESS, metavar=kind.__name__.upper(), help=text)
+            p.add_argument(
+                _flag(section, name),
+                dest=dest,
+                type=kind,
+                default=argparse.SUPPRESS,
+                metavar=kind.__name__.upper(),
+                help=text,
+            )
 
 
 def parser() -> argparse.ArgumentParser:
@@ -66,13 +77,26 @@ def parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--config", type=Path, help="a TOML file of settings (see docs/)")
     p.add_argument("--sim", action="store_true", help="same as --source sim")
-    p.add_argument("--rovers", help="host one simulated companion per id in this process, "
-                   "e.g. 1-60 or 1,3,5-7 (needs source sim)")
-    p.add_argument("--base-port", dest="sim.base_port", type=int, default=argparse.SUPPRESS,
-                   metavar="PORT",
-                   help="same as --sim-base-port")
-    p.add_argument("--bssid", action="append", default=[], metavar="MAC=ID",
-                   help="the access point MAC of rover ID (repeat); adds to [bssids]")
+    p.add_argument(
+        "--rovers",
+        help="host one simulated companion per id in this process, "
+        "e.g. 1-60 or 1,3,5-7 (needs source sim)",
+    )
+    p.add_argument(
+        "--base-port",
+        dest="sim.base_port",
+        type=int,
+        default=argparse.SUPPRESS,
+        metavar="PORT",
+        help="same as --sim-base-port",
+    )
+    p.add_argument(
+        "--bssid",
+        action="append",
+        default=[],
+        metavar="MAC=ID",
+        help="the access point MAC of rover ID (repeat); adds to [bssids]",
+    )
     _add(p, None, Settings)
     for section, cls in cfg.SECTIONS.items():
         _add(p.add_argument_group(f"[{section}]"), section, cls)
@@ -136,11 +160,17 @@ def resolve(settings: Settings) -> tuple[Endpoints, SourceFactory]:
     autopilot = s.autopilot or (sim.autopilot if sim else None)
     if autopilot is not None:
         _endpoint("autopilot", autopilot)
-    listen = _endpoint("flooding.listen", s.flooding.listen or (
-        sim.air_listen if sim else REAL_RADIO_LISTEN), (EndpointKind.UDP_IN,))
+    listen = _endpoint(
+        "flooding.listen",
+        s.flooding.listen or (sim.air_listen if sim else REAL_RADIO_LISTEN),
+        (EndpointKind.UDP_IN,),
+    )
     peers_text = s.flooding.peers or (sim.air_send if sim else REAL_RADIO_PEERS)
-    peers = tuple(_endpoint("flooding.peers", part.strip(), (EndpointKind.UDP_OUT,))
-                  for part in peers_text.split(",") if part.strip())
+    peers = tuple(
+        _endpoint("flooding.peers", part.strip(), (EndpointKind.UDP_OUT,))
+        for part in peers_text.split(",")
+        if part.strip()
+    )
     signing = None
     if s.signing_key:
         try:
@@ -164,6 +194,7 @@ def resolve(settings: Settings) -> tuple[Endpoints, SourceFactory]:
 
         def source(ctx: SourceContext) -> ReplaySource:
             return ReplaySource(path, ctx.rover_id, ctx.speedup)
+
     return endpoints, source
 
 
@@ -191,13 +222,18 @@ def main(argv: list[str] | None = None) -> int:
         print(f"rv-companion: {exc}", file=sys.stderr)
         return 2
     first = fleet[0]
-    logging.basicConfig(level=first.log_level.upper(),
-                        format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    logging.basicConfig(
+        level=first.log_level.upper(), format="%(asctime)s %(name)s %(levelname)s %(message)s"
+    )
     ids = [s.rover_id for s in fleet]
     logging.getLogger("rv-companion").info(
-        "%d companion(s) (ids %s), source %s, to %s, speedup %g", len(fleet),
-        f"{ids[0]}-{ids[-1]}" if len(ids) > 1 else ids[0], first.source, first.gcs,
-        first.speedup)
+        "%d companion(s) (ids %s), source %s, to %s, speedup %g",
+        len(fleet),
+        f"{ids[0]}-{ids[-1]}" if len(ids) > 1 else ids[0],
+        first.source,
+        first.gcs,
+        first.speedup,
+    )
     try:
         asyncio.run(serve(fleet, resolve))
     except KeyboardInterrupt:

@@ -48,21 +48,31 @@ class SimSettings:
 
 @dataclass(frozen=True, slots=True)
 class DoaSettings:
-    estimator: str = _opt("pattern", "DOA estimator: centroid (the paper, eqs. 6-7), peak "
-                          "(parabolic peak) or pattern (antenna-pattern match)")
+    estimator: str = _opt(
+        "pattern",
+        "DOA estimator: centroid (the paper, eqs. 6-7), peak "
+        "(parabolic peak) or pattern (antenna-pattern match)",
+    )
     gamma1_db: float = _opt(2.0, "gamma1 of eq. (6): w = 10^(RSSI/gamma1); smaller is sharper")
     half_power_beam_deg: float = _opt(60.0, "the antenna's half-power beam width")
     front_to_back_db: float = _opt(20.0, "the antenna's front-to-back ratio (pattern floor)")
-    floor_dbm: float = _opt(-95.0, "weakest RSSI the adapter reports; a step without a reading "
-                            "was below it (NaN: unknown, e.g. missed beacons)")
-    min_peak_dbm: float = _opt(-86.0, "a neighbour whose loudest step is below this gets no "
-                               "bearing, only its level (it cannot be up; saves CPU)")
+    floor_dbm: float = _opt(
+        -95.0,
+        "weakest RSSI the adapter reports; a step without a reading "
+        "was below it (NaN: unknown, e.g. missed beacons)",
+    )
+    min_peak_dbm: float = _opt(
+        -86.0,
+        "a neighbour whose loudest step is below this gets no "
+        "bearing, only its level (it cannot be up; saves CPU)",
+    )
 
 
 @dataclass(frozen=True, slots=True)
 class DetectionSettings:
-    sense_up_dbm: float = _opt(-80.0, "a neighbour comes up at or above this filtered RSSI "
-                               "(the paper's RSSI_min)")
+    sense_up_dbm: float = _opt(
+        -80.0, "a neighbour comes up at or above this filtered RSSI (the paper's RSSI_min)"
+    )
     sense_down_dbm: float = _opt(-83.0, "an up neighbour goes down below this filtered RSSI")
     debounce_s: float = _opt(2.0, "held above sense_up this long before it is up")
     stale_s: float = _opt(3.0, "not heard this long: down")
@@ -88,24 +98,36 @@ class FloodingSettings:
     period_s: float = _opt(1.0, "one round of Algorithm 2")
     refresh_s: float = _opt(5.0, "re-flood an unchanged neighbour list this often")
     max_age_s: float = _opt(15.0, "drop a rover whose list is older than this")
-    listen: str = _opt("", "where adverts of other companions arrive (udpin:HOST:PORT); "
-                       "empty: the simulator's air port with source sim, else udpin:0.0.0.0:14600")
-    peers: str = _opt("", "comma-separated udpout:HOST:PORT to send adverts to (a broadcast "
-                      "address or a peer list); empty: the simulator's air relay with source "
-                      "sim, else udpout:255.255.255.255:14600")
+    listen: str = _opt(
+        "",
+        "where adverts of other companions arrive (udpin:HOST:PORT); "
+        "empty: the simulator's air port with source sim, else udpin:0.0.0.0:14600",
+    )
+    peers: str = _opt(
+        "",
+        "comma-separated udpout:HOST:PORT to send adverts to (a broadcast "
+        "address or a peer list); empty: the simulator's air relay with source "
+        "sim, else udpout:255.255.255.255:14600",
+    )
     forward_to_station: bool = _opt(True, "send every new advert to the ground station too")
 
 
 @dataclass(frozen=True, slots=True)
 class IwSettings:
-    mode: str = _opt("scan", "scan: beacons of access points (iw dev IFACE scan); "
-                     "station: peers of a mesh or ad-hoc network (iw dev IFACE station dump)")
+    mode: str = _opt(
+        "scan",
+        "scan: beacons of access points (iw dev IFACE scan); "
+        "station: peers of a mesh or ad-hoc network (iw dev IFACE station dump)",
+    )
     freq_mhz: int = _opt(0, "scan only this channel frequency (0: all; one channel is faster)")
     sweep_deg: int = _opt(180, "pan sweep: 180 (back and forth) or 360")
     step_deg: int = _opt(10, "pan step")
     settle_s: float = _opt(0.1, "wait this long after moving the servo before reading")
-    servo: str = _opt("mavlink:9", "pan servo: mavlink:CHANNEL (MAV_CMD_DO_SET_SERVO through "
-                      "the flight controller), pwm:/sys/class/pwm/pwmchipN/pwmM, or none")
+    servo: str = _opt(
+        "mavlink:9",
+        "pan servo: mavlink:CHANNEL (MAV_CMD_DO_SET_SERVO through "
+        "the flight controller), pwm:/sys/class/pwm/pwmchipN/pwmM, or none",
+    )
     pwm_min_us: int = _opt(1000, "servo pulse at -pan_range/2")
     pwm_max_us: int = _opt(2000, "servo pulse at +pan_range/2")
     pan_range_deg: float = _opt(180.0, "the pan angle pwm_min_us..pwm_max_us spans")
@@ -117,40 +139,57 @@ class IwSettings:
 class Settings:
     rover_id: int = _opt(1, "this rover's MAVLink system id (1-250)")
     gcs: str = _opt("udpout:127.0.0.1:14550", "the ground station (udpout:HOST:PORT)")
-    autopilot: str = _opt("", "the flight controller: /dev/ttyAMA0:921600, udpout:HOST:PORT "
-                          "or tcp:HOST:PORT; empty: the simulator's with source sim, else none")
+    autopilot: str = _opt(
+        "",
+        "the flight controller: /dev/ttyAMA0:921600, udpout:HOST:PORT "
+        "or tcp:HOST:PORT; empty: the simulator's with source sim, else none",
+    )
     source: str = _opt("sim", "antenna scans: sim, iw:IFACE or replay:FILE.mcap")
-    speedup: float = _opt(1.0, "run every rate and timeout this many times faster "
-                          "(match rv-sitl --speedup)")
+    speedup: float = _opt(
+        1.0, "run every rate and timeout this many times faster (match rv-sitl --speedup)"
+    )
     neighbour_rate_hz: float = _opt(1.0, "neighbour lists per second (0: once per sweep)")
     record: str = _opt("", "record every sweep to this MCAP file")
     log_level: str = _opt("info", "debug, info, warning or error")
-    signing_key: str = _opt("", "MAVLink 2 signing on every link (station, autopilot, radio): "
-                            "a key file (32 bytes, 64 hex digits or a passphrase); empty: off")
-    profile: str = _opt("", "field or sim: the thresholds and rates of the paper's field "
-                        "experiment or its simulation (as rv-sitl --describe says), under "
-                        "what the file and the flags set; empty: the defaults (field)")
+    signing_key: str = _opt(
+        "",
+        "MAVLink 2 signing on every link (station, autopilot, radio): "
+        "a key file (32 bytes, 64 hex digits or a passphrase); empty: off",
+    )
+    profile: str = _opt(
+        "",
+        "field or sim: the thresholds and rates of the paper's field "
+        "experiment or its simulation (as rv-sitl --describe says), under "
+        "what the file and the flags set; empty: the defaults (field)",
+    )
     sim: SimSettings = field(default_factory=SimSettings)
     doa: DoaSettings = field(default_factory=DoaSettings)
     detection: DetectionSettings = field(default_factory=DetectionSettings)
     obstacles: ObstacleSettings = field(default_factory=ObstacleSettings)
     flooding: FloodingSettings = field(default_factory=FloodingSettings)
     iw: IwSettings = field(default_factory=IwSettings)
-    bssids: Mapping[str, int] = field(default_factory=dict, metadata={
-        "help": "BSSID -> system id of the rover whose access point it is (AA:BB:..=ID)"})
+    bssids: Mapping[str, int] = field(
+        default_factory=dict,
+        metadata={"help": "BSSID -> system id of the rover whose access point it is (AA:BB:..=ID)"},
+    )
 
 
 SECTIONS: dict[str, type[Any]] = {
-    "sim": SimSettings, "doa": DoaSettings, "detection": DetectionSettings,
-    "obstacles": ObstacleSettings, "flooding": FloodingSettings, "iw": IwSettings,
+    "sim": SimSettings,
+    "doa": DoaSettings,
+    "detection": DetectionSettings,
+    "obstacles": ObstacleSettings,
+    "flooding": FloodingSettings,
+    "iw": IwSettings,
 }
 
 
 def scalar_fields(cls: type[Any]) -> dict[str, tuple[type, Any]]:
     """name -> (type, dataclass field) of the plain-valued fields of a settings class."""
     hints = get_type_hints(cls)
-    return {f.name: (hints[f.name], f) for f in fields(cls) if hints[f.name] in (
-        int, float, str, bool)}
+    return {
+        f.name: (hints[f.name], f) for f in fields(cls) if hints[f.name] in (int, float, str, bool)
+    }
 
 
 def _coerce(key: str, kind: type, value: Any) -> Any:
@@ -194,14 +233,17 @@ def flatten(data: Mapping[str, Any]) -> dict[str, Any]:
 
 def _bssids(data: Any) -> dict[str, int]:
     if not isinstance(data, Mapping):
-        raise ConfigError("bssids", "expected a table of \"AA:BB:CC:DD:EE:FF\" = system id")
+        raise ConfigError("bssids", 'expected a table of "AA:BB:CC:DD:EE:FF" = system id')
     out = {}
     for bssid, system_id in data.items():
         key = f"bssids.{bssid}"
         if not _is_mac(bssid):
             raise ConfigError(key, "not a MAC address like 00:11:22:33:44:55")
-        if isinstance(system_id, bool) or not isinstance(system_id, int) or not (
-                1 <= system_id <= 250):
+        if (
+            isinstance(system_id, bool)
+            or not isinstance(system_id, int)
+            or not (1 <= system_id <= 250)
+        ):
             raise ConfigError(key, f"system id must be 1-250, got {system_id!r}")
         out[bssid.lower()] = system_id
     return out
@@ -210,7 +252,8 @@ def _bssids(data: Any) -> dict[str, int]:
 def _is_mac(text: str) -> bool:
     parts = text.split(":")
     return len(parts) == 6 and all(
-        len(p) == 2 and all(c in "0123456789abcdefABCDEF" for c in p) for p in parts)
+        len(p) == 2 and all(c in "0123456789abcdefABCDEF" for c in p) for p in parts
+    )
 
 
 def load_toml(path: Path) -> dict[str, Any]:
@@ -315,8 +358,9 @@ def check(s: Settings) -> Settings:
     if not (s.source == "sim" or (kind in ("iw", "replay") and arg)):
         raise ConfigError("source", f"expected sim, iw:IFACE or replay:FILE.mcap, got {s.source!r}")
     if s.log_level not in ("debug", "info", "warning", "error"):
-        raise ConfigError("log_level", f"expected debug, info, warning or error, got "
-                          f"{s.log_level!r}")
+        raise ConfigError(
+            "log_level", f"expected debug, info, warning or error, got {s.log_level!r}"
+        )
     if not 0 <= s.sim.base_port <= 65535 - 1000:
         raise ConfigError("sim.base_port", f"must leave room for 900 ports, got {s.sim.base_port}")
     _check_doa(s.doa)
@@ -330,16 +374,19 @@ def check(s: Settings) -> Settings:
     for name in ("period_s", "refresh_s", "max_age_s"):
         _positive(f"flooding.{name}", getattr(f, name))
     if f.refresh_s >= f.max_age_s:
-        raise ConfigError("flooding.refresh_s", "must be below flooding.max_age_s, or live "
-                          "rovers would expire between refreshes")
+        raise ConfigError(
+            "flooding.refresh_s",
+            "must be below flooding.max_age_s, or live rovers would expire between refreshes",
+        )
     _check_iw(s.iw)
     return s
 
 
 def _check_doa(d: DoaSettings) -> None:
     if d.estimator not in tuple(Estimator):
-        raise ConfigError("doa.estimator", f"expected one of {', '.join(Estimator)}, got "
-                          f"{d.estimator!r}")
+        raise ConfigError(
+            "doa.estimator", f"expected one of {', '.join(Estimator)}, got {d.estimator!r}"
+        )
     _positive("doa.gamma1_db", d.gamma1_db)
     _positive("doa.half_power_beam_deg", d.half_power_beam_deg)
     _positive("doa.front_to_back_db", d.front_to_back_db)
@@ -375,8 +422,9 @@ def _check_iw(w: IwSettings) -> None:
         raise ConfigError("iw.pwm_min_us", "need 500 <= pwm_min_us < pwm_max_us <= 2500")
     kind, _, arg = w.servo.partition(":")
     if not (w.servo == "none" or (kind in ("mavlink", "pwm") and arg)):
-        raise ConfigError("iw.servo", f"expected mavlink:CHANNEL, pwm:PATH or none, got "
-                          f"{w.servo!r}")
+        raise ConfigError(
+            "iw.servo", f"expected mavlink:CHANNEL, pwm:PATH or none, got {w.servo!r}"
+        )
     if kind == "mavlink" and not (arg.isdigit() and 1 <= int(arg) <= 32):
         raise ConfigError("iw.servo", f"servo channel must be 1-32, got {arg!r}")
 
@@ -398,17 +446,25 @@ def doa_config(s: Settings) -> DoaConfig:
 def detection_config(s: Settings) -> DetectionConfig:
     d = s.detection
     return DetectionConfig(
-        sense_up_dbm=d.sense_up_dbm, sense_down_dbm=d.sense_down_dbm, debounce_s=d.debounce_s,
-        stale_s=d.stale_s, rssi_tau_s=d.rssi_tau_s, stability_sweeps=d.stability_sweeps,
-        encounter=EncounterConfig(d.encounter_range_m, d.release_range_m,
-                                  d.encounter_rssi_dbm, d.release_db),
+        sense_up_dbm=d.sense_up_dbm,
+        sense_down_dbm=d.sense_down_dbm,
+        debounce_s=d.debounce_s,
+        stale_s=d.stale_s,
+        rssi_tau_s=d.rssi_tau_s,
+        stability_sweeps=d.stability_sweeps,
+        encounter=EncounterConfig(
+            d.encounter_range_m, d.release_range_m, d.encounter_rssi_dbm, d.release_db
+        ),
     )
 
 
 def obstacle_config(s: Settings) -> ObstacleConfig:
     o = s.obstacles
-    control = ControlConfig(gamma2_m=o.gamma2_m, safe_distance_m=o.safe_distance_m,
-                            safe_cone_rad=math.radians(o.safe_cone_deg))
+    control = ControlConfig(
+        gamma2_m=o.gamma2_m,
+        safe_distance_m=o.safe_distance_m,
+        safe_cone_rad=math.radians(o.safe_cone_deg),
+    )
     return ObstacleConfig(control, o.max_rate_hz, o.sensor_timeout_s)
 
 

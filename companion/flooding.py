@@ -108,14 +108,18 @@ class Flooder:
         self.rover_id = rover_id
         self.config = config
         self.db = core.LinkStateDb(
-            rover_id, max_age_s=config.max_age_s, refresh_s=config.refresh_s,
+            rover_id,
+            max_age_s=config.max_age_s,
+            refresh_s=config.refresh_s,
             weight_abs_tol=config.weight_abs_tol_m,
         )
         self._pages = LinkStateAssembler(forget_after_s=config.max_age_s)
         self.counters = FloodCounters()
         self._own_ids: frozenset[int] = frozenset()
         self._graph_key: tuple[frozenset[int], frozenset[tuple[int, int]]] = (
-            frozenset(), frozenset())
+            frozenset(),
+            frozenset(),
+        )
         self._graph_dirty = False  # the database changed since the key was computed
         self.round_index = 0  # the index of the latest round run
         self.own_changed_round: int | None = None

@@ -59,8 +59,9 @@ class _Problem:
         Sum over heard steps of (r - g - L)^2 = sum h r^2 - 2 sum h r g + sum h g^2 - n L^2,
         L = (sum h r - sum h g) / n: products over the steps, no (N, C, K) temporaries but g.
         """
-        g = gain_db(self.pans[None, None, :] - candidates[:, :, None], self.beam_rad,
-                    self.front_to_back_db)
+        g = gain_db(
+            self.pans[None, None, :] - candidates[:, :, None], self.beam_rad, self.front_to_back_db
+        )
         r, h = self.readings, self.heard
         if g.shape[0] == 1:
             rg, hg, hg2 = r @ g[0].T, h @ g[0].T, h @ (g[0] * g[0]).T

@@ -174,6 +174,7 @@ class MeshRadio:
                 self.refused += 1
                 return
             codec = self._rx[addr] = PeerCodec(
-                self._dialect, 0, 0, datagram=True, signing=self.signing, checker=self._checker)
+                self._dialect, 0, 0, datagram=True, signing=self.signing, checker=self._checker
+            )
         for msg in codec.feed(data):
             self.on_message(msg)

@@ -84,16 +84,20 @@ class Companion:
         self.clock = clock
         self.speedup = settings.speedup
         self.recorder = recorder
-        self.core = CompanionCore(self.rover_id, cfgmod.doa_config(settings),
-                                  cfgmod.detection_config(settings),
-                                  cfgmod.obstacle_config(settings))
+        self.core = CompanionCore(
+            self.rover_id,
+            cfgmod.doa_config(settings),
+            cfgmod.detection_config(settings),
+            cfgmod.obstacle_config(settings),
+        )
         self.tracker = self.core.tracker
         self.flooder = Flooder(self.rover_id, cfgmod.flood_config(settings))
         self.gcs = LinkHolder()
         self.autopilot = LinkHolder()
         self.radio: MeshRadio | None = None
-        self._source = source(SourceContext(self.rover_id, clock, self.speedup,
-                                            lambda: self.yaw_rad, self.command))
+        self._source = source(
+            SourceContext(self.rover_id, clock, self.speedup, lambda: self.yaw_rad, self.command)
+        )
         self._list_seq = 0
         self._forward = asyncio.Event()
         self.sweeps = self.lists_sent = self.obstacle_states_sent = self.lists_unsendable = 0
@@ -119,17 +123,30 @@ class Companion:
         """Run until `stop` is set (or the task is cancelled); closes everything it opened."""
         async with asyncio.TaskGroup() as tg:
             tasks = [
-                tg.create_task(keep_link(self._link_config(self.endpoints.gcs), self.gcs,
-                                         self._on_gcs_open, self.speedup)),
+                tg.create_task(
+                    keep_link(
+                        self._link_config(self.endpoints.gcs),
+                        self.gcs,
+                        self._on_gcs_open,
+                        self.speedup,
+                    )
+                ),
                 tg.create_task(self._scans()),
                 tg.create_task(self._rounds()),
                 tg.create_task(self._forwarding()),
                 tg.create_task(self._radio()),
             ]
             if self.endpoints.autopilot is not None:
-                tasks.append(tg.create_task(keep_link(
-                    self._link_config(self.endpoints.autopilot), self.autopilot,
-                    self._on_autopilot_open, self.speedup)))
+                tasks.append(
+                    tg.create_task(
+                        keep_link(
+                            self._link_config(self.endpoints.autopilot),
+                            self.autopilot,
+                            self._on_autopilot_open,
+                            self.speedup,
+                        )
+                    )
+                )
             if self.settings.neighbour_rate_hz > 0:
                 tasks.append(tg.create_task(self._lists(1.0 / self.settings.neighbour_rate_hz)))
             await stop.wait()
@@ -137,10 +154,14 @@ class Companion:
                 task.cancel()
 
     def _link_config(self, endpoint: str) -> LinkConfig:
-        return LinkConfig(endpoint, identity=Identity.companion(self.rover_id),
-                          signing=self.endpoints.signing,
-                          heartbeat_period_s=1.0 / self.speedup, lost_after_s=5.0 / self.speedup,
-                          command_timeout_s=1.0 / self.speedup)
+        return LinkConfig(
+            endpoint,
+            identity=Identity.companion(self.rover_id),
+            signing=self.endpoints.signing,
+            heartbeat_period_s=1.0 / self.speedup,
+            lost_after_s=5.0 / self.speedup,
+            command_timeout_s=1.0 / self.speedup,
+        )
 
     async def _sleep(self, companion_s: float) -> None:
         await asyncio.sleep(max(companion_s, 0.0) / self.speedup)
@@ -177,14 +198,19 @@ class Companion:
     async def _radio(self) -> None:
         ep = self.endpoints
         while True:
-            radio = MeshRadio(self.rover_id, 191, ep.radio_listen, list(ep.radio_peers),
-                              self._on_radio_message, prefilter=self._known_copy,
-                              signing=ep.signing)
+            radio = MeshRadio(
+                self.rover_id,
+                191,
+                ep.radio_listen,
+                list(ep.radio_peers),
+                self._on_radio_message,
+                prefilter=self._known_copy,
+                signing=ep.signing,
+            )
             try:
                 await radio.open()
             except OSError as exc:
-                log.warning("rover %d: radio %s: %s; retrying", self.rover_id, ep.radio_listen,
-                            exc)
+                log.warning("rover %d: radio %s: %s; retrying", self.rover_id, ep.radio_listen, exc)
                 await self._sleep(2.0)
                 continue
             self.radio = radio
@@ -231,13 +257,18 @@ class Companion:
             # the station declares the rover lost when its lists stop.
             if not self._scanner_silent:
                 self._scanner_silent = True
-                log.warning("rover %d: no sweeps: no neighbour lists until they resume",
-                            self.rover_id)
+                log.warning(
+                    "rover %d: no sweeps: no neighbour lists until they resume", self.rover_id
+                )
             return
         try:
-            pages = encode_neighbour_list(self.rover_id, self.tracker.t_s,
-                                          self.tracker.entries(), list_seq=self._list_seq,
-                                          yaw_rad=self.tracker.yaw_rad)
+            pages = encode_neighbour_list(
+                self.rover_id,
+                self.tracker.t_s,
+                self.tracker.entries(),
+                list_seq=self._list_seq,
+                yaw_rad=self.tracker.yaw_rad,
+            )
         except FieldValueError as exc:  # a value no list can carry: say nothing, not die
             self.lists_unsendable += 1
             log.error("rover %d: neighbour list not sent: %s", self.rover_id, exc)
@@ -276,7 +307,8 @@ class Companion:
 
     def _on_radio_message(self, msg: Any) -> None:
         if msg.get_type() == "GCSRV_LINK_STATE" and self.flooder.receive(
-                msg, msg.get_srcSystem(), self.clock()):
+            msg, msg.get_srcSystem(), self.clock()
+        ):
             self._forward.set()
 
     def _on_gcs_open(self, link: Link) -> None:

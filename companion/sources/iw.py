@@ -68,8 +68,7 @@ class MavlinkServo:
         self.ctx, self.channel, self.cfg = ctx, channel, cfg
 
     async def point(self, pan_rad: float) -> None:
-        params = (float(self.channel), float(pulse_us(pan_rad, self.cfg)), 0.0, 0.0, 0.0, 0.0,
-                  0.0)
+        params = (float(self.channel), float(pulse_us(pan_rad, self.cfg)), 0.0, 0.0, 0.0, 0.0, 0.0)
         await self.ctx.command(CommandRequest(self.ctx.rover_id, 1, MAV_CMD_DO_SET_SERVO, params))
 
 
@@ -163,6 +162,7 @@ class IwSource:
         while self.sweeps_limit is None or index < self.sweeps_limit:
             t0, yaw0 = self.ctx.clock(), self.ctx.yaw_rad()
             steps = [await self._step(pan) for pan in pan_angles(self.cfg, index)]
-            yield Sweep(self.ctx.rover_id, t0, self.ctx.clock(), tuple(steps), yaw0,
-                        self.ctx.yaw_rad())
+            yield Sweep(
+                self.ctx.rover_id, t0, self.ctx.clock(), tuple(steps), yaw0, self.ctx.yaw_rad()
+            )
             index += 1

@@ -99,5 +99,9 @@ class SimFeedSource:
         finally:
             transport.close()
             if proto.malformed or proto.dropped:
-                log.info("rover %d feed: %d malformed, %d dropped", self.rover_id,
-                         proto.malformed, proto.dropped)
+                log.info(
+                    "rover %d feed: %d malformed, %d dropped",
+                    self.rover_id,
+                    proto.malformed,
+                    proto.dropped,
+                )

@@ -85,12 +85,18 @@ class World:
         return self.sims[0]
 
     def true_neighbours(self, rover: int) -> set[int]:
-        return {b if a == rover else a for (a, b), lk in self.sim.links.items()
-                if lk.up and rover in (a, b)}
+        return {
+            b if a == rover else a
+            for (a, b), lk in self.sim.links.items()
+            if lk.up and rover in (a, b)
+        }
 
     def true_edges(self, alive: set[int] | None = None) -> set[tuple[int, int]]:
-        return {(a, b) for (a, b), lk in self.sim.links.items() if lk.up
-                and (alive is None or {a, b} <= alive)}
+        return {
+            (a, b)
+            for (a, b), lk in self.sim.links.items()
+            if lk.up and (alive is None or {a, b} <= alive)
+        }
 
     async def kill(self, rover: int) -> None:
         task = self.tasks.pop(rover)
@@ -113,11 +119,21 @@ async def until(condition: Callable[[], bool], timeout_s: float, what: str) -> N
         raise AssertionError(f"not within {timeout_s} s: {what}") from None
 
 
-def fleet_settings(scenario: Scenario, base: int, gcs_port: int, speedup: float,
-                   overrides: Mapping[str, Any]) -> list[Settings]:
-    flags = {"source": "sim", "sim.base_port": base, "gcs": f"udpout:127.0.0.1:{gcs_port}",
-             "speedup": speedup, **overrides}
+def fleet_settings(
+    scenario: Scenario, base: int, gcs_port: int, speedup: float, overrides: Mapping[str, Any]
+) -> list[Settings]:
+    flags = {
+        "source": "sim",
+        "sim.base_port": base,
+        "gcs": f"udpout:127.0.0.1:{gcs_port}",
+        "speedup": speedup,
+        **overrides,
+    }
     return [check(combine({}, {**flags, "rover_id": r.system_id})) for r in scenario.rovers]
+
+
+def _started(sims: list[Simulation], task: asyncio.Task[Simulation]) -> Callable[[], bool]:
+    return lambda: bool(sims) or task.done()
 
 
 async def _start_simulator(
@@ -129,12 +145,17 @@ async def _start_simulator(
         # the autopilots' own telemetry for a ground station goes to a port nobody reads: the
         # test station is there for the companions, and on a loaded machine thousands of
         # telemetry datagrams a second would crowd them out of its socket
-        sitl = SitlConfig(scenario, gcs=f"udpout:127.0.0.1:{base + 999}", speedup=speedup,
-                          ports=SimPorts(base), duration_s=3600.0)
+        sitl = SitlConfig(
+            scenario,
+            gcs=f"udpout:127.0.0.1:{base + 999}",
+            speedup=speedup,
+            ports=SimPorts(base),
+            duration_s=3600.0,
+        )
         task = asyncio.create_task(
-            run_sitl(sitl, stop, on_tick=lambda s: None if sims else sims.append(s)))
-        await until(lambda t=task: bool(sims) or t.done(), 10.0,  # type: ignore[misc]
-                    "the simulator started")
+            run_sitl(sitl, stop, on_tick=lambda s: None if sims else sims.append(s))
+        )
+        await until(_started(sims, task), 10.0, "the simulator started")
         if not task.done():
             return base, task
         with contextlib.suppress(LinkOpenError):
@@ -143,8 +164,9 @@ async def _start_simulator(
 
 
 @contextlib.asynccontextmanager
-async def world(scenario: Scenario, *, speedup: float,
-                overrides: Mapping[str, Any] | None = None) -> AsyncIterator[World]:
+async def world(
+    scenario: Scenario, *, speedup: float, overrides: Mapping[str, Any] | None = None
+) -> AsyncIterator[World]:
     heard = Heard()
     async with Link.open(LinkConfig("udpin:127.0.0.1:0", heartbeat_period_s=None)) as station:
         station.on("GCSRV_NEIGHBOUR_LIST", heard.on_list)
@@ -160,8 +182,7 @@ async def world(scenario: Scenario, *, speedup: float,
         companion_stop = asyncio.Event()
         tasks = {c.rover_id: asyncio.create_task(c.run(companion_stop)) for c in companions}
         try:
-            yield World(station, heard, sims, {c.rover_id: c for c in companions}, tasks,
-                        speedup)
+            yield World(station, heard, sims, {c.rover_id: c for c in companions}, tasks, speedup)
         finally:
             companion_stop.set()
             for task in tasks.values():

@@ -34,8 +34,17 @@ def test_the_sample_config_of_docs_loads_checks_and_resolves() -> None:
 def test_flags_override_the_file_and_the_file_overrides_the_profile(tmp_path: Path) -> None:
     path = tmp_path / "c.toml"
     path.write_text('profile = "sim"\nrover_id = 4\n[flooding]\nperiod_s = 0.5\n')
-    (s,) = settings(["--config", str(path), "--rover-id", "5", "--doa-estimator", "peak",
-                     "--no-flooding-forward-to-station"])
+    (s,) = settings(
+        [
+            "--config",
+            str(path),
+            "--rover-id",
+            "5",
+            "--doa-estimator",
+            "peak",
+            "--no-flooding-forward-to-station",
+        ]
+    )
     assert s.rover_id == 5 and s.doa.estimator == "peak"
     assert s.flooding.period_s == 0.5  # the file, over the profile's 0.1
     assert s.detection.stale_s == 1.5 and s.neighbour_rate_hz == 10.0  # the profile's
@@ -45,8 +54,9 @@ def test_flags_override_the_file_and_the_file_overrides_the_profile(tmp_path: Pa
 
 
 def test_hosting_many_rovers_gives_each_its_own_simulator_ports() -> None:
-    fleet = settings(["--sim", "--rovers", "1-3,7", "--base-port", "21000", "--gcs",
-                      "udpout:127.0.0.1:21999"])
+    fleet = settings(
+        ["--sim", "--rovers", "1-3,7", "--base-port", "21000", "--gcs", "udpout:127.0.0.1:21999"]
+    )
     assert [s.rover_id for s in fleet] == [1, 2, 3, 7]
     endpoints = [cli.resolve(s)[0] for s in fleet]
     assert endpoints[3].autopilot == "udpout:127.0.0.1:21007"
@@ -60,17 +70,17 @@ def test_hosting_many_rovers_gives_each_its_own_simulator_ports() -> None:
         ([], "rover_id = 0\n", "rover_id"),
         ([], "[doa]\ngamma1_db = -2.0\n", "doa.gamma1_db"),
         ([], "[doa]\ngamma = 2.0\n", "doa.gamma"),
-        ([], "[doa]\nestimator = \"music\"\n", "doa.estimator"),
-        ([], "speedup = \"fast\"\n", "speedup"),
+        ([], '[doa]\nestimator = "music"\n', "doa.estimator"),
+        ([], 'speedup = "fast"\n', "speedup"),
         ([], "[detection]\nsense_down_dbm = -70.0\n", "detection.sense_down_dbm"),
         ([], "[flooding]\nrefresh_s = 20.0\n", "flooding.refresh_s"),
-        ([], "[flooding]\nlisten = \"udpout:1.2.3.4:5\"\n", "flooding.listen"),
-        ([], "gcs = \"carrier-pigeon\"\n", "gcs"),
-        ([], "source = \"iw:wlan1\"\n", "bssids"),
-        ([], "[bssids]\n\"nope\" = 3\n", "bssids.nope"),
-        ([], "[iw]\nservo = \"mavlink:99\"\n", "iw.servo"),
-        ([], "source = \"replay:/no/such.mcap\"\n", "source"),
-        ([], "profile = \"lab\"\n", "profile"),
+        ([], '[flooding]\nlisten = "udpout:1.2.3.4:5"\n', "flooding.listen"),
+        ([], 'gcs = "carrier-pigeon"\n', "gcs"),
+        ([], 'source = "iw:wlan1"\n', "bssids"),
+        ([], '[bssids]\n"nope" = 3\n', "bssids.nope"),
+        ([], '[iw]\nservo = "mavlink:99"\n', "iw.servo"),
+        ([], 'source = "replay:/no/such.mcap"\n', "source"),
+        ([], 'profile = "lab"\n', "profile"),
         ([], "[doa\n", "config"),
         (["--rovers", "1-3", "--source", "iw:wlan0"], "", "rovers"),
         (["--rovers", "5-2"], "", "rovers"),
@@ -106,7 +116,12 @@ def test_bssid_flags_add_to_the_file(tmp_path: Path) -> None:
 
 def test_the_console_script_is_declared_and_runs_without_a_traceback() -> None:
     assert 'rv-companion = "companion.cli:main"' in (ROOT / "pyproject.toml").read_text()
-    out = subprocess.run([sys.executable, "-m", "companion.cli", "--doa-gamma1-db", "0"],
-                         capture_output=True, text=True, timeout=30, check=False)
+    out = subprocess.run(
+        [sys.executable, "-m", "companion.cli", "--doa-gamma1-db", "0"],
+        capture_output=True,
+        text=True,
+        timeout=30,
+        check=False,
+    )
     assert out.returncode == 2
     assert out.stderr == "rv-companion: doa.gamma1_db: must be positive, got 0.0\n"

@@ -63,8 +63,10 @@ def test_the_pattern_match_is_unbiased_at_the_edges_and_the_wrap(true_deg: float
 def test_the_paper_centroid_is_pulled_inward_at_the_edge_more_as_gamma1_grows() -> None:
     """Eq. (7) as written: at +90 deg only half the beam is in the sweep."""
     sweep = sweep_of({2: 90.0}, sweep_deg=180)
-    errors = [error_deg(bearing(sweep, Estimator.CENTROID, DoaConfig(gamma1_db=g)), 90.0)
-              for g in (1.0, 2.0, 5.0, 10.0)]
+    errors = [
+        error_deg(bearing(sweep, Estimator.CENTROID, DoaConfig(gamma1_db=g)), 90.0)
+        for g in (1.0, 2.0, 5.0, 10.0)
+    ]
     assert errors == sorted(errors)
     assert errors[0] < STEP_DEG < errors[-1]  # 10 dB (a power-weighted mean) misses by > 10 deg
 
@@ -91,8 +93,9 @@ def test_the_rovers_own_turn_during_the_sweep_is_corrected(kind: Estimator) -> N
 
 def test_body_pans_interpolate_the_yaw_the_short_way_round() -> None:
     steps = (SweepStep(0.0, 0.0, {}), SweepStep(1.0, 0.0, {}), SweepStep(2.0, 0.0, {}))
-    sweep = Sweep(1, 0.0, 2.0, steps, yaw_start_rad=math.radians(170),
-                  yaw_end_rad=math.radians(-170))
+    sweep = Sweep(
+        1, 0.0, 2.0, steps, yaw_start_rad=math.radians(170), yaw_end_rad=math.radians(-170)
+    )
     # +20 deg of turn across the +-180 wrap: the first pan looked 20 deg further left
     assert np.degrees(body_pans_rad(sweep)) == pytest.approx([-20.0, -10.0, 0.0])
 
@@ -117,10 +120,17 @@ def test_noise_lowers_the_confidence_and_the_pattern_beats_the_peak_under_noise(
 def test_several_neighbours_in_one_sweep_and_weak_ones_get_no_confidence() -> None:
     sweep = sweep_of({2: -40.0, 3: 30.0, 4: 70.0}, sweep_deg=180)
     weak = sweep_of({5: 0.0}, sweep_deg=180, level_dbm=-91.0)
-    merged = Sweep(1, 0.0, sweep.t_end_s, tuple(
-        SweepStep(a.t_s, a.pan_rad, {**a.rssi_dbm, **b.rssi_dbm})
-        for a, b in zip(sweep.steps, weak.steps, strict=True)), sweep.yaw_start_rad,
-        sweep.yaw_end_rad)
+    merged = Sweep(
+        1,
+        0.0,
+        sweep.t_end_s,
+        tuple(
+            SweepStep(a.t_s, a.pan_rad, {**a.rssi_dbm, **b.rssi_dbm})
+            for a, b in zip(sweep.steps, weak.steps, strict=True)
+        ),
+        sweep.yaw_start_rad,
+        sweep.yaw_end_rad,
+    )
     out = estimate(merged, CFG)
     assert sorted(out) == [2, 3, 4, 5]
     for n, t in ((2, -40.0), (3, 30.0), (4, 70.0)):
@@ -133,8 +143,10 @@ def test_a_neighbour_heard_at_one_step_only_is_still_estimated() -> None:
     rssi = np.full(len(pans), np.nan)
     rssi[12] = -75.0
     assert peak(pans, rssi, False) is not None
-    steps = tuple(SweepStep(i * 0.05, float(p), {} if math.isnan(r) else {2: float(r)})
-                  for i, (p, r) in enumerate(zip(pans, rssi, strict=True)))
+    steps = tuple(
+        SweepStep(i * 0.05, float(p), {} if math.isnan(r) else {2: float(r)})
+        for i, (p, r) in enumerate(zip(pans, rssi, strict=True))
+    )
     for kind in ALL:
         est = estimate(Sweep(1, 0.0, 1.0, steps), CFG, kind)[2]
         assert error_deg(est.bearing_rad, 30.0) <= STEP_DEG

@@ -34,8 +34,9 @@ def run_rounds(graph: nx.Graph[int], rounds: int) -> dict[int, Flooder]:
     """Flooders on a physical graph, exchanging real frames, one synchronous round at a time."""
     flooders = {n: Flooder(n, CFG) for n in graph}
     for k in range(rounds):
-        sent = {n: f.round({m: 1.0 for m in graph.adj[n]}, float(k), k) for n, f in
-                flooders.items()}
+        sent = {
+            n: f.round({m: 1.0 for m in graph.adj[n]}, float(k), k) for n, f in flooders.items()
+        }
         for n, pages in sent.items():
             for m in graph.adj[n]:
                 for msg in over_the_wire(pages, n):
@@ -90,7 +91,8 @@ def test_a_silent_origin_expires_from_the_graph() -> None:
 def raw_payload(advert: LinkStateAdvert) -> bytes:
     """The payload bytes of a one-page advert's frame, as the radio's prefilter sees them."""
     frame = PeerCodec(load_dialect(), advert.origin, 191, datagram=True).pack(
-        encode_link_state(advert)[0])
+        encode_link_state(advert)[0]
+    )
     return frame[10:-2]
 
 

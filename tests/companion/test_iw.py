@@ -49,7 +49,8 @@ def test_iw5_scan_gives_signal_age_and_ssid_per_bss_and_skips_nested_blocks() ->
 def test_iw3_scan_with_a_space_before_the_interface() -> None:
     got = parse_scan(fixture("iw_scan_iw3.txt"))
     assert {k: (v.signal_dbm, v.age_ms) for k, v in got.items()} == {
-        "02:1a:11:f0:00:04": (-58.0, 120.0)}
+        "02:1a:11:f0:00:04": (-58.0, 120.0)
+    }
 
 
 def test_station_dump_uses_the_latest_signal_not_the_average() -> None:
@@ -90,14 +91,31 @@ def test_pan_angles_go_back_and_forth_over_180_and_round_over_360() -> None:
 def test_servo_pulses_span_the_configured_range_and_clamp() -> None:
     cfg = IwSettings(pwm_min_us=1000, pwm_max_us=2000, pan_range_deg=180)
     assert [pulse_us(math.radians(a), cfg) for a in (-90, 0, 45, 90, 120)] == [
-        1000, 1500, 1750, 2000, 2000]
+        1000,
+        1500,
+        1750,
+        2000,
+        2000,
+    ]
 
 
 def test_iw_commands() -> None:
     assert iw_command("wlan1", IwSettings(freq_mhz=2412)) == [
-        "iw", "dev", "wlan1", "scan", "freq", "2412", "flush"]
+        "iw",
+        "dev",
+        "wlan1",
+        "scan",
+        "freq",
+        "2412",
+        "flush",
+    ]
     assert iw_command("mesh0", IwSettings(mode="station")) == [
-        "iw", "dev", "mesh0", "station", "dump"]
+        "iw",
+        "dev",
+        "mesh0",
+        "station",
+        "dump",
+    ]
 
 
 class FakeClock:
@@ -112,14 +130,21 @@ def context(clock: FakeClock, commands: list[CommandRequest], yaw: list[float]) 
     async def command(request: CommandRequest) -> None:
         commands.append(request)
 
-    return SourceContext(rover_id=1, clock=clock, speedup=100.0,
-                         yaw_rad=lambda: yaw.pop(0) if yaw else None, command=command)
+    return SourceContext(
+        rover_id=1,
+        clock=clock,
+        speedup=100.0,
+        yaw_rad=lambda: yaw.pop(0) if yaw else None,
+        command=command,
+    )
 
 
 def scan_text(signal_dbm: float) -> str:
-    return (f"BSS 02:1a:11:f0:00:02(on wlan1)\n\tsignal: {signal_dbm:.2f} dBm\n"
-            "\tlast seen: 10 ms ago\nBSS 02:1a:11:f0:00:01(on wlan1)\n"
-            "\tsignal: -30.00 dBm\n\tlast seen: 10 ms ago\n")
+    return (
+        f"BSS 02:1a:11:f0:00:02(on wlan1)\n\tsignal: {signal_dbm:.2f} dBm\n"
+        "\tlast seen: 10 ms ago\nBSS 02:1a:11:f0:00:01(on wlan1)\n"
+        "\tsignal: -30.00 dBm\n\tlast seen: 10 ms ago\n"
+    )
 
 
 async def test_a_sweep_steps_the_servo_through_the_flight_controller_and_reads_iw() -> None:
@@ -162,9 +187,15 @@ async def test_a_failing_iw_or_servo_costs_a_step_not_the_sweep() -> None:
         async def point(self, pan_rad: float) -> None:
             raise TimeoutError("no ack")
 
-    source = IwSource(context(clock, commands, []), "wlan1", IwSettings(settle_s=0.0),
-                      {"02:1a:11:f0:00:02": 2}, runner=flaky_iw, servo=BrokenServo(),
-                      sweeps_limit=1)
+    source = IwSource(
+        context(clock, commands, []),
+        "wlan1",
+        IwSettings(settle_s=0.0),
+        {"02:1a:11:f0:00:02": 2},
+        runner=flaky_iw,
+        servo=BrokenServo(),
+        sweeps_limit=1,
+    )
     (sweep,) = [s async for s in source.sweeps()]
     assert sweep.steps[0].rssi_dbm == {} and sweep.steps[1].rssi_dbm == {2: -50.0}
     assert source.failed_reads == 1 + 19

@@ -17,12 +17,34 @@ import sys
 from pathlib import Path
 
 COMPANION = Path(__file__).resolve().parents[2] / "companion"
-PURE = ("companion.sweep", "companion.doa", "companion.pattern", "companion.neighbours",
-        "companion.obstacles", "companion.config", "companion.flooding", "companion.state",
-        "companion.sources.iw_parse", "companion.core")
-FORBIDDEN = ("asyncio", "mcap", "sitl", "textual", "gcs_rv.link", "gcs_rv.station",
-             "gcs_rv.tui", "gcs_rv.log", "companion.service", "companion.host",
-             "companion.radio", "companion.links", "companion.cli", "companion.sources.sim")
+PURE = (
+    "companion.sweep",
+    "companion.doa",
+    "companion.pattern",
+    "companion.neighbours",
+    "companion.obstacles",
+    "companion.config",
+    "companion.flooding",
+    "companion.state",
+    "companion.sources.iw_parse",
+    "companion.core",
+)
+FORBIDDEN = (
+    "asyncio",
+    "mcap",
+    "sitl",
+    "textual",
+    "gcs_rv.link",
+    "gcs_rv.station",
+    "gcs_rv.tui",
+    "gcs_rv.log",
+    "companion.service",
+    "companion.host",
+    "companion.radio",
+    "companion.links",
+    "companion.cli",
+    "companion.sources.sim",
+)
 
 PROBE = """
 import json, sys
@@ -34,8 +56,9 @@ print(json.dumps(sorted(sys.modules)))
 
 def loaded_by(names: tuple[str, ...]) -> set[str]:
     code = PROBE.replace("NAMES", repr(names))
-    out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True,
-                         text=True, timeout=60).stdout
+    out = subprocess.run(
+        [sys.executable, "-c", code], check=True, capture_output=True, text=True, timeout=60
+    ).stdout
     return set(json.loads(out))
 
 
@@ -66,8 +89,15 @@ def test_only_the_sim_source_imports_the_simulator_and_nothing_imports_the_stati
     for path in sorted(COMPANION.rglob("*.py")):
         mods = imports_of(path)
         importers[path.relative_to(COMPANION).as_posix()] = mods
-        assert not any(m.split(".")[0] == "textual" or m.startswith("gcs_rv.station")
-                       or m.startswith("gcs_rv.tui") for m in mods), path
-    uses_sitl = sorted(p for p, mods in importers.items()
-                       if any(m == "sitl" or m.startswith("sitl.") for m in mods))
+        assert not any(
+            m.split(".")[0] == "textual"
+            or m.startswith("gcs_rv.station")
+            or m.startswith("gcs_rv.tui")
+            for m in mods
+        ), path
+    uses_sitl = sorted(
+        p
+        for p, mods in importers.items()
+        if any(m == "sitl" or m.startswith("sitl.") for m in mods)
+    )
     assert uses_sitl == ["sources/sim.py"]

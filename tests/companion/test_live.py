@@ -59,8 +59,10 @@ async def test_paper_1_lists_match_the_true_links_and_the_safe_flag_follows_the_
             for e in nl.neighbours:
                 truth = w.sim.link(rover, e.system_id)
                 assert truth is not None and e.range_m is None
-                assert abs(math.degrees(e.bearing_rad) - true_bearing_deg(w, rover, e.system_id)
-                           ) < 10.0
+                assert (
+                    abs(math.degrees(e.bearing_rad) - true_bearing_deg(w, rover, e.system_id))
+                    < 10.0
+                )
                 assert e.rssi_dbm == pytest.approx(truth.rssi_dbm, abs=1.5)
                 assert e.quality > 0.5
         assert all(w.station.registry.get((r, 191)) is not None for r in w.sim.rovers)
@@ -76,7 +78,8 @@ async def test_paper_1_lists_match_the_true_links_and_the_safe_flag_follows_the_
 
         # the station names R0 (id 1) as R3's target: R3 senses it at about -66 deg, clear
         status = encode_rendezvous_status(
-            RendezvousStatus(4, 1.0, RendezvousState.TRACKING, 1, 1, 1, 1))
+            RendezvousStatus(4, 1.0, RendezvousState.TRACKING, 1, 1, 1, 1)
+        )
         for _ in range(50):  # resent as a station does (a datagram may be lost)
             w.station.send(status)
             await asyncio.sleep(0.1)
@@ -88,7 +91,8 @@ async def test_paper_1_lists_match_the_true_links_and_the_safe_flag_follows_the_
         latest = w.heard.obstacles[4][-1]
         assert latest.safe
         assert math.degrees(latest.safe_bearing_rad) == pytest.approx(
-            true_bearing_deg(w, 4, 1), abs=10.0)
+            true_bearing_deg(w, 4, 1), abs=10.0
+        )
 
 
 def ladder() -> Scenario:
@@ -98,8 +102,14 @@ def ladder() -> Scenario:
         for row in (0, 1)
         for col in range(4)
     )
-    return replace(sim_60(), name="ladder", description="2 x 4 rovers, 4 m apart",
-                   rovers=rovers, leader=1, obstacles=())
+    return replace(
+        sim_60(),
+        name="ladder",
+        description="2 x 4 rovers, 4 m apart",
+        rovers=rovers,
+        leader=1,
+        obstacles=(),
+    )
 
 
 def graphs_equal(w: World, alive: set[int]) -> bool:
@@ -115,8 +125,14 @@ def graphs_equal(w: World, alive: set[int]) -> bool:
 # half a second of simulated time; a round must outlast a hop for "diam(G) rounds" to mean
 # anything. max_age must outlast a refresh crossing the graph: refresh + (diam + 1) rounds.
 # Lists and obstacle states at 2 Hz: only the graph is under test here.
-FLOOD = {"profile": "sim", "flooding.period_s": 1.0, "flooding.refresh_s": 3.0,
-         "flooding.max_age_s": 9.0, "neighbour_rate_hz": 2.0, "obstacles.max_rate_hz": 2.0}
+FLOOD = {
+    "profile": "sim",
+    "flooding.period_s": 1.0,
+    "flooding.refresh_s": 3.0,
+    "flooding.max_age_s": 9.0,
+    "neighbour_rate_hz": 2.0,
+    "obstacles.max_rate_hz": 2.0,
+}
 
 
 async def test_algorithm_2_converges_within_diam_rounds_and_a_dead_companion_leaves() -> None:
@@ -136,12 +152,16 @@ async def test_algorithm_2_converges_within_diam_rounds_and_a_dead_companion_lea
         for s in states:  # ranges as the edge weights (Dijkstra trees), near the truth
             for v in s.neighbours:
                 if v.detection == "up":
-                    assert v.range_m == pytest.approx(w.sim.true_range_m(s.rover_id,
-                                                                         v.system_id), abs=0.1)
+                    assert v.range_m == pytest.approx(
+                        w.sim.true_range_m(s.rover_id, v.system_id), abs=0.1
+                    )
 
         # the station hears every origin's advert also through companions other than it
-        await until(lambda: {o for o, s in w.heard.forwarded if o != s} >= everyone, 10.0,
-                    "forwarded adverts of every origin")
+        await until(
+            lambda: {o for o, s in w.heard.forwarded if o != s} >= everyone,
+            10.0,
+            "forwarded adverts of every origin",
+        )
 
         await w.kill(1)
         t_kill = time.monotonic()

@@ -10,8 +10,14 @@ from companion.doa import DoaEstimate
 from companion.neighbours import Detection, DetectionConfig, NeighbourTracker
 from gcs_rv.core.encounter import EncounterConfig
 
-CFG = DetectionConfig(sense_up_dbm=-80.0, sense_down_dbm=-83.0, debounce_s=2.0, stale_s=3.0,
-                      rssi_tau_s=0.0, stability_sweeps=4)
+CFG = DetectionConfig(
+    sense_up_dbm=-80.0,
+    sense_down_dbm=-83.0,
+    debounce_s=2.0,
+    stale_s=3.0,
+    rssi_tau_s=0.0,
+    stability_sweeps=4,
+)
 
 
 def est(rssi_dbm: float, bearing_deg: float = 10.0, confidence: float = 1.0) -> DoaEstimate:
@@ -90,8 +96,9 @@ def test_older_bearings_are_turned_to_the_latest_yaw() -> None:
 
 
 def test_encounters_by_range_and_by_rssi_with_release_hysteresis() -> None:
-    cfg = DetectionConfig(debounce_s=0.0, rssi_tau_s=0.0,
-                          encounter=EncounterConfig(2.0, 3.0, -22.0, 6.0))
+    cfg = DetectionConfig(
+        debounce_s=0.0, rssi_tau_s=0.0, encounter=EncounterConfig(2.0, 3.0, -22.0, 6.0)
+    )
     t = NeighbourTracker(1, cfg)
     t.update({2: est(-40.0), 3: est(-21.0)}, 0.0, ranges_m={2: 1.5})
     t.update({2: est(-40.0), 3: est(-21.0)}, 0.5, ranges_m={2: 1.5})

@@ -19,24 +19,31 @@ from gcs_rv.core.control import ControlConfig
 from gcs_rv.protocol import load_dialect
 
 D = load_dialect()
-CFG = ObstacleConfig(ControlConfig(gamma2_m=1.0, safe_distance_m=1.0,
-                                   safe_cone_rad=math.radians(30)))
+CFG = ObstacleConfig(
+    ControlConfig(gamma2_m=1.0, safe_distance_m=1.0, safe_cone_rad=math.radians(30))
+)
 
 
-def sonar(cm: list[int], *, offset_deg: float = -90.0, step_deg: float = 10.0,
-          frame: int = 12, max_cm: int = 600) -> Any:
+def sonar(
+    cm: list[int],
+    *,
+    offset_deg: float = -90.0,
+    step_deg: float = 10.0,
+    frame: int = 12,
+    max_cm: int = 600,
+) -> Any:
     """OBSTACLE_DISTANCE as the simulator (and ArduPilot's proximity library) sends it."""
     slots = cm + [65535] * (72 - len(cm))
-    msg = D.MAVLink_obstacle_distance_message(0, D.MAV_DISTANCE_SENSOR_ULTRASOUND, slots, 0,
-                                              20, max_cm, step_deg, offset_deg, frame)
+    msg = D.MAVLink_obstacle_distance_message(
+        0, D.MAV_DISTANCE_SENSOR_ULTRASOUND, slots, 0, 20, max_cm, step_deg, offset_deg, frame
+    )
     mav = D.MAVLink(None)
     return mav.decode(bytearray(msg.pack(mav)))  # as it arrives: through the wire format
 
 
 def test_sectors_skip_unused_slots_and_readings_below_min_and_cap_at_max() -> None:
     sectors = sectors_from_obstacle_distance(sonar([150, 10, 9000, 65535, 300]))
-    assert [(round(math.degrees(b)), d) for b, d in sectors] == [(-90, 1.5), (-70, 6.0),
-                                                                 (-50, 3.0)]
+    assert [(round(math.degrees(b)), d) for b, d in sectors] == [(-90, 1.5), (-70, 6.0), (-50, 3.0)]
 
 
 def test_a_north_aligned_frame_is_rotated_into_the_body_frame() -> None:
@@ -55,14 +62,14 @@ def test_safe_when_the_target_cone_is_clear_and_the_nearest_obstacle_is_reported
     target = TargetBearing(0.0, None, None)
     state = obstacle_state(3, 1.0, sectors, CFG, target, None, max_range_m=6.0)
     assert state.safe and state.safe_bearing_rad == 0.0
-    assert state.nearest_m == 0.5 and state.nearest_bearing_rad == pytest.approx(
-        math.radians(-80))
+    assert state.nearest_m == 0.5 and state.nearest_bearing_rad == pytest.approx(math.radians(-80))
 
 
 def test_blocked_toward_the_target_gives_the_nearest_free_direction() -> None:
     sectors = clear_ahead_but({0: 0.4, 10: 0.6, 20: 0.7, 30: 0.6, 40: 0.8})
-    state = obstacle_state(3, 1.0, sectors, CFG, TargetBearing(math.radians(5), None, None),
-                           None, max_range_m=6.0)
+    state = obstacle_state(
+        3, 1.0, sectors, CFG, TargetBearing(math.radians(5), None, None), None, max_range_m=6.0
+    )
     assert not state.safe
     assert math.degrees(state.safe_bearing_rad) == pytest.approx(-50, abs=1)  # the nearer gap
 
@@ -88,8 +95,7 @@ def test_distance_sensors_by_orientation_with_a_timeout() -> None:
     sensors.add(forward, 0.0)
     sensors.add(right, 0.4)
     sensors.add(down, 0.4)
-    assert [(round(math.degrees(b)), d) for b, d in sensors.sectors(0.45)] == [(0, 0.8),
-                                                                              (90, 2.5)]
+    assert [(round(math.degrees(b)), d) for b, d in sensors.sectors(0.45)] == [(0, 0.8), (90, 2.5)]
     assert [round(math.degrees(b)) for b, _ in sensors.sectors(0.7)] == [90]
 
 

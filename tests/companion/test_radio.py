@@ -23,8 +23,13 @@ async def test_two_radios_exchange_every_datagram_even_when_the_loop_was_busy() 
     await a.open()
     address = a.local_address
     assert address is not None
-    b = MeshRadio(2, 191, parse_endpoint("udpin:127.0.0.1:0"),
-                  [parse_endpoint(f"udpout:127.0.0.1:{address[1]}")], lambda m: None)
+    b = MeshRadio(
+        2,
+        191,
+        parse_endpoint("udpin:127.0.0.1:0"),
+        [parse_endpoint(f"udpout:127.0.0.1:{address[1]}")],
+        lambda m: None,
+    )
     await b.open()
     try:
         for seq in range(1, 301):  # 300 datagrams before the loop gets a turn
@@ -43,8 +48,13 @@ async def test_a_round_is_packed_into_as_few_datagrams_as_fit() -> None:
     await a.open()
     address = a.local_address
     assert address is not None
-    b = MeshRadio(2, 191, parse_endpoint("udpin:127.0.0.1:0"),
-                  [parse_endpoint(f"udpout:127.0.0.1:{address[1]}")], lambda m: None)
+    b = MeshRadio(
+        2,
+        191,
+        parse_endpoint("udpin:127.0.0.1:0"),
+        [parse_endpoint(f"udpout:127.0.0.1:{address[1]}")],
+        lambda m: None,
+    )
     await b.open()
     try:
         pages = [p for seq in range(1, 11) for p in advert_pages(2, seq, edges=40)]

@@ -47,14 +47,30 @@ async def test_a_signal_stops_the_process_cleanly_and_finishes_the_recording(
         address = station.local_address
         assert address is not None
         proc = await asyncio.create_subprocess_exec(
-            sys.executable, "-m", "companion.cli", "--sim", "--rovers", "3-4", "--base-port",
-            str(free_base_port()), "--gcs", f"udpout:127.0.0.1:{address[1]}", "--speedup", "10",
-            "--record", str(record), stderr=asyncio.subprocess.PIPE)
+            sys.executable,
+            "-m",
+            "companion.cli",
+            "--sim",
+            "--rovers",
+            "3-4",
+            "--base-port",
+            str(free_base_port()),
+            "--gcs",
+            f"udpout:127.0.0.1:{address[1]}",
+            "--speedup",
+            "10",
+            "--record",
+            str(record),
+            stderr=asyncio.subprocess.PIPE,
+        )
         try:
             # a bound on a process's start (imports, the dialect), not a speed: a loaded
             # machine took more than 20 s
-            await until(lambda: all(station.registry.get((r, 191)) for r in (3, 4)), 60.0,
-                        "both companions' heartbeats")
+            await until(
+                lambda: all(station.registry.get((r, 191)) for r in (3, 4)),
+                60.0,
+                "both companions' heartbeats",
+            )
             proc.send_signal(sig)
             async with asyncio.timeout(10.0):
                 _, err = await proc.communicate()
@@ -76,12 +92,18 @@ def free_tcp_port() -> int:
 
 
 @contextlib.asynccontextmanager
-async def companion_with_autopilot_on(port: int, gcs: str | None = None
-                                      ) -> AsyncIterator[Companion]:
+async def companion_with_autopilot_on(
+    port: int, gcs: str | None = None
+) -> AsyncIterator[Companion]:
     """Rover 1's companion (of paper-1, no simulator running) with its autopilot on TCP."""
     gcs_flag = {} if gcs is None else {"gcs": gcs}
-    settings = fleet_settings(paper_1(), free_base_port(), free_tcp_port(), 5.0,
-                              {"autopilot": f"tcp:127.0.0.1:{port}", **gcs_flag})[0]
+    settings = fleet_settings(
+        paper_1(),
+        free_base_port(),
+        free_tcp_port(),
+        5.0,
+        {"autopilot": f"tcp:127.0.0.1:{port}", **gcs_flag},
+    )[0]
     (companion,) = build_companions([settings], cli.resolve, SpeedupClock(5.0))
     stop = asyncio.Event()
     task = asyncio.create_task(companion.run(stop))
@@ -108,8 +130,9 @@ class FakeAutopilot:
         with contextlib.suppress(ConnectionError):
             while not writer.is_closing():
                 writer.write(codec.pack(d.MAVLink_heartbeat_message(10, 3, 0, 4, 4, 3)))
-                writer.write(codec.pack(d.MAVLink_attitude_message(
-                    0, 0.0, 0.0, self.yaw_rad, 0.0, 0.0, 0.0)))
+                writer.write(
+                    codec.pack(d.MAVLink_attitude_message(0, 0.0, 0.0, self.yaw_rad, 0.0, 0.0, 0.0))
+                )
                 await writer.drain()
                 await asyncio.sleep(0.05)
 
@@ -178,16 +201,20 @@ async def a_station_hears(companion: Companion, endpoint: str, attempt: int) -> 
     heartbeats at 1 Hz of companion time."""
     station = Station(companion)
     async with station.listening(endpoint):
-        await until(lambda: station.latest is not None
-                    and {e.system_id for e in station.latest.neighbours} == {2, 3},
-                    15.0, f"a neighbour list (station up {attempt})")
+        await until(
+            lambda: (
+                station.latest is not None
+                and {e.system_id for e in station.latest.neighbours} == {2, 3}
+            ),
+            15.0,
+            f"a neighbour list (station up {attempt})",
+        )
         await until(lambda: len(station.heartbeats_s) >= 6, 15.0, "heartbeats")
         gaps = np.diff(station.heartbeats_s)  # companion seconds
         assert 0.7 < float(np.median(gaps)) < 1.3, gaps
 
 
-@pytest.mark.parametrize(("station_ep", "gcs"), [
-    ("udpin", "udpout"), ("tcpin", "tcp")])
+@pytest.mark.parametrize(("station_ep", "gcs"), [("udpin", "udpout"), ("tcpin", "tcp")])
 async def test_heartbeats_at_1_hz_and_lists_reach_a_station_that_went_away_and_came_back(
     station_ep: str, gcs: str
 ) -> None:
@@ -225,10 +252,20 @@ async def test_a_recording_replays_through_the_whole_companion(tmp_path: Path) -
         for i in range(6):
             recorder.add(sweep_of({2: 40.0, 3: -20.0}, level_dbm=-70.0), i * 500_000_000)
         recorder.finish()
-    settings = cfg.check(cfg.combine({}, {
-        "rover_id": 1, "source": f"replay:{path}", "speedup": 10.0,
-        "gcs": f"udpout:127.0.0.1:{free_tcp_port()}", "flooding.listen": "udpin:127.0.0.1:0",
-        "flooding.peers": "udpout:127.0.0.1:9", "detection.debounce_s": 1.0}))
+    settings = cfg.check(
+        cfg.combine(
+            {},
+            {
+                "rover_id": 1,
+                "source": f"replay:{path}",
+                "speedup": 10.0,
+                "gcs": f"udpout:127.0.0.1:{free_tcp_port()}",
+                "flooding.listen": "udpin:127.0.0.1:0",
+                "flooding.peers": "udpout:127.0.0.1:9",
+                "detection.debounce_s": 1.0,
+            },
+        )
+    )
     (companion,) = build_companions([settings], cli.resolve, SpeedupClock(10.0))
     assert companion.endpoints.autopilot is None  # replayed offline: no flight controller
     stop = asyncio.Event()

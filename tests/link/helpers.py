@@ -47,7 +47,8 @@ def marked(i: int) -> Any:
         return d.MAVLink_named_value_int_message(i, b"mark", i)
     if kind == 2:
         return p.encode_rendezvous_status(
-            p.RendezvousStatus(ROVER, i / 1000.0, p.RendezvousState.WAITING, 2, 2, 1, 1))
+            p.RendezvousStatus(ROVER, i / 1000.0, p.RendezvousState.WAITING, 2, 2, 1, 1)
+        )
     return p.encode_neighbour_list(ROVER, i / 1000.0, THREE_NEIGHBOURS, list_seq=i)[0]
 
 

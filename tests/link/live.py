@@ -17,32 +17,55 @@ ROVER = Identity(ROVER_ID, 1, 10)  # MAV_TYPE_GROUND_ROVER
 
 
 @contextlib.asynccontextmanager
-async def pair(transport: str = "udp", *, station_signing: SigningConfig | None = None,
-               rover_signing: SigningConfig | None = None, lost_after_s: float = 5.0,
-               station_heartbeat_s: float | None = None, command_timeout_s: float = 0.15,
-               ) -> AsyncIterator[tuple[Link, Link]]:
+async def pair(
+    transport: str = "udp",
+    *,
+    station_signing: SigningConfig | None = None,
+    rover_signing: SigningConfig | None = None,
+    lost_after_s: float = 5.0,
+    station_heartbeat_s: float | None = None,
+    command_timeout_s: float = 0.15,
+) -> AsyncIterator[tuple[Link, Link]]:
     """(station, rover): UDP has the station listen (udpin) and the rover send (udpout);
     TCP has the rover listen (tcpin, as SITL does on 5760) and the station connect (tcp)."""
     if transport == "udp":
-        async with Link.open(LinkConfig("udpin:127.0.0.1:0", signing=station_signing,
-                                        lost_after_s=lost_after_s,
-                                        heartbeat_period_s=station_heartbeat_s,
-                                        command_timeout_s=command_timeout_s,
-                                        command_retries=2)) as station:
+        async with Link.open(
+            LinkConfig(
+                "udpin:127.0.0.1:0",
+                signing=station_signing,
+                lost_after_s=lost_after_s,
+                heartbeat_period_s=station_heartbeat_s,
+                command_timeout_s=command_timeout_s,
+                command_retries=2,
+            )
+        ) as station:
             port = _port(station)
-            async with Link.open(LinkConfig(f"udpout:127.0.0.1:{port}", identity=ROVER,
-                                            signing=rover_signing,
-                                            heartbeat_period_s=None)) as rover:
+            async with Link.open(
+                LinkConfig(
+                    f"udpout:127.0.0.1:{port}",
+                    identity=ROVER,
+                    signing=rover_signing,
+                    heartbeat_period_s=None,
+                )
+            ) as rover:
                 yield station, rover
     else:
-        async with Link.open(LinkConfig("tcpin:127.0.0.1:0", identity=ROVER,
-                                        signing=rover_signing, heartbeat_period_s=None)) as rover:
+        async with Link.open(
+            LinkConfig(
+                "tcpin:127.0.0.1:0", identity=ROVER, signing=rover_signing, heartbeat_period_s=None
+            )
+        ) as rover:
             port = _port(rover)
-            async with Link.open(LinkConfig(f"tcp:127.0.0.1:{port}", signing=station_signing,
-                                            lost_after_s=lost_after_s,
-                                            heartbeat_period_s=station_heartbeat_s,
-                                            command_timeout_s=command_timeout_s,
-                                            command_retries=2)) as station:
+            async with Link.open(
+                LinkConfig(
+                    f"tcp:127.0.0.1:{port}",
+                    signing=station_signing,
+                    lost_after_s=lost_after_s,
+                    heartbeat_period_s=station_heartbeat_s,
+                    command_timeout_s=command_timeout_s,
+                    command_retries=2,
+                )
+            ) as station:
                 await until(lambda: bool(rover.peers()))
                 yield station, rover
 

@@ -17,8 +17,9 @@ NOW = 1_750_000_000.0
 
 
 def receiver(datagram: bool, signing: SigningConfig | None = None) -> PeerCodec:
-    return PeerCodec(dialect(), 255, 190, datagram=datagram, signing=signing,
-                     wall_clock=lambda: NOW)
+    return PeerCodec(
+        dialect(), 255, 190, datagram=datagram, signing=signing, wall_clock=lambda: NOW
+    )
 
 
 def test_every_dialect_message_round_trips_with_own_sequence_numbers() -> None:
@@ -93,8 +94,9 @@ def test_unknown_ids_truncation_and_absurd_values_are_counted_not_raised() -> No
 
 
 def signer(key: bytes, system_id: int = 7) -> PeerCodec:
-    return PeerCodec(dialect(), system_id, 1, datagram=True, signing=SigningConfig(key),
-                     wall_clock=lambda: NOW)
+    return PeerCodec(
+        dialect(), system_id, 1, datagram=True, signing=SigningConfig(key), wall_clock=lambda: NOW
+    )
 
 
 def test_signed_frames_are_accepted_and_bad_ones_rejected_and_counted() -> None:
@@ -132,8 +134,9 @@ def test_allow_lists_admit_links_that_cannot_sign() -> None:
 
 def test_an_old_new_stream_is_refused() -> None:
     rx = receiver(datagram=True, signing=SigningConfig(KEY))
-    stale = PeerCodec(dialect(), 7, 1, datagram=True, signing=SigningConfig(KEY),
-                      wall_clock=lambda: NOW - 120.0)
+    stale = PeerCodec(
+        dialect(), 7, 1, datagram=True, signing=SigningConfig(KEY), wall_clock=lambda: NOW - 120.0
+    )
     assert rx.feed(stale.pack(marked(1))) == []
     assert rx.counters.too_old == 1
     assert timestamp_from_unix(1420070401.0) == 100_000

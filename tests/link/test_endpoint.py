@@ -24,8 +24,9 @@ def test_parses(spec: str, want: Endpoint) -> None:
     assert parse_endpoint(str(want)) == want
 
 
-@pytest.mark.parametrize("spec", ["udp:1.2.3.4:5", "udpin:14550", "tcp:host:port",
-                                  "tcp:h:70000", "", "udpout::5"])
+@pytest.mark.parametrize(
+    "spec", ["udp:1.2.3.4:5", "udpin:14550", "tcp:host:port", "tcp:h:70000", "", "udpout::5"]
+)
 def test_rejects(spec: str) -> None:
     with pytest.raises(EndpointError):
         parse_endpoint(spec)

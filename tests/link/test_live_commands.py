@@ -40,8 +40,9 @@ class FakeAutopilot:
 
     def on_origin(self, got: Received) -> None:
         m = got.msg
-        self.rover.send(dialect().MAVLink_gps_global_origin_message(m.latitude, m.longitude,
-                                                                    m.altitude, 0))
+        self.rover.send(
+            dialect().MAVLink_gps_global_origin_message(m.latitude, m.longitude, m.altitude, 0)
+        )
 
     def close(self) -> None:
         for t in self.timers:

@@ -9,8 +9,12 @@ from gcs_rv.link import VehicleAppeared, VehicleBack, VehicleLost
 from tests.link.helpers import every_dialect_message, rover_heartbeat
 from tests.link.live import ROVER_ID, collect, pair, until
 
-DIALECT = ("GCSRV_NEIGHBOUR_LIST", "GCSRV_OBSTACLE_STATE", "GCSRV_LINK_STATE",
-           "GCSRV_RENDEZVOUS_STATUS")
+DIALECT = (
+    "GCSRV_NEIGHBOUR_LIST",
+    "GCSRV_OBSTACLE_STATE",
+    "GCSRV_LINK_STATE",
+    "GCSRV_RENDEZVOUS_STATUS",
+)
 
 
 @pytest.mark.parametrize("transport", ["udp", "tcp"])
@@ -27,8 +31,12 @@ async def test_every_dialect_message_both_ways(transport: str) -> None:
             got = await collect(sub, len(sent))
             assert [g.msg.get_type() for g in got] == [m.get_type() for m in sent]
             assembler = p.NeighbourListAssembler()
-            lists = [nl for g in got if g.msg.get_type() == "GCSRV_NEIGHBOUR_LIST"
-                     if (nl := assembler.add(g.msg, g.t_s)) is not None]
+            lists = [
+                nl
+                for g in got
+                if g.msg.get_type() == "GCSRV_NEIGHBOUR_LIST"
+                if (nl := assembler.add(g.msg, g.t_s)) is not None
+            ]
             assert [len(nl.neighbours) for nl in lists] == [3, 100]
         for link in (station, rover):
             (counters,) = link.peer_counters().values()

@@ -41,8 +41,13 @@ def mixed(seed: int) -> tuple[list[bytes], list[bytes]]:
 async def test_udp_garbage_with_a_quiet_peer_beside_it() -> None:
     valid, grams = mixed(seed=UDP_SEED)
     async with pair("udp") as (station, quiet):
-        marks = station.subscribe("HEARTBEAT", "NAMED_VALUE_INT", "GCSRV_RENDEZVOUS_STATUS",
-                                  "GCSRV_NEIGHBOUR_LIST", maxsize=4 * N_VALID)
+        marks = station.subscribe(
+            "HEARTBEAT",
+            "NAMED_VALUE_INT",
+            "GCSRV_RENDEZVOUS_STATUS",
+            "GCSRV_NEIGHBOUR_LIST",
+            maxsize=4 * N_VALID,
+        )
         address = station.local_address
         assert address is not None
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as noisy:
@@ -58,8 +63,11 @@ async def test_udp_garbage_with_a_quiet_peer_beside_it() -> None:
         while (item := marks.get_nowait()) is not None:
             got.append(item)
         wanted = set(valid)
-        from_noisy = [mark_of(g.msg) for g in got if g.msg.get_header().srcSystem == 7
-                      and bytes(g.msg.get_msgbuf()) in wanted]
+        from_noisy = [
+            mark_of(g.msg)
+            for g in got
+            if g.msg.get_header().srcSystem == 7 and bytes(g.msg.get_msgbuf()) in wanted
+        ]
         assert from_noisy == list(range(N_VALID))
         from_quiet = [g for g in got if g.msg.get_header().srcSystem == 3]
         assert len(from_quiet) == len(range(0, len(grams), 50))
@@ -81,18 +89,28 @@ async def test_tcp_stream_of_garbage_loses_no_valid_message() -> None:
 
     server = await asyncio.start_server(serve, "127.0.0.1", 0)
     port = server.sockets[0].getsockname()[1]
-    async with server, Link.open(LinkConfig(f"tcp:127.0.0.1:{port}",
-                                            heartbeat_period_s=None)) as station:
-        marks = station.subscribe("HEARTBEAT", "NAMED_VALUE_INT", "GCSRV_RENDEZVOUS_STATUS",
-                                  "GCSRV_NEIGHBOUR_LIST", maxsize=4 * N_VALID)
-        await until(lambda: sum(c.bytes_in for c in station.peer_counters().values())
-                    >= len(stream), timeout_s=10.0)
+    async with (
+        server,
+        Link.open(LinkConfig(f"tcp:127.0.0.1:{port}", heartbeat_period_s=None)) as station,
+    ):
+        marks = station.subscribe(
+            "HEARTBEAT",
+            "NAMED_VALUE_INT",
+            "GCSRV_RENDEZVOUS_STATUS",
+            "GCSRV_NEIGHBOUR_LIST",
+            maxsize=4 * N_VALID,
+        )
+        await until(
+            lambda: sum(c.bytes_in for c in station.peer_counters().values()) >= len(stream),
+            timeout_s=10.0,
+        )
         got = []
         while (item := marks.get_nowait()) is not None:
             got.append(item)
         wanted = set(valid)
-        assert [mark_of(g.msg) for g in got
-                if bytes(g.msg.get_msgbuf()) in wanted] == list(range(N_VALID))
+        assert [mark_of(g.msg) for g in got if bytes(g.msg.get_msgbuf()) in wanted] == list(
+            range(N_VALID)
+        )
 
 
 async def test_serial_line_on_a_pty() -> None:

@@ -35,22 +35,31 @@ async def test_unsigned_and_wrongly_signed_peers_are_rejected_and_counted() -> N
         peers = {4: None, 5: wrong, 6: SigningConfig(KEY), 9: None}
         links = {}
         for sysid, signing in peers.items():
-            cfg = LinkConfig(f"udpout:127.0.0.1:{port}", identity=Identity(sysid, 1, 10),
-                             signing=signing, heartbeat_period_s=None)
+            cfg = LinkConfig(
+                f"udpout:127.0.0.1:{port}",
+                identity=Identity(sysid, 1, 10),
+                signing=signing,
+                heartbeat_period_s=None,
+            )
             links[sysid] = Link.open(cfg)
         opened = {sysid: await cm.__aenter__() for sysid, cm in links.items()}
         try:
             for link in opened.values():
                 for _ in range(3):
                     link.send(rover_heartbeat())
-            await until(lambda: sum(c.bytes_in for c in station.peer_counters().values())
-                        >= 4 * 3 * 21)
+            await until(
+                lambda: sum(c.bytes_in for c in station.peer_counters().values()) >= 4 * 3 * 21
+            )
             await until(lambda: len(station.registry.keys()) == 2)
             assert sorted(station.registry.keys()) == [(6, 1), (9, 1)]
             by_system = {}
             for counters in station.peer_counters().values():
-                by_system[counters.frames_ok, counters.bad_signature,
-                          counters.unsigned_rejected, counters.unsigned_accepted] = True
+                by_system[
+                    counters.frames_ok,
+                    counters.bad_signature,
+                    counters.unsigned_rejected,
+                    counters.unsigned_accepted,
+                ] = True
             assert set(by_system) == {(0, 0, 3, 0), (0, 3, 0, 0), (3, 0, 0, 0), (3, 0, 0, 3)}
         finally:
             for cm in links.values():

@@ -9,9 +9,23 @@ from pathlib import Path
 from gcs_rv.protocol import RendezvousState, dialect, load_dialect
 
 # Fields that are identifiers, counters, flags or enums, and so carry no unit.
-UNITLESS = {"list_seq", "rover_id", "page", "page_count", "count", "neighbour_id", "seq",
-            "origin", "safe", "state", "target_id", "parent_id", "leader_id", "depth",
-            "weight"}
+UNITLESS = {
+    "list_seq",
+    "rover_id",
+    "page",
+    "page_count",
+    "count",
+    "neighbour_id",
+    "seq",
+    "origin",
+    "safe",
+    "state",
+    "target_id",
+    "parent_id",
+    "leader_id",
+    "depth",
+    "weight",
+}
 
 
 def test_mavlink20_is_set_before_pymavlink_is_used() -> None:
@@ -37,10 +51,17 @@ def test_a_changed_xml_changes_the_fingerprint(tmp_path: Path) -> None:
 
 def test_our_messages_use_ids_45000_to_45099_and_include_ardupilotmega() -> None:
     mod = load_dialect()
-    ours = {cls.msgname: msg_id for msg_id, cls in mod.mavlink_map.items()
-            if cls.msgname.startswith("GCSRV_")}
-    assert ours == {"GCSRV_NEIGHBOUR_LIST": 45000, "GCSRV_OBSTACLE_STATE": 45001,
-                    "GCSRV_LINK_STATE": 45002, "GCSRV_RENDEZVOUS_STATUS": 45003}
+    ours = {
+        cls.msgname: msg_id
+        for msg_id, cls in mod.mavlink_map.items()
+        if cls.msgname.startswith("GCSRV_")
+    }
+    assert ours == {
+        "GCSRV_NEIGHBOUR_LIST": 45000,
+        "GCSRV_OBSTACLE_STATE": 45001,
+        "GCSRV_LINK_STATE": 45002,
+        "GCSRV_RENDEZVOUS_STATUS": 45003,
+    }
     assert mod.MAVLINK_MSG_ID_HEARTBEAT == 0
     assert mod.enums["ROVER_MODE"][15].name == "ROVER_MODE_GUIDED"
     assert all(cls.unpacker.size <= 255 for cls in mod.mavlink_map.values())

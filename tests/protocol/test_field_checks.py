@@ -74,7 +74,8 @@ def test_absurd_link_state_and_status_raise() -> None:
     with pytest.raises(p.FieldValueError):
         p.validate(lsa)
     status = p.encode_rendezvous_status(
-        p.RendezvousStatus(4, 0.0, p.RendezvousState.IDLE, None, None, None, None))
+        p.RendezvousStatus(4, 0.0, p.RendezvousState.IDLE, None, None, None, None)
+    )
     status.state = 99
     with pytest.raises(p.FieldValueError):
         p.validate(status)
@@ -84,13 +85,18 @@ def test_absurd_link_state_and_status_raise() -> None:
         p.validate(obstacle)
 
 
-page_changes = st.fixed_dictionaries({}, optional={
-    "count": st.integers(0, 255), "page": st.integers(0, 255), "page_count": st.integers(0, 255),
-    "rover_id": st.integers(0, 255), "neighbour_id": st.lists(st.integers(0, 255), min_size=30,
-                                                              max_size=30),
-    "bearing": st.lists(st.integers(-32768, 32767), min_size=30, max_size=30),
-    "quality": st.lists(st.integers(0, 255), min_size=30, max_size=30),
-})
+page_changes = st.fixed_dictionaries(
+    {},
+    optional={
+        "count": st.integers(0, 255),
+        "page": st.integers(0, 255),
+        "page_count": st.integers(0, 255),
+        "rover_id": st.integers(0, 255),
+        "neighbour_id": st.lists(st.integers(0, 255), min_size=30, max_size=30),
+        "bearing": st.lists(st.integers(-32768, 32767), min_size=30, max_size=30),
+        "quality": st.lists(st.integers(0, 255), min_size=30, max_size=30),
+    },
+)
 
 
 @settings(max_examples=200, deadline=None)
@@ -149,6 +155,6 @@ def test_the_column_decoder_agrees_with_the_per_entry_conversions(
         return
     page = p.decode_neighbour_page(msg)
     assert (page.rover_id, page.neighbours, page.yaw_rad) == want
-    assert [type(v) for e in page.neighbours for v in (e.bearing_rad, e.rssi_dbm)] == [
-        float
-    ] * (2 * len(page.neighbours))
+    assert [type(v) for e in page.neighbours for v in (e.bearing_rad, e.rssi_dbm)] == [float] * (
+        2 * len(page.neighbours)
+    )

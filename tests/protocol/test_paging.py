@@ -13,13 +13,16 @@ from gcs_rv import protocol as p
 from tests.protocol.wire_samples import ROVER, hundred_neighbours
 
 
-def pages(seq: int, neighbours: tuple[p.NeighbourEntry, ...] = hundred_neighbours(),
-          t_s: float = 1.0) -> list[Any]:
+def pages(
+    seq: int, neighbours: tuple[p.NeighbourEntry, ...] = hundred_neighbours(), t_s: float = 1.0
+) -> list[Any]:
     """Pages as received: packed and decoded, as the link layer hands them over."""
     mod = p.load_dialect()
     tx, rx = mod.MAVLink(None, ROVER, 191), mod.MAVLink(None)
-    return [rx.decode(bytearray(m.pack(tx)))
-            for m in p.encode_neighbour_list(ROVER, t_s, neighbours, list_seq=seq)]
+    return [
+        rx.decode(bytearray(m.pack(tx)))
+        for m in p.encode_neighbour_list(ROVER, t_s, neighbours, list_seq=seq)
+    ]
 
 
 def feed(assembler: p.NeighbourListAssembler, msgs: list[Any], now_s: float = 0.0) -> list[int]:
@@ -75,8 +78,9 @@ def test_a_silent_sender_is_forgotten_so_a_reboot_is_heard() -> None:
 
 
 def test_link_state_pages_from_two_forwarders_merge() -> None:
-    advert = p.LinkStateAdvert(origin=4, seq=10, age_s=0.0,
-                               edges=tuple(p.LinkStateEdge(i + 1, 1.0) for i in range(60)))
+    advert = p.LinkStateAdvert(
+        origin=4, seq=10, age_s=0.0, edges=tuple(p.LinkStateEdge(i + 1, 1.0) for i in range(60))
+    )
     mod = p.load_dialect()
     tx, rx = mod.MAVLink(None, 4, 191), mod.MAVLink(None)
     young = [rx.decode(bytearray(m.pack(tx))) for m in p.encode_link_state(advert)]

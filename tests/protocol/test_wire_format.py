@@ -85,12 +85,8 @@ HUNDRED_NEIGHBOURS_WIRE = (
 )
 
 OBSTACLE_WIRE = (
-    bytes.fromhex(
-        "fd0b00000007bfc9af00d430000048f45500e80307246a"
-    ),
-    bytes.fromhex(
-        "fd0c00000007bfc9af00c83200000000ffff000007016968"
-    ),
+    bytes.fromhex("fd0b00000007bfc9af00d430000048f45500e80307246a"),
+    bytes.fromhex("fd0c00000007bfc9af00c83200000000ffff000007016968"),
 )
 
 LINK_STATE_60_WIRE = (
@@ -114,12 +110,8 @@ LINK_STATE_60_WIRE = (
 )
 
 RENDEZVOUS_WIRE = (
-    bytes.fromhex(
-        "fd0a00000007bfcbaf00b88201000702030301027dfb"
-    ),
-    bytes.fromhex(
-        "fd0900000007bfcbaf00000000000101000001d88a"
-    ),
+    bytes.fromhex("fd0a00000007bfcbaf00b88201000702030301027dfb"),
+    bytes.fromhex("fd0900000007bfcbaf00000000000101000001d88a"),
 )
 
 
@@ -183,7 +175,10 @@ def test_hundred_neighbours_travel_as_four_pages() -> None:
     assert all(len(f) <= 10 + 255 + 2 for f in frames)
     pages = [unpack(f) for f in frames]
     assert [(m.page, m.page_count, m.count) for m in pages] == [
-        (0, 4, 30), (1, 4, 30), (2, 4, 30), (3, 4, 10)
+        (0, 4, 30),
+        (1, 4, 30),
+        (2, 4, 30),
+        (3, 4, 10),
     ]
     # quantisation: 0.01 deg, 0.01 dBm, 1 cm, 1 %
     assert_close(reassemble(frames), p.NeighbourList(ROVER, 20.0, 65535, hundred), tol=5e-3)
@@ -216,8 +211,12 @@ def test_rendezvous_status() -> None:
 
 @pytest.mark.parametrize(
     ("frame", "msg_id"),
-    [(THREE_NEIGHBOURS_WIRE[0], 45000), (OBSTACLE_WIRE[0], 45001),
-     (LINK_STATE_60_WIRE[0], 45002), (RENDEZVOUS_WIRE[0], 45003)],
+    [
+        (THREE_NEIGHBOURS_WIRE[0], 45000),
+        (OBSTACLE_WIRE[0], 45001),
+        (LINK_STATE_60_WIRE[0], 45002),
+        (RENDEZVOUS_WIRE[0], 45003),
+    ],
 )
 def test_frames_are_mavlink2_from_the_companion(frame: bytes, msg_id: int) -> None:
     assert frame[0] == 0xFD

@@ -81,8 +81,9 @@ class Bench:
         self.link = Link(LinkConfig("udpin:127.0.0.1:0"), lambda: self.t_s, time.time)
         self.link._transport = Transport(datagram=True, write_limit_bytes=1 << 16)
         self.inputs = CoreInputs()
-        self.station = Station(self.link, config or StationConfig(), clock=lambda: self.t_s,
-                               recorder=self.inputs)
+        self.station = Station(
+            self.link, config or StationConfig(), clock=lambda: self.t_s, recorder=self.inputs
+        )
 
     async def __aenter__(self) -> Bench:
         await self.station.__aenter__()  # the station's handlers on the link

@@ -78,9 +78,16 @@ async def test_obstacle_advice_only_from_the_rovers_own_companion() -> None:
 
     bench = Bench()
     async with bench:
-        advice = encode_obstacle_state(ObstacleState(rover_id=3, t_s=1.0, safe=False,
-                                                     safe_bearing_rad=1.0, nearest_m=0.5,
-                                                     nearest_bearing_rad=0.0))
+        advice = encode_obstacle_state(
+            ObstacleState(
+                rover_id=3,
+                t_s=1.0,
+                safe=False,
+                safe_bearing_rad=1.0,
+                nearest_m=0.5,
+                nearest_bearing_rad=0.0,
+            )
+        )
         _send(bench, sender(5), [advice])  # rover 5's companion speaking for rover 3
         assert bench.station.inbound.drops["wrong_source"] == 1
         assert bench.inputs.of("advice") == []

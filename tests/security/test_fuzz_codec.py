@@ -49,8 +49,9 @@ def damaged(draw: st.DrawFn) -> bytes:
     return bytes(frame)
 
 
-chunks = st.lists(st.one_of(st.binary(max_size=300), damaged(), st.sampled_from(VALID)),
-                  max_size=12)
+chunks = st.lists(
+    st.one_of(st.binary(max_size=300), damaged(), st.sampled_from(VALID)), max_size=12
+)
 
 
 def _check_out(codec: PeerCodec, out: list[Any], fed: int) -> None:

@@ -53,8 +53,9 @@ def _companion(now: _Now) -> tuple[Companion, MeshRadio]:
     settings = cfg.check(cfg.Settings(rover_id=ME))
     endpoints, source = cli.resolve(settings)
     comp = Companion(settings, endpoints, source, clock=SpeedupClock(1.0, base=now))
-    radio = MeshRadio(ME, 191, endpoints.radio_listen, [], comp._on_radio_message,
-                      prefilter=comp._known_copy)
+    radio = MeshRadio(
+        ME, 191, endpoints.radio_listen, [], comp._on_radio_message, prefilter=comp._known_copy
+    )
     return comp, radio
 
 
@@ -66,8 +67,15 @@ def _frame(codecs: dict[int, PeerCodec], origin: int, msg: Any) -> bytes:
     return codecs.setdefault(origin, sender(origin)).pack(msg)
 
 
-def _round(comp: Companion, radio: MeshRadio, now: _Now, seq: int, extra: list[bytes],
-           bad: str, codecs: dict[int, PeerCodec]) -> None:
+def _round(
+    comp: Companion,
+    radio: MeshRadio,
+    now: _Now,
+    seq: int,
+    extra: list[bytes],
+    bad: str,
+    codecs: dict[int, PeerCodec],
+) -> None:
     grams = [
         _frame(codecs, 3, raw_advert(3, [(4, 1.0)], seq=seq)),
         _frame(codecs, 4, raw_advert(4, [(3, 1.0)], seq=seq)),
@@ -113,8 +121,11 @@ def test_every_malformed_advert_once() -> None:
 
 
 def _station_link(comp: Companion) -> Link:
-    link = Link(LinkConfig("udpout:127.0.0.1:14550", identity=Identity.companion(ME)),
-                time.monotonic, time.time)
+    link = Link(
+        LinkConfig("udpout:127.0.0.1:14550", identity=Identity.companion(ME)),
+        time.monotonic,
+        time.time,
+    )
     link._transport = Transport(datagram=True, write_limit_bytes=1 << 16)
     comp._on_gcs_open(link)
     return link
@@ -122,13 +133,22 @@ def _station_link(comp: Companion) -> Link:
 
 def _status(rover_id: int, target_id: int) -> Any:
     return p.load_dialect().MAVLink_gcsrv_rendezvous_status_message(
-        time_boot_ms=0, rover_id=rover_id, state=int(p.RendezvousState.TRACKING),
-        target_id=target_id, parent_id=target_id, leader_id=1, depth=1)
+        time_boot_ms=0,
+        rover_id=rover_id,
+        state=int(p.RendezvousState.TRACKING),
+        target_id=target_id,
+        parent_id=target_id,
+        leader_id=1,
+        depth=1,
+    )
 
 
 @settings(max_examples=150, deadline=None)
-@given(rover_id=st.integers(0, 255), target_id=st.integers(0, 255),
-       noise=st.lists(st.one_of(st.binary(max_size=200), damaged()), max_size=4))
+@given(
+    rover_id=st.integers(0, 255),
+    target_id=st.integers(0, 255),
+    noise=st.lists(st.one_of(st.binary(max_size=200), damaged()), max_size=4),
+)
 def test_only_a_valid_role_for_this_rover_sets_its_target(
     rover_id: int, target_id: int, noise: list[bytes]
 ) -> None:
@@ -153,10 +173,15 @@ readings = st.dictionaries(
 @settings(max_examples=40, deadline=None)
 @given(
     sweeps=st.lists(
-        st.tuples(st.lists(readings, min_size=1, max_size=19),
-                  st.dictionaries(st.integers(0, 300), st.sampled_from([NAN, INF, -1.0, 3.5]),
-                                  max_size=3)),
-        min_size=1, max_size=6),
+        st.tuples(
+            st.lists(readings, min_size=1, max_size=19),
+            st.dictionaries(
+                st.integers(0, 300), st.sampled_from([NAN, INF, -1.0, 3.5]), max_size=3
+            ),
+        ),
+        min_size=1,
+        max_size=6,
+    ),
 )
 def test_any_sweep_never_stops_the_neighbour_lists(
     sweeps: list[tuple[list[dict[int, float]], dict[int, float]]],
@@ -175,10 +200,18 @@ def test_any_sweep_never_stops_the_neighbour_lists(
     for k, (steps, ranges) in enumerate(sweeps * 3):
         now.t_s = float(k)
         n = len(steps)
-        sweep = Sweep(ME, now.t_s - 0.9, now.t_s,
-                      tuple(SweepStep(0.9 * i / max(n - 1, 1), -1.5 + 3.0 * i / max(n - 1, 1),
-                                      r) for i, r in enumerate(steps)),
-                      0.0, 0.0, ranges)
+        sweep = Sweep(
+            ME,
+            now.t_s - 0.9,
+            now.t_s,
+            tuple(
+                SweepStep(0.9 * i / max(n - 1, 1), -1.5 + 3.0 * i / max(n - 1, 1), r)
+                for i, r in enumerate(steps)
+            ),
+            0.0,
+            0.0,
+            ranges,
+        )
         comp.on_sweep(sweep)
         comp._last_sweep_wall_s = time.monotonic()
         comp.send_neighbour_list()

@@ -109,8 +109,14 @@ def _bad_list(bad: Bad, seq: int, t_ms: int) -> tuple[int, list[Any]]:
             ids = [(5 + i % 240, 0, UP_RSSI_CDBM) for i in range(10_000)]
             out = []
             for k in range(0, 10_000, 30):
-                page = raw_page(4, ids[k : k + 30], list_seq=seq, t_ms=t_ms,
-                                page=(k // 30) % 255, page_count=255)
+                page = raw_page(
+                    4,
+                    ids[k : k + 30],
+                    list_seq=seq,
+                    t_ms=t_ms,
+                    page=(k // 30) % 255,
+                    page_count=255,
+                )
                 out.append(page)
             return 4, out
     raise AssertionError(bad)
@@ -184,27 +190,40 @@ def any_message(draw: st.DrawFn) -> tuple[int, int, Any]:
     system, component = draw(u8), draw(st.sampled_from([1, 191, 0, 255]))
     if kind == "list":
         n = draw(st.integers(0, 30))
-        msg = raw_page(draw(u8), [(draw(u8), draw(i16), draw(i16)) for _ in range(n)],
-                       list_seq=draw(u16), page=draw(u8), page_count=draw(u8),
-                       count=draw(st.one_of(st.just(n), u8)))
+        msg = raw_page(
+            draw(u8),
+            [(draw(u8), draw(i16), draw(i16)) for _ in range(n)],
+            list_seq=draw(u16),
+            page=draw(u8),
+            page_count=draw(u8),
+            count=draw(st.one_of(st.just(n), u8)),
+        )
     elif kind == "advert":
         n = draw(st.integers(0, 49))
         msg = d.MAVLink_gcsrv_link_state_message(
-            draw(st.integers(0, 2**32 - 1)), draw(u16), draw(u8), draw(u8), draw(u8),
+            draw(st.integers(0, 2**32 - 1)),
+            draw(u16),
+            draw(u8),
+            draw(u8),
+            draw(u8),
             draw(st.one_of(st.just(n), u8)),
             [draw(u8) for _ in range(n)] + [0] * (49 - n),
-            [draw(floats) for _ in range(n)] + [0.0] * (49 - n))
+            [draw(floats) for _ in range(n)] + [0.0] * (49 - n),
+        )
     elif kind == "obstacle":
-        msg = d.MAVLink_gcsrv_obstacle_state_message(draw(u16), draw(u8), draw(u8), draw(i16),
-                                                     draw(u16), draw(i16))
+        msg = d.MAVLink_gcsrv_obstacle_state_message(
+            draw(u16), draw(u8), draw(u8), draw(i16), draw(u16), draw(i16)
+        )
     elif kind == "status":
-        msg = d.MAVLink_gcsrv_rendezvous_status_message(draw(u16), draw(u8), draw(u8), draw(u8),
-                                                        draw(u8), draw(u8), draw(u8))
+        msg = d.MAVLink_gcsrv_rendezvous_status_message(
+            draw(u16), draw(u8), draw(u8), draw(u8), draw(u8), draw(u8), draw(u8)
+        )
     elif kind == "attitude":
         msg = d.MAVLink_attitude_message(draw(u16), *(draw(floats) for _ in range(6)))
     else:
-        msg = d.MAVLink_vfr_hud_message(draw(floats), draw(floats), draw(i16), draw(u16),
-                                        draw(floats), draw(floats))
+        msg = d.MAVLink_vfr_hud_message(
+            draw(floats), draw(floats), draw(i16), draw(u16), draw(floats), draw(floats)
+        )
     return system, component, msg
 
 
@@ -230,5 +249,4 @@ async def _any(script: list[tuple[int, int, Any]]) -> None:
             assert a != b and math.isfinite(float(data["weight"]))
         inputs = bench.station.inbound.rovers.values()
         assert all(i.yaw_rad is None or math.isfinite(i.yaw_rad) for i in inputs)
-        assert all(i.ground_speed_m_s is None or math.isfinite(i.ground_speed_m_s)
-                   for i in inputs)
+        assert all(i.ground_speed_m_s is None or math.isfinite(i.ground_speed_m_s) for i in inputs)

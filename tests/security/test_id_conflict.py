@@ -38,8 +38,12 @@ class _Source:
 
     def speak(self, t_s: float) -> int:
         self.seq += 1
-        page = raw_page(self.system_id, [(self.neighbour, 0, UP_RSSI_CDBM)],
-                        list_seq=self.seq, t_ms=round(t_s * 1000))
+        page = raw_page(
+            self.system_id,
+            [(self.neighbour, 0, UP_RSSI_CDBM)],
+            list_seq=self.seq,
+            t_ms=round(t_s * 1000),
+        )
         return sum(self.sock.send(self.codec.pack(m)) for m in (rover_heartbeat(), page))
 
     def close(self) -> None:
@@ -83,12 +87,14 @@ async def test_a_claimed_id_is_a_conflict_until_the_operator_trusts_one_source()
         impostor, nine = _Source(address, 2, 9), _Source(address, 9, 2)
         try:
             async with station:
-                before = await _run(range(0, 6), link, station, now,
-                                    lambda s: [real, three, nine], sent)
+                before = await _run(
+                    range(0, 6), link, station, now, lambda s: [real, three, nine], sent
+                )
                 assert (2, 3) in before[-1]
                 assert not link.conflicted(2)
-                during = await _run(range(6, 16), link, station, now,
-                                    lambda s: [real, impostor, three, nine], sent)
+                during = await _run(
+                    range(6, 16), link, station, now, lambda s: [real, impostor, three, nine], sent
+                )
                 assert link.conflicted(2)
                 state = link.registry.get((2, 191))
                 assert state is not None and state.conflict
@@ -99,8 +105,9 @@ async def test_a_claimed_id_is_a_conflict_until_the_operator_trusts_one_source()
                 assert all((2, 9) not in edges for edges in before + during)
 
                 station.trust_source(2, real.peer)
-                after = await _run(range(16, 24), link, station, now,
-                                   lambda s: [real, impostor, three, nine], sent)
+                after = await _run(
+                    range(16, 24), link, station, now, lambda s: [real, impostor, three, nine], sent
+                )
                 assert not link.conflicted(2)
                 state = link.registry.get((2, 191))
                 assert state is not None and not state.conflict
@@ -124,8 +131,14 @@ async def test_a_companion_restarted_on_a_new_socket_is_no_conflict() -> None:
         try:
             async with station:
                 # silent for 4 s (a restart takes time; its list numbers start again)
-                seen = await _run(range(0, 20), link, station, now, lambda s: [
-                    *([first] if s < 6 else [second] if s >= 10 else []), three], sent)
+                seen = await _run(
+                    range(0, 20),
+                    link,
+                    station,
+                    now,
+                    lambda s: [*([first] if s < 6 else [second] if s >= 10 else []), three],
+                    sent,
+                )
                 assert not link.conflicted(2)
                 assert not [e for e in station.events if e.kind == "id_conflict"]
                 assert (2, 3) in seen[-1]

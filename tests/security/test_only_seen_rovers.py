@@ -44,10 +44,10 @@ async def _peers(port: int) -> AsyncIterator[dict[tuple[int, int], Link]]:
             if rover in AUTOPILOTS:
                 ids.append(Identity(rover, 1, 10))
             for ident in ids:
-                cfg = LinkConfig(f"udpout:127.0.0.1:{port}", identity=ident,
-                                 heartbeat_period_s=0.05)
-                peers[rover, ident.component_id] = await stack.enter_async_context(
-                    Link.open(cfg))
+                cfg = LinkConfig(
+                    f"udpout:127.0.0.1:{port}", identity=ident, heartbeat_period_s=0.05
+                )
+                peers[rover, ident.component_id] = await stack.enter_async_context(Link.open(cfg))
         for rover in AUTOPILOTS:
             _acker(peers[rover, 1])
         yield peers
@@ -71,8 +71,9 @@ async def test_motion_goes_only_to_rovers_heard_and_names_them() -> None:
                     seq += 1
                     for rover, neighbours in LISTS.items():
                         entries = [(n, 0, UP_RSSI_CDBM) for n in neighbours]
-                        peers[rover, 191].send(raw_page(rover, entries, list_seq=seq,
-                                                        t_ms=seq * 50))
+                        peers[rover, 191].send(
+                            raw_page(rover, entries, list_seq=seq, t_ms=seq * 50)
+                        )
                     await asyncio.sleep(0.05)
 
             feeder = asyncio.create_task(lists())
@@ -98,6 +99,7 @@ async def test_motion_goes_only_to_rovers_heard_and_names_them() -> None:
 
 def _velocities(out: list[Any], rover: int) -> int:
     return sum(
-        1 for m in out
+        1
+        for m in out
         if m.get_type() == "SET_POSITION_TARGET_LOCAL_NED" and m.target_system == rover
     )

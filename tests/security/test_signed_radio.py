@@ -20,16 +20,26 @@ ANY_PORT = Endpoint(EndpointKind.UDP_IN, "127.0.0.1", 0)
 async def test_signed_adverts_flood_and_others_do_not() -> None:
     now = _Now()
     comp, _ = _companion(now)
-    rx = MeshRadio(ME, 191, ANY_PORT, [], comp._on_radio_message, prefilter=comp._known_copy,
-                   signing=SigningConfig(KEY))
+    rx = MeshRadio(
+        ME,
+        191,
+        ANY_PORT,
+        [],
+        comp._on_radio_message,
+        prefilter=comp._known_copy,
+        signing=SigningConfig(KEY),
+    )
     await rx.open()
     assert rx.local_address is not None
     to_rx = [Endpoint(EndpointKind.UDP_OUT, "127.0.0.1", rx.local_address[1])]
     senders = {
         (origin, name): MeshRadio(origin, 191, ANY_PORT, to_rx, lambda m: None, signing=signing)
-        for origin, name, signing in ((3, "key", SigningConfig(KEY)),
-                                      (4, "key", SigningConfig(KEY)),
-                                      (5, "none", None), (6, "wrong", SigningConfig(WRONG)))
+        for origin, name, signing in (
+            (3, "key", SigningConfig(KEY)),
+            (4, "key", SigningConfig(KEY)),
+            (5, "none", None),
+            (6, "wrong", SigningConfig(WRONG)),
+        )
     }
     try:
         for radio in senders.values():
@@ -41,8 +51,9 @@ async def test_signed_adverts_flood_and_others_do_not() -> None:
         await until(lambda: rx.datagrams_in >= 12)
         comp.flood_round(1)
         assert set(comp.flooder.edges) == {(3, 4)}
-        counters = {c.counters.bad_signature + 10 * c.counters.unsigned_rejected
-                    for c in rx._rx.values()}
+        counters = {
+            c.counters.bad_signature + 10 * c.counters.unsigned_rejected for c in rx._rx.values()
+        }
         assert counters == {0, 3, 30}  # the signed pair, the wrong key, the unsigned one
         assert comp.flooder.counters.copies_skipped == 4  # 2 copies each of 3's and 4's
     finally:

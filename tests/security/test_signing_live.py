@@ -66,8 +66,9 @@ async def test_unsigned_wrong_and_replayed_lists_never_reach_the_graph() -> None
                     now[0] = float(second)
                     for rover, other in lists.items():
                         codec, sock = senders[rover]
-                        page = raw_page(rover, [(other, 0, UP_RSSI_CDBM)], list_seq=second,
-                                        t_ms=1000 * second)
+                        page = raw_page(
+                            rover, [(other, 0, UP_RSSI_CDBM)], list_seq=second, t_ms=1000 * second
+                        )
                         frame = codec.pack(page)
                         if rover == 6:
                             captured = captured or frame
@@ -109,8 +110,14 @@ async def _signed_sim() -> AsyncIterator[tuple[Link, Simulation, SimPorts]]:
         ports = SimPorts(sim_base())
         stop = asyncio.Event()
         sims: list[Simulation] = []
-        cfg = SitlConfig(paper_1(), gcs=f"udpout:127.0.0.1:{address[1]}", speedup=5.0,
-                         ports=ports, duration_s=600.0, signing=SigningConfig(KEY))
+        cfg = SitlConfig(
+            paper_1(),
+            gcs=f"udpout:127.0.0.1:{address[1]}",
+            speedup=5.0,
+            ports=ports,
+            duration_s=600.0,
+            signing=SigningConfig(KEY),
+        )
 
         def keep(sim: Simulation) -> None:
             if not sims:
@@ -150,8 +157,9 @@ class _Operator:
             self.sock.send(frame)
 
     async def probe(self) -> None:
-        self.sock.send(self.fresh.pack(outbound.command_long(
-            outbound.set_mode_request(self.rover, "HOLD"), 0)))
+        self.sock.send(
+            self.fresh.pack(outbound.command_long(outbound.set_mode_request(self.rover, "HOLD"), 0))
+        )
         loop = asyncio.get_running_loop()
         async with asyncio.timeout(5.0):
             while True:
@@ -187,8 +195,9 @@ async def test_unsigned_wrong_and_replayed_commands_never_move_a_rover() -> None
             captured = operator.frames()
             operator.send(captured[:2])
             await until(lambda: sim.rovers[rover].autopilot.armed, 5.0)
-            operator.send([operator.codec.pack(outbound.command_long(
-                outbound.arm_request(rover, False), 0))])
+            operator.send(
+                [operator.codec.pack(outbound.command_long(outbound.arm_request(rover, False), 0))]
+            )
             await until(lambda: not sim.rovers[rover].autopilot.armed, 5.0)
             replayer.send(captured)  # the captured GUIDED, arm and velocities, again
             await _still(sim, rover, replayer.probe)

@@ -21,9 +21,13 @@ KEY = SigningConfig.key_from_passphrase(PASSPHRASE)
 
 @contextlib.asynccontextmanager
 async def _child(*argv: str) -> AsyncIterator[asyncio.subprocess.Process]:
-    proc = await asyncio.create_subprocess_exec(sys.executable, "-m", *argv,
-                                                stdout=asyncio.subprocess.DEVNULL,
-                                                stderr=asyncio.subprocess.PIPE)
+    proc = await asyncio.create_subprocess_exec(
+        sys.executable,
+        "-m",
+        *argv,
+        stdout=asyncio.subprocess.DEVNULL,
+        stderr=asyncio.subprocess.PIPE,
+    )
     try:
         yield proc
     finally:
@@ -63,10 +67,34 @@ async def test_rv_sitl_and_rv_companion_sign_what_they_send(tmp_path: Path) -> N
         gcs = f"udpout:127.0.0.1:{address[1]}"
         base = sim_base()
         async with (
-            _child("sitl.cli", "--scenario", "paper-1", "--gcs", gcs, "--base-port", str(base),
-                   "--no-companions", "--speedup", "5", "--signing-key", str(key)),
-            _child("companion.cli", "--sim", "--rover-id", "2", "--gcs", gcs, "--base-port",
-                   str(base), "--speedup", "5", "--signing-key", str(key)),
+            _child(
+                "sitl.cli",
+                "--scenario",
+                "paper-1",
+                "--gcs",
+                gcs,
+                "--base-port",
+                str(base),
+                "--no-companions",
+                "--speedup",
+                "5",
+                "--signing-key",
+                str(key),
+            ),
+            _child(
+                "companion.cli",
+                "--sim",
+                "--rover-id",
+                "2",
+                "--gcs",
+                gcs,
+                "--base-port",
+                str(base),
+                "--speedup",
+                "5",
+                "--signing-key",
+                str(key),
+            ),
         ):
             autopilots = await _signed_from(station, 1, 4, 30.0)
             companions = await _signed_from(station, 191, 1, 30.0)
@@ -81,14 +109,33 @@ async def test_rv_sitl_and_rv_companion_sign_what_they_send(tmp_path: Path) -> N
 async def test_gcs_rv_with_a_key_rejects_and_counts_what_is_not_signed(tmp_path: Path) -> None:
     key, summary = _key_file(tmp_path), tmp_path / "summary.json"
     port = sim_base() + 950
-    argv = ["gcs_rv.cli", "run", "--connect", f"udpin:127.0.0.1:{port}", "--headless",
-            "--no-log", "--fleet-timeout", "3", "--summary-json", str(summary),
-            "--signing-key", str(key)]
+    argv = [
+        "gcs_rv.cli",
+        "run",
+        "--connect",
+        f"udpin:127.0.0.1:{port}",
+        "--headless",
+        "--no-log",
+        "--fleet-timeout",
+        "3",
+        "--summary-json",
+        str(summary),
+        "--signing-key",
+        str(key),
+    ]
     async with _child(*argv) as proc:
         wrong = SigningConfig(SigningConfig.key_from_passphrase("guess"))
-        links = [Link.open(LinkConfig(f"udpout:127.0.0.1:{port}", identity=Identity(r, 1, 10),
-                                      signing=s, heartbeat_period_s=None))
-                 for r, s in ((2, SigningConfig(KEY)), (3, None), (4, wrong))]
+        links = [
+            Link.open(
+                LinkConfig(
+                    f"udpout:127.0.0.1:{port}",
+                    identity=Identity(r, 1, 10),
+                    signing=s,
+                    heartbeat_period_s=None,
+                )
+            )
+            for r, s in ((2, SigningConfig(KEY)), (3, None), (4, wrong))
+        ]
         async with contextlib.AsyncExitStack() as stack:
             rovers = [await stack.enter_async_context(link) for link in links]
             for _ in range(300):  # bounded: until the station has given up on the fleet
@@ -105,5 +152,3 @@ async def test_gcs_rv_with_a_key_rejects_and_counts_what_is_not_signed(tmp_path:
     assert reasons["unsigned_rejected"] >= 1 and reasons["bad_signature"] >= 1
     assert set(reasons) == {"unsigned_rejected", "bad_signature"}
     assert link["frames_in"] >= 1  # rover 2's signed heartbeats
-
-

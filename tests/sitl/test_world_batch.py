@@ -32,8 +32,10 @@ def test_line_of_sight_many_matches_line_of_sight() -> None:
 
 def test_rays_match_one_ray_at_a_time() -> None:
     rng = np.random.default_rng(8)
-    crowd = [Circle((float(x), float(y)), 0.3, blocks_los=False)
-             for x, y in rng.uniform(-4.0, 4.0, (12, 2))]
+    crowd = [
+        Circle((float(x), float(y)), 0.3, blocks_los=False)
+        for x, y in rng.uniform(-4.0, 4.0, (12, 2))
+    ]
     for k, origin in enumerate(rng.uniform(-5.0, 5.0, (200, 2))):
         o = (float(origin[0]), float(origin[1]))
         others = crowd if k % 2 else crowd[:1]
