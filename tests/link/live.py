@@ -28,17 +28,19 @@ async def pair(
 ) -> AsyncIterator[tuple[Link, Link]]:
     """(station, rover): UDP has the station listen (udpin) and the rover send (udpout);
     TCP has the rover listen (tcpin, as SITL does on 5760) and the station connect (tcp)."""
+
+    def station_config(endpoint: str) -> LinkConfig:
+        return LinkConfig(
+            endpoint,
+            signing=station_signing,
+            lost_after_s=lost_after_s,
+            heartbeat_period_s=station_heartbeat_s,
+            command_timeout_s=command_timeout_s,
+            command_retries=2,
+        )
+
     if transport == "udp":
-        async with Link.open(
-            LinkConfig(
-                "udpin:127.0.0.1:0",
-                signing=station_signing,
-                lost_after_s=lost_after_s,
-                heartbeat_period_s=station_heartbeat_s,
-                command_timeout_s=command_timeout_s,
-                command_retries=2,
-            )
-        ) as station:
+        async with Link.open(station_config("udpin:127.0.0.1:0")) as station:
             port = _port(station)
             async with Link.open(
                 LinkConfig(
@@ -56,16 +58,7 @@ async def pair(
             )
         ) as rover:
             port = _port(rover)
-            async with Link.open(
-                LinkConfig(
-                    f"tcp:127.0.0.1:{port}",
-                    signing=station_signing,
-                    lost_after_s=lost_after_s,
-                    heartbeat_period_s=station_heartbeat_s,
-                    command_timeout_s=command_timeout_s,
-                    command_retries=2,
-                )
-            ) as station:
+            async with Link.open(station_config(f"tcp:127.0.0.1:{port}")) as station:
                 await until(lambda: bool(rover.peers()))
                 yield station, rover
 

@@ -16,6 +16,7 @@ from tests.link.helpers import garbage, mark_of, marked, packer, rover_heartbeat
 from tests.link.live import collect, pair, until
 
 N_VALID, N_GARBAGE = 1000, 10_000
+MARKED = ("HEARTBEAT", "NAMED_VALUE_INT", "GCSRV_RENDEZVOUS_STATUS", "GCSRV_NEIGHBOUR_LIST")
 # MAVLink's 16-bit CRC passes a corrupted frame about once in 65,536 candidates, and such a
 # frame can swallow the valid one behind it. The seeds below are ones where none of the
 # 10,000 garbage datagrams does, so that any loss is the codec's fault and the test exact.
@@ -41,13 +42,7 @@ def mixed(seed: int) -> tuple[list[bytes], list[bytes]]:
 async def test_udp_garbage_with_a_quiet_peer_beside_it() -> None:
     valid, grams = mixed(seed=UDP_SEED)
     async with pair("udp") as (station, quiet):
-        marks = station.subscribe(
-            "HEARTBEAT",
-            "NAMED_VALUE_INT",
-            "GCSRV_RENDEZVOUS_STATUS",
-            "GCSRV_NEIGHBOUR_LIST",
-            maxsize=4 * N_VALID,
-        )
+        marks = station.subscribe(*MARKED, maxsize=4 * N_VALID)
         address = station.local_address
         assert address is not None
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as noisy:
@@ -93,13 +88,7 @@ async def test_tcp_stream_of_garbage_loses_no_valid_message() -> None:
         server,
         Link.open(LinkConfig(f"tcp:127.0.0.1:{port}", heartbeat_period_s=None)) as station,
     ):
-        marks = station.subscribe(
-            "HEARTBEAT",
-            "NAMED_VALUE_INT",
-            "GCSRV_RENDEZVOUS_STATUS",
-            "GCSRV_NEIGHBOUR_LIST",
-            maxsize=4 * N_VALID,
-        )
+        marks = station.subscribe(*MARKED, maxsize=4 * N_VALID)
         await until(
             lambda: sum(c.bytes_in for c in station.peer_counters().values()) >= len(stream),
             timeout_s=10.0,
