@@ -27,6 +27,7 @@ import os
 import re
 import runpy
 import signal
+import subprocess
 import sys
 import threading
 import time
@@ -273,8 +274,11 @@ def _stop_station_first(children: Any, grace_s: float) -> None:
             try:
                 proc.wait(grace_s)
                 print(f"station finished its log in {time.monotonic() - t0:.0f} s", flush=True)
-            except Exception:
-                print(f"station still writing after {grace_s:.0f} s: killed", flush=True)
+            except subprocess.TimeoutExpired:
+                print(
+                    f"station still writing after {grace_s:.0f} s: stopped with the rest",
+                    flush=True,
+                )
 
 
 def report(result: dict[str, Any], first_s: float) -> list[str]:

@@ -10,12 +10,9 @@ every `flush_period_s` of wall time, so a station killed with SIGKILL leaves a f
 error) stops the writing, never the run: `health()` says what happened and how much was lost.
 
 The file has chunk, attachment and metadata indexes but no per-chunk message indexes
-(`INDEXES`): the writer keeps every chunk's index in memory for the summary it writes at the
-end, and with one message index per channel that was about 2.3 kB a chunk, two chunks a wall
-second -- some 17 MB an hour that a long run's station grew by. Without them it is about
-340 B a chunk. Readers lose nothing they use: a chunk is only a second long, so nearly every
-chunk holds nearly every topic, and the mcap reader scans a chunk that has no message index
-for the topics asked (`mcap.reader._chunks_matching_topics`).
+(`INDEXES`): the writer holds every chunk's index in memory until the end, and message indexes
+made that grow three times faster (docs/run-logs.md has the figures and why readers lose
+nothing).
 
     with open_recorder("runs/x.mcap", metadata={...}, attachments={...}) as rec:
         async with Station(link, cfg, recorder=rec) as station: ...
