@@ -12,7 +12,7 @@ error) stops the writing, never the run: `health()` says what happened and how m
 The file has chunk, attachment and metadata indexes but no per-chunk message indexes
 (`INDEXES`): the writer holds every chunk's index in memory until the end, and message indexes
 made that grow three times faster (docs/run-logs.md has the figures and why readers lose
-nothing).
+nothing). Those it holds are packed, 57 bytes a chunk (gcs_rv.log.chunk_indexes).
 
     with open_recorder("runs/x.mcap", metadata={...}, attachments={...}) as rec:
         async with Station(link, cfg, recorder=rec) as station: ...
@@ -38,6 +38,7 @@ import gcs_rv
 from gcs_rv.core.model import NeighbourReport
 from gcs_rv.log import topics
 from gcs_rv.log.channels import Channels
+from gcs_rv.log.chunk_indexes import pack_chunk_indexes
 from gcs_rv.log.convert import (
     commands_msg,
     json_bytes,
@@ -148,6 +149,7 @@ class Recorder:
             compression=self._compression,
             index_types=INDEXES,
         )
+        pack_chunk_indexes(self._writer)
         self._writer.start(library=f"gcs-rv/{gcs_rv.__version__}")
         self._channels = Channels(self._writer)
         self._write_preamble()

@@ -243,8 +243,10 @@ def test_chunks_carry_no_message_index_and_a_topic_still_reads_alone() -> None:
 def test_what_the_writer_keeps_per_chunk_is_small(tmp_path: Path) -> None:
     """The writer holds every chunk's index until the file is finished: a long run's station
     grew by it (2.3 kB a chunk with message indexes over 27 channels, two chunks a second).
-    Measured once the file is finished, while the recorder (and its writer) still exist:
-    here about 0.7 kB a chunk, and 1.3 kB with message indexes."""
+    Measured once the file is finished and garbage collected, while the recorder (and its
+    writer) still exist: 57 B a chunk packed (gcs_rv.log.chunk_indexes), about 0.5 kB as the
+    stock writer's objects and 1.3 kB with message indexes."""
+    import gc
     import tracemalloc
 
     path = tmp_path / "run.mcap"  # a file: the data itself must not count
@@ -260,6 +262,7 @@ def test_what_the_writer_keeps_per_chunk_is_small(tmp_path: Path) -> None:
         _chunked_run(rec, 400)
     finally:
         rec.close()
+    gc.collect()  # the writer leaves some Message objects in cycles: garbage, not kept
     kept = tracemalloc.get_traced_memory()[0] - before
     tracemalloc.stop()
     reader = make_reader(io.BytesIO(path.read_bytes()))
@@ -267,4 +270,4 @@ def test_what_the_writer_keeps_per_chunk_is_small(tmp_path: Path) -> None:
     assert summary is not None
     chunks = len(summary.chunk_indexes)
     assert chunks >= 200
-    assert kept / chunks < 1000, f"{kept / chunks:.0f} B per chunk"
+    assert kept / chunks < 100, f"{kept / chunks:.0f} B per chunk"
