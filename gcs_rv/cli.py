@@ -33,6 +33,7 @@ from gcs_rv.station.recording import NullRecorder
 from gcs_rv.station.station import Station, StationConfig
 from gcs_rv.station.summary import summary
 from gcs_rv.station.truth import TruthState, listen
+from gcs_rv.stopping import run_stoppable
 
 
 class UsageError(ValueError):
@@ -387,7 +388,7 @@ def main(argv: list[str] | None = None) -> int:
                 parse_endpoint(args.truth)
             station_config(args)
             signing(args)
-            outcome, result = asyncio.run(serve(args))
+            outcome, result = run_stoppable(serve(args))
             return finish(outcome, result, args.summary_json, args.headless)
         if args.command == "demo":
             from gcs_rv.demo import DemoError, run_demo
@@ -408,6 +409,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"gcs-rv: {exc} (is another ground station listening there?)", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
+        print(
+            "gcs-rv: stopped (Ctrl-C or SIGTERM); what was recorded is in the log", file=sys.stderr
+        )
         return 1
     return 2
 

@@ -9,7 +9,6 @@ Ctrl-C, killed if they do not, and die with us if we are killed (PR_SET_PDEATHSI
 from __future__ import annotations
 
 import argparse
-import asyncio
 import contextlib
 import ctypes
 import json
@@ -205,6 +204,7 @@ def station_args(args: argparse.Namespace, scenario: dict[str, Any]) -> argparse
 def run_demo(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
     """Start the children, run the station until done, stop the children; (outcome, summary)."""
     from gcs_rv.cli import serve
+    from gcs_rv.stopping import run_stoppable
 
     scenario = describe(args)
     log_dir = Path(args.log_dir)
@@ -213,4 +213,4 @@ def run_demo(args: argparse.Namespace) -> tuple[str, dict[str, Any]]:
         time.sleep(0.5)
         if children.dead():
             raise DemoError(f"did not start: {', '.join(children.dead())}; see {log_dir}")
-        return asyncio.run(serve(station_args(args, scenario), scenario["name"], args.seed))
+        return run_stoppable(serve(station_args(args, scenario), scenario["name"], args.seed))
