@@ -232,6 +232,7 @@ def prefilter(flooder: Flooder) -> Callable[[int, int, bytes], bool]:
 @dataclass(frozen=True, slots=True)
 class FloodResult:
     adverts_s: float  # GCSRV_LINK_STATE frames each companion sends per second (mean)
+    station_adverts_s: float  # and to the station: those and the ones pruned from the radio
     bytes_s: float  # MAVLink bytes each companion broadcasts per second (mean)
     datagrams_s: float
     max_bytes_s: float  # the busiest companion
@@ -242,14 +243,11 @@ def flood(
     settings: Settings,
     adj: dict[int, dict[int, float]],
     seconds: float,
-    float32: bool = False,
     prefiltered: bool = True,
 ) -> FloodResult:
     """Every companion's Flooder over a static graph, rounds and forwarding as the service
-    runs them; counts what each one broadcasts after a warm-up of two refreshes.
-
-    With ranges as weights (profile sim) the companion originates float64 weights and the wire
-    carries float32: `float32=True` rounds them before they are originated, as a fix would."""
+    runs them; counts what each one broadcasts (and what it sends the station only: adverts
+    pruned from the radio) after a warm-up of two refreshes."""
     cfg = flood_config(settings)
     n = len(adj)
     with_range = settings.profile == "sim"
@@ -261,6 +259,7 @@ def flood(
     step_s = hold_s
     sent: Counter[int] = Counter()
     frames_sent: Counter[int] = Counter()
+    station_only: Counter[int] = Counter()
     grams: Counter[int] = Counter()
     pending: dict[int, bool] = defaultdict(bool)
     steps = round((warm_s + seconds) / step_s)
@@ -272,14 +271,16 @@ def flood(
             pages: list[Any] = []
             if k % 4 == 0:
                 neighbours = {b: (d if with_range else 1.0) for b, d in adj[r].items()}
-                if float32:
-                    neighbours = {b: float(np.float32(w)) for b, w in neighbours.items()}
                 pages += f.round(neighbours, now, k // 4)
             if pending[r]:
                 pending[r] = False
                 pages += f.flush(now)
             if pages:
                 out[r] = pages
+            if counting:
+                station_only[r] += len(f.take_station_only())
+            else:
+                f.take_station_only()
         for r, pages in out.items():
             packed = datagrams(tx[r].pack(p) for p in pages)
             if counting:
@@ -296,6 +297,7 @@ def flood(
     converged = all(f.nodes == nodes for f in flooders.values())
     return FloodResult(
         adverts_s=sum(frames_sent.values()) / n / seconds,
+        station_adverts_s=(sum(frames_sent.values()) + sum(station_only.values())) / n / seconds,
         bytes_s=sum(sent.values()) / n / seconds,
         datagrams_s=sum(grams.values()) / n / seconds,
         max_bytes_s=max(sent.values(), default=0) / seconds,
@@ -429,7 +431,9 @@ def rates_for(name: str, degree: int, fl: FloodResult) -> Rates:
     per_frame = fl.bytes_s / fl.adverts_s if fl.adverts_s else 0.0
     return Rates(
         autopilot_flow(60.0),
-        companion_flow(profile, settings, degree, (fl.adverts_s, fl.adverts_s * per_frame)),
+        companion_flow(
+            profile, settings, degree, (fl.station_adverts_s, fl.station_adverts_s * per_frame)
+        ),
         station_flow(StationConfig(profile=profile)),
     )
 
@@ -440,6 +444,10 @@ def flood_line(label: str, fl: FloodResult) -> None:
         f"UDP/IP; {fl.adverts_s:.1f} adverts/s in {fl.datagrams_s:.1f} datagrams/s; busiest "
         f"{fl.max_bytes_s:.0f} B/s; {'every graph complete' if fl.converged else 'NOT CONVERGED'})"
     )
+
+
+def complete_graph(n: int, range_m: float) -> dict[int, dict[int, float]]:
+    return {a: {b: range_m for b in range(1, n + 1) if b != a} for a in range(1, n + 1)}
 
 
 def cross_check(path: Path, degree: int, seconds: float) -> None:
@@ -500,12 +508,20 @@ def main() -> None:
             f" companion <-> companion (Algorithm 2, {args.fleet} companions, mean degree "
             f"{degree:.1f}, broadcast):"
         )
-        flood_line("as the code runs", fl)
+        flood_line("as the code runs (self-pruned)", fl)
+        plain = combine({}, {"profile": name, "flooding.prune": False})
+        flood_line(
+            "  the paper's Algorithm 2 (every new advert passed on)", flood(plain, graph, 5.0)
+        )
+        gathered = complete_graph(args.fleet, 1.5)
+        flood_line(
+            f"gathered ({args.fleet} rovers 1.5 m apart, all neighbours), self-pruned",
+            flood(settings, gathered, 5.0),
+        )
+        flood_line("  the paper's Algorithm 2", flood(plain, gathered, 5.0))
         if name == "sim":
             bare = flood(settings, graph, 5.0, prefiltered=False)
             flood_line("without the radio's prefilter (copies decoded), 5 s", bare)
-            fixed = flood(settings, graph, 5.0, float32=True, prefiltered=False)
-            flood_line("  the same, weights rounded to float32 before originating", fixed)
         print()
     path = args.mcap
     if args.record:

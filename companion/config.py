@@ -110,6 +110,12 @@ class FloodingSettings:
         "sim, else udpout:255.255.255.255:14600",
     )
     forward_to_station: bool = _opt(True, "send every new advert to the ground station too")
+    prune: bool = _opt(
+        True,
+        "do not pass an advert on over the radio when the rover it came from is a two-way "
+        "neighbour of all of ours (each heard it already); false: every new advert, as the "
+        "paper's Algorithm 2",
+    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -470,4 +476,6 @@ def obstacle_config(s: Settings) -> ObstacleConfig:
 
 def flood_config(s: Settings) -> FloodConfig:
     f = s.flooding
-    return FloodConfig(period_s=f.period_s, refresh_s=f.refresh_s, max_age_s=f.max_age_s)
+    return FloodConfig(
+        period_s=f.period_s, refresh_s=f.refresh_s, max_age_s=f.max_age_s, prune=f.prune
+    )

@@ -53,6 +53,20 @@ def _payload_offsets() -> dict[str, int]:
     return offsets
 
 
+_F32 = struct.Struct("<f")
+
+
+def as_float32(value: float) -> float:
+    """`value` as GCSRV_LINK_STATE carries a weight (float32). The database compares adverts
+    of one seq by their edges, so an origin that held float64 weights took each copy of its
+    own advert passed back by a neighbour for a newer one and re-originated: a storm the
+    radio's raw-payload prefilter hid (docs/benchmarks.md, Bandwidth)."""
+    try:
+        return float(_F32.unpack(_F32.pack(value))[0])
+    except OverflowError:
+        return value  # past float32's range: the encoder refuses it, as before
+
+
 def to_wire(advert: core.LinkStateAdvert) -> LinkStateAdvert:
     return LinkStateAdvert(
         origin=advert.origin,
@@ -80,6 +94,10 @@ class FloodConfig:
     refresh_s: float = 5.0  # re-originate an unchanged list this often
     max_age_s: float = 15.0  # an advert older than this is dropped: its rover is gone
     weight_abs_tol_m: float = 0.1  # a range that moved less than this is no change to flood
+    # Self-pruning: an advert heard from a rover whose two-way neighbours include all of ours
+    # is not passed on over the radio (each of ours heard that broadcast too); it still goes
+    # to the station. The paper's Algorithm 2 passes every new advert on: prune=False.
+    prune: bool = False
     # max_age_s must outlast a refresh crossing the graph, refresh_s + (diam(G) + 1) *
     # period_s, or the far side sees a live origin blink out just before its refresh lands.
 
@@ -99,6 +117,7 @@ class FloodCounters:
     malformed_adverts: int = 0
     own_echoes: int = 0
     copies_skipped: int = 0  # pages of an advert held already, dropped before decoding
+    adverts_pruned: int = 0  # new adverts not passed on over the radio (`FloodConfig.prune`)
 
 
 class Flooder:
@@ -121,6 +140,9 @@ class Flooder:
             frozenset(),
         )
         self._graph_dirty = False  # the database changed since the key was computed
+        # origins whose advert, new since the last flush, came from a rover that covers us
+        self._pruned: set[int] = set()
+        self._station_only: dict[int, core.LinkStateAdvert] = {}  # pruned, for the station
         self.round_index = 0  # the index of the latest round run
         self.own_changed_round: int | None = None
         self._graph_changed_round: int | None = None
@@ -131,19 +153,38 @@ class Flooder:
         self.round_index = index
         self.counters.rounds += 1
         changed = bool(self.db.expire(now_s))
-        changed |= self.db.originate(neighbours, now_s) is not None
+        # as the wire carries them: a float64 range would come back from a neighbour as a
+        # float32 copy of the same seq that reads as another advert (see `as_float32`)
+        wire = {n: as_float32(w) for n, w in neighbours.items()}
+        changed |= self.db.originate(wire, now_s) is not None
         ids = frozenset(neighbours)
         if ids != self._own_ids:
+            if ids - self._own_ids:
+                self._pruned.clear()  # a new neighbour is sent everything held (the database)
             self._own_ids = ids
             self.own_changed_round = index
         self._graph_dirty |= changed
         return self.flush(now_s)
 
     def flush(self, now_s: float) -> list[Any]:
-        """The pages of every advert to pass on now (new since the last flush)."""
-        outgoing = self.db.take_outgoing(now_s)
-        self.counters.adverts_sent += len(outgoing)
-        return [page for advert in outgoing for page in encode_link_state(to_wire(advert))]
+        """The pages of every advert to pass on over the radio now (new since the last flush).
+        Pruned adverts wait for `take_station_only` (the latest of each origin)."""
+        radio = []
+        for advert in self.db.take_outgoing(now_s):
+            if advert.origin in self._pruned:
+                self._station_only[advert.origin] = advert
+                self.counters.adverts_pruned += 1
+            else:
+                radio.append(advert)
+        self._pruned.clear()
+        self.counters.adverts_sent += len(radio)
+        return [page for advert in radio for page in encode_link_state(to_wire(advert))]
+
+    def take_station_only(self) -> list[Any]:
+        """The pages of the adverts pruned from the radio since the last call: the station
+        hears every new advert from every companion that reaches it, pruned or not."""
+        adverts, self._station_only = self._station_only, {}
+        return [page for advert in adverts.values() for page in encode_link_state(to_wire(advert))]
 
     def receive(self, msg: Any, sender: int, now_s: float) -> bool:
         """One GCSRV_LINK_STATE page heard from companion `sender` (the frame's source);
@@ -164,8 +205,16 @@ class Flooder:
         if converted is None:
             self.counters.malformed_adverts += 1
             return False
+        stale_before = self.db.stale_dropped
         if self.db.receive(converted, now_s, sender=sender):
             self._graph_dirty = True
+            origin = converted.origin
+            if self.config.prune and origin != self.rover_id and self.db.covers(sender, now_s):
+                self._pruned.add(origin)
+            else:
+                self._pruned.discard(origin)
+        elif self.db.stale_dropped != stale_before:
+            self._pruned.clear()  # a stale copy is answered, maybe with everything held
         return True
 
     def already_held(self, sender: int, payload: bytes) -> bool:

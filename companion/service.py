@@ -293,14 +293,15 @@ class Companion:
         self._send_adverts(self.flooder.round(self.tracker.edge_weights(), now, index))
 
     def _send_adverts(self, pages: list[Any]) -> None:
-        if not pages:
-            return
-        if self.radio is not None:
+        """Radio pages to the other companions; those and the pruned ones to the station."""
+        if pages and self.radio is not None:
             self.radio.send(pages)
         link = self.gcs.link
-        if link is not None and self.settings.flooding.forward_to_station:
-            for page in pages:
-                link.send(page)
+        if self.settings.flooding.forward_to_station:
+            pages = pages + self.flooder.take_station_only()
+            if link is not None:
+                for page in pages:
+                    link.send(page)
 
     def _known_copy(self, msg_id: int, sender: int, payload: bytes) -> bool:
         return msg_id == LINK_STATE_MSG_ID and self.flooder.already_held(sender, payload)

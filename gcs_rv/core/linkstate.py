@@ -163,6 +163,11 @@ class LinkStateDb:
         return replace(self._counters)
 
     @property
+    def stale_dropped(self) -> int:
+        """`counters.stale_dropped` without copying the counters (read per advert)."""
+        return self._counters.stale_dropped
+
+    @property
     def origins(self) -> frozenset[int]:
         """Origins held, this rover's own included (expired ones until expire() runs)."""
         return frozenset(self._entries)
@@ -243,6 +248,26 @@ class LinkStateDb:
             outgoing.append(replace(entry.advert, age_s=entry.age_s(now_s)))
         self._outgoing.clear()
         return outgoing
+
+    def covers(self, sender: int, now_s: float) -> bool:
+        """True when every neighbour of ours (our latest advert) other than `sender` is a
+        two-way neighbour of `sender` by the adverts held and not aged out: then whatever
+        `sender` broadcast, each of our neighbours heard it from `sender` as we did, and
+        passing it on over a broadcast radio tells nobody anything (self-pruning, as MANET
+        broadcast does it). Unsure (no advert held, one aged out) counts as False."""
+        held = self._entries.get(sender)
+        if held is None or self._aged_out(held, now_s):
+            return False
+        theirs = held.weights
+        for neighbour, _ in self._own_edges:
+            if neighbour == sender:
+                continue
+            if neighbour not in theirs:
+                return False
+            entry = self._entries.get(neighbour)
+            if entry is None or self._aged_out(entry, now_s) or sender not in entry.weights:
+                return False
+        return True
 
     def advert(self, origin: int) -> LinkStateAdvert | None:
         """The held advert of `origin` (with its age at receipt), or None."""
