@@ -63,6 +63,7 @@ def _stats() -> dict[str, Any]:
         "fds": len(os.listdir("/proc/self/fd")),
         "threads": threading.active_count(),
         "tasks": tasks,
+        "cpu_s": sum(os.times()[:2]),  # user + system, every thread
     }
     for rec in _RECORDERS:
         h = rec.health()
@@ -304,6 +305,18 @@ def report(result: dict[str, Any], first_s: float) -> list[str]:
             f"| {name} | {a['rss_kb'] / 1024:.1f} | {b['rss_kb'] / 1024:.1f} "
             f"| {b['rss_kb'] / a['rss_kb']:.3f} | {a['tasks']} -> {b['tasks']} "
             f"| {a['fds']} -> {b['fds']} | {a['threads']} -> {b['threads']} |"
+        )
+    cpu = []
+    for name, samples in result["processes"].items():
+        a, b = samples.get(first_s), samples.get(end_s)
+        if a and b and "cpu_s" in a and "cpu_s" in b and end_s > first_s:
+            cpu.append((name, (b["cpu_s"] - a["cpu_s"]) / (end_s - first_s)))
+    if cpu:
+        lines.append("")
+        lines.append(
+            f"CPU s per simulated s, {first_s / 60:.0f} min to the end: "
+            + ", ".join(f"{name} {v:.2f}" for name, v in cpu)
+            + f"; all {sum(v for _, v in cpu):.2f} (this machine has {os.cpu_count()} cores)"
         )
     sizes = result["sizes"]
     hour = [s for s in sorted(sizes) if s >= 3600.0]
