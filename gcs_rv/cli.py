@@ -326,7 +326,7 @@ async def serve(
             result = summary(station, outcome, station.truth, scenario, seed)
             result["log"] = str(path)
             result["log_health"] = rec.health().text()
-            return outcome, result
+            return result["outcome"], result  # "partial" when it left rovers behind
     finally:
         await asyncio.to_thread(rec.close)
 
@@ -373,6 +373,13 @@ def finish(outcome: str, result: dict[str, Any], path: Path | None, headless: bo
         path.write_text(text + "\n")
     if headless:
         print(text)
+    if outcome == "partial":
+        left = ", ".join(str(r) for r in result.get("left_behind", []))
+        print(
+            f"gcs-rv: gathered without rover(s) {left}: cut off from the tree and no longer "
+            "waited for (see their states in the summary)",
+            file=sys.stderr,
+        )
     return 0 if outcome == "gathered" else 1
 
 

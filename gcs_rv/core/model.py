@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import enum
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 RoverId = int
 
@@ -119,6 +121,23 @@ class RoverState(enum.StrEnum):
 
 # A rover that has met the leader, or follows it (as a summary reads a final state's value)
 DONE_STATES = frozenset({RoverState.ARRIVED.value, RoverState.FOLLOWING.value})
+
+
+def left_behind(rovers: Mapping[str, Mapping[str, Any]]) -> list[int]:
+    """The rovers of a run summary's table whose last state is UNREACHABLE: cut off from the
+    tree while still talking, held for longer than the hierarchy waits (`hold_s`), and then
+    no longer counted, so a gathering was declared without them."""
+    return sorted(
+        int(rover)
+        for rover, row in rovers.items()
+        if row["states"] and row["states"][-1] == RoverState.UNREACHABLE.value
+    )
+
+
+def run_outcome(outcome: str, rovers: Mapping[str, Mapping[str, Any]]) -> str:
+    """`outcome` as the summary gives it: "partial" for a gathering that left rovers behind
+    (what the operator must not read as "gathered": one of theirs is out there, alone)."""
+    return "partial" if outcome == "gathered" and left_behind(rovers) else outcome
 
 
 class EventKind(enum.StrEnum):

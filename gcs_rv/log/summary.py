@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from gcs_rv.core.model import DONE_STATES, RoverState
+from gcs_rv.core.model import DONE_STATES, RoverState, left_behind, run_outcome
 from gcs_rv.log.report_data import ReportData
 
 
@@ -57,17 +57,19 @@ def summary(data: ReportData, metadata: dict[str, str]) -> dict[str, Any]:
     else:
         fastest = max((v for pts in data.commanded.values() for _, v in pts), default=0.0)
     seed = metadata.get("seed")
+    rows = {str(r): _rover(data, r, final_states) for r in rovers}
     return {
         "scenario": metadata.get("scenario"),
         "seed": int(seed) if seed not in (None, "", "None") else None,
-        "outcome": outcome(data),
+        "outcome": run_outcome(outcome(data), rows),
+        "left_behind": left_behind(rows),
         "root": data.root,
         "time_to_gather_s": time_to_gather,
         "connectivity_held": (not data.disconnected_at_s) if truth_after_start else None,
         "tree_rebuilds": data.rebuilds,
         "collisions": collisions,
         "max_commanded_speed_m_s": round(fastest, 4),
-        "rovers": {str(r): _rover(data, r, final_states) for r in rovers},
+        "rovers": rows,
     }
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from gcs_rv.core.model import DONE_STATES, RoverState
+from gcs_rv.core.model import DONE_STATES, RoverState, left_behind, run_outcome
 from gcs_rv.labels import rover_label
 from gcs_rv.station.station import Station
 from gcs_rv.station.truth import TruthState
@@ -70,7 +70,8 @@ def summary(
     return {
         "scenario": scenario,
         "seed": seed,
-        "outcome": outcome,
+        "outcome": run_outcome(outcome, rovers),
+        "left_behind": left_behind(rovers),
         "root": ctl.root,
         "time_to_gather_s": time_to_gather,
         "connectivity_held": truth.connectivity_held if truth else None,

@@ -19,6 +19,7 @@ SUMMARY_FIELDS = {
     "scenario",
     "seed",
     "outcome",
+    "left_behind",
     "root",
     "time_to_gather_s",
     "connectivity_held",
@@ -60,7 +61,7 @@ def test_the_summary_has_the_station_summary_fields_and_the_papers_outcome(
     assert set(result) == SUMMARY_FIELDS
     assert all(set(r) == ROVER_FIELDS for r in result["rovers"].values())
     assert result["scenario"] == "paper-1" and result["seed"] == 0
-    assert result["outcome"] == "gathered" and result["root"] == 1
+    assert result["outcome"] == "gathered" and result["root"] == 1 and result["left_behind"] == []
     assert result["connectivity_held"] is True and result["collisions"] == 0
     assert 0 < result["max_commanded_speed_m_s"] <= 0.2 + 1e-9
     # Scenario 1: R2 (id 3) goes to R1 (id 2), then both to R0 (id 1); R3 (id 4) to R0
