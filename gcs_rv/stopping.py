@@ -2,7 +2,7 @@
 
 Why this exists: `kill`, systemd, a container runtime and `gcs-rv demo`'s own clean-up stop a
 program with SIGTERM, whose default is to die on the spot. A station that died so left an
-MCAP file without its summary (readable only after `gcs-rv log check --repair`), and every
+MCAP file without its summary (readable only after `gcs-rv log check` recovers it), and every
 record still queued for the writer was lost. `run_stoppable` is `asyncio.run` with a SIGTERM
 handler that cancels the main task, as asyncio.run does for SIGINT: the station's `finally`
 blocks run (the recorder drains its queue and writes the summary), then KeyboardInterrupt is
