@@ -19,7 +19,7 @@ import numpy as np
 from gcs_rv.core.model import wrap_rad
 from sitl.autopilot import GUIDED, Autopilot, AutopilotConfig
 from sitl.kinematics import RoverBody
-from sitl.links import LinkTable, LinkTruth
+from sitl.links import Heard, LinkTable, LinkTruth
 from sitl.radio import Radio, RadioConfig
 from sitl.scenario import FaultSpec, Scenario
 from sitl.sensors import ScanStep, Sweep, noisy_ranges, pan_order
@@ -103,8 +103,8 @@ class Simulation:
         self._obstacles_json = [_obstacle_json(o) for o in scenario.obstacles]
         self._table = LinkTable(list(self.rovers), self.world, self.radio, self.sense_dbm)
         self._links_stale = True  # something moved since the links were last computed
-        # rover -> (others, boresight RSSI, bearing) as of the current positions
-        self._heard: dict[int, tuple[list[int], np.ndarray, np.ndarray]] = {}
+        # rover -> its links as of the current positions, bearings relative to its body
+        self._heard: dict[int, tuple[Heard, np.ndarray]] = {}
         self._pans = (pan_order(scenario.scan, 0), pan_order(scenario.scan, 1))
         # A pair further apart than the scan floor plus 4 sigma of shadowing and fading (and
         # 1 dB) is never heard: its link is not worth computing (a 60-rover field holds 1,770
@@ -112,6 +112,7 @@ class Simulation:
         self._margin_db = 4.0 * (rs.shadowing_db + rs.noise_db) + 1.0
         self._scan_step_s = scenario.scan.step_s
         self._sonar_cache: dict[int, tuple[tuple[float, ...], list[float]]] = {}
+        self._powered_xy: tuple[list[SimRover], np.ndarray] | None = None  # for the sonar
         self._update_links()
 
     @property
@@ -123,7 +124,7 @@ class Simulation:
     def _moved(self) -> None:
         """Something moved (a step, an external pose, a rover powered off): links and what
         each rover hears are recomputed when next asked for."""
-        self._links_stale, self._heard = True, {}
+        self._links_stale, self._heard, self._powered_xy = True, {}, None
 
     def _fresh_links(self) -> None:
         """Links are computed when something asks for them after a step, not at every step:
@@ -249,16 +250,17 @@ class Simulation:
         self._links_stale = False
         self._heard = {}
 
-    def _audible(self, me: int) -> tuple[list[int], np.ndarray, np.ndarray]:
-        """(others, boresight RSSI, bearing) of every link of `me` not cut, in link order;
-        positions do not change between two link updates, so this is computed once per step."""
+    def _audible(self, me: int) -> tuple[Heard, np.ndarray]:
+        """Every link of `me` not cut, in link order, and the bearing of each relative to its
+        body; positions do not change between two link updates, so this is computed once per
+        step."""
         got = self._heard.get(me)
         if got is not None:
             return got
         self._fresh_links()
         heard = self._table.heard(me)
         yaw = self.rovers[me].body.yaw_rad
-        got = (heard.others, heard.rssi_dbm, heard.bearing_world_rad - yaw)
+        got = (heard, heard.bearing_world_rad - yaw)
         self._heard[me] = got
         return got
 
@@ -308,17 +310,20 @@ class Simulation:
         (noisy), its RSSI on an omnidirectional antenna, and its range with range sensors."""
         scan = self.scenario.scan
         me = rover.system_id
-        others, means, bearings = self._audible(me)
-        rssi = self.radio.sample_many_dbm(means, np.zeros(len(means)))
+        h, bearing_body_rad = self._audible(me)
+        rssi = self.radio.sample_many_dbm(h.rssi_dbm, np.zeros(len(h.others)))
         heard = np.flatnonzero(rssi >= scan.floor_dbm)
         noise = self._noise.normal(0.0, math.radians(scan.bearing_noise_deg), len(heard))
-        readings = {others[i]: float(rssi[i]) for i in heard}
-        measured = {
-            others[i]: wrap_rad(float(bearings[i]) + float(n))
-            for i, n in zip(heard, noise, strict=True)
-        }
-        with_range = self.scenario.with_range
-        ranges = {o: self._ranged(me, o) for o in sorted(readings)} if with_range else {}
+        ids = [h.others[i] for i in heard.tolist()]
+        readings = dict(zip(ids, rssi[heard].tolist(), strict=True))
+        bearings = (bearing_body_rad[heard] + noise).tolist()
+        measured = dict(zip(ids, map(wrap_rad, bearings), strict=True))
+        ranges: dict[int, float] = {}
+        if self.scenario.with_range:  # a range sensor: 2 cm of noise, drawn in id order
+            order = sorted(range(len(ids)), key=ids.__getitem__)
+            true_m = h.distance_m[heard[order]]
+            ranged = np.maximum(true_m + self._noise.normal(0.0, 0.02, len(order)), 0.0)
+            ranges = dict(zip([ids[i] for i in order], ranged.tolist(), strict=True))
         yaw = rover.body.yaw_rad
         step = ScanStep(t_s, 0.0, readings)
         rover.sweeps.append(Sweep(me, t_s, t_s, yaw, yaw, (step,), ranges, measured))
@@ -334,9 +339,10 @@ class Simulation:
             rover._sweep_start = (t_s, rover.body.yaw_rad)
         pan = pans[k]
         me = rover.system_id
-        others, means, bearings = self._audible(me)
-        rssi = self.radio.sample_many_dbm(means, pan - bearings)
-        readings = {others[i]: float(rssi[i]) for i in np.flatnonzero(rssi >= scan.floor_dbm)}
+        h, bearing_body_rad = self._audible(me)
+        rssi = self.radio.sample_many_dbm(h.rssi_dbm, pan - bearing_body_rad)
+        loud = np.flatnonzero(rssi >= scan.floor_dbm).tolist()
+        readings = dict(zip([h.others[i] for i in loud], rssi[loud].tolist(), strict=True))
         rover._sweep_steps.append(ScanStep(t_s, pan, readings))
         if len(rover._sweep_steps) == len(pans):
             t0, yaw0 = rover._sweep_start
@@ -357,8 +363,8 @@ class Simulation:
         radius = self.scenario.kinematics.radius_m
         others = [
             Circle(r.body.position, radius, blocks_los=False)
-            for r in self.rovers.values()
-            if r is not rover and r.powered and math.dist(r.body.position, here) < cfg.max_m + 1
+            for r in self._near(here, cfg.max_m + 1)
+            if r is not rover
         ]
         bearings = cfg.bearings_rad
         key = (*here, rover.body.yaw_rad, *(c for o in others for c in o.centre))
@@ -371,6 +377,16 @@ class Simulation:
             true = [max(d - radius, 0.0) for d in rays]
             self._sonar_cache[rover.system_id] = (key, true)
         return list(zip(bearings, noisy_ranges(true, cfg, self._noise), strict=True))
+
+    def _near(self, here: tuple[float, float], within_m: float) -> list[SimRover]:
+        """The powered rovers less than `within_m` from `here`, in the scenario's order (their
+        positions as one array, made once per step)."""
+        if self._powered_xy is None:
+            on = [r for r in self.rovers.values() if r.powered]
+            self._powered_xy = (on, np.array([r.body.position for r in on]).reshape(-1, 2))
+        on, xy = self._powered_xy
+        d = np.hypot(xy[:, 0] - here[0], xy[:, 1] - here[1])
+        return [on[i] for i in np.flatnonzero(d < within_m).tolist()]
 
     def _ranged(self, a: int, b: int) -> float:
         """A range sensor's reading: the true distance with 2 cm of noise."""

@@ -42,6 +42,7 @@ class Heard:
     others: list[int]
     rssi_dbm: FloatArray  # boresight means
     bearing_world_rad: FloatArray  # the world direction toward each
+    distance_m: FloatArray  # the true distance to each
 
 
 class LinkTable:
@@ -61,6 +62,7 @@ class LinkTable:
         self._los_ab, self._up = np.zeros(0, dtype=bool), np.zeros(0, dtype=bool)
         self._src, self._dst, self._angle = empty_i, empty_i, empty_f
         self._dir_rssi, self._dir_up, self._dir_cut = empty_f, self._up, self._up
+        self._dir_d = empty_f
         self._offsets = np.zeros(n + 1, dtype=np.intp)
         self._truth: dict[tuple[int, int], LinkTruth] | None = None
 
@@ -114,6 +116,7 @@ class LinkTable:
         order = np.lexsort((dst, src))
         self._src, self._dst, self._angle = src[order], dst[order], angle[order]
         self._dir_rssi = np.concatenate([rssi, rssi])[order]
+        self._dir_d = np.concatenate([d, d])[order]
         self._dir_up = np.concatenate([up, up])[order]
         self._dir_cut = np.concatenate([cut_ab, cut_ab])[order]
         self._offsets = np.searchsorted(self._src, np.arange(len(self.ids) + 1))
@@ -124,7 +127,8 @@ class LinkTable:
         i = self._slot[rover]
         lo, hi = self._offsets[i], self._offsets[i + 1]
         sel = np.arange(lo, hi)[~self._dir_cut[lo:hi]]
-        return Heard(self._ids[self._dst[sel]].tolist(), self._dir_rssi[sel], self._angle[sel])
+        others = self._ids[self._dst[sel]].tolist()
+        return Heard(others, self._dir_rssi[sel], self._angle[sel], self._dir_d[sel])
 
     def peers(self, rover: int) -> tuple[int, ...]:
         """The rovers `rover`'s link to is up."""

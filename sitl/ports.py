@@ -14,10 +14,11 @@ Every rover has, as on a real one:
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from typing import Any
+
+import orjson
 
 from sitl.sensors import ScanStep, Sweep
 
@@ -43,31 +44,28 @@ class SimPorts:
 
 
 def sweep_to_json(sweep: Sweep) -> bytes:
-    return json.dumps(
+    """One feed datagram: the sweep as JSON, neighbour ids as the keys' strings.
+
+    Encoded by orjson as the values are (float64, shortest round-trip text), not rounded:
+    `json.dumps` with a `round` per value cost rv-sitl a quarter of its CPU at 60 rovers (600
+    sweeps of 59 neighbours a second); orjson writes the same schema some 25x faster
+    (bench/bench_sensor_feed.py). A non-finite value is written as null, which
+    `sweep_from_json` rejects.
+    """
+    return orjson.dumps(
         {
             "type": "sweep",
             "rover": sweep.rover_id,
-            "t_start_s": round(sweep.t_start_s, 6),
-            "t_end_s": round(sweep.t_end_s, 6),
-            "yaw_start_rad": round(sweep.yaw_start_rad, 6),
-            "yaw_end_rad": round(sweep.yaw_end_rad, 6),
-            "steps": [
-                [
-                    round(s.t_s, 6),
-                    round(s.pan_rad, 6),
-                    {str(k): round(v, 2) for k, v in s.rssi_dbm.items()},
-                ]
-                for s in sweep.steps
-            ],
-            "ranges_m": {str(k): round(v, 3) for k, v in sweep.ranges_m.items()},
-            **(
-                {"bearings_rad": {str(k): round(v, 5) for k, v in sweep.bearings_rad.items()}}
-                if sweep.bearings_rad
-                else {}
-            ),
+            "t_start_s": sweep.t_start_s,
+            "t_end_s": sweep.t_end_s,
+            "yaw_start_rad": sweep.yaw_start_rad,
+            "yaw_end_rad": sweep.yaw_end_rad,
+            "steps": [[s.t_s, s.pan_rad, s.rssi_dbm] for s in sweep.steps],
+            "ranges_m": sweep.ranges_m,
+            **({"bearings_rad": sweep.bearings_rad} if sweep.bearings_rad else {}),
         },
-        separators=(",", ":"),
-    ).encode()
+        option=orjson.OPT_NON_STR_KEYS,
+    )
 
 
 class FeedError(ValueError):
@@ -77,12 +75,11 @@ class FeedError(ValueError):
 def sweep_from_json(data: bytes) -> Sweep:
     """Parse one feed datagram; raises FeedError on anything malformed."""
     try:
-        d: Any = json.loads(data)
+        d: Any = orjson.loads(data)
         if not isinstance(d, dict) or d.get("type") != "sweep":
             raise FeedError("not a sweep")
         steps = tuple(
-            ScanStep(float(t), float(pan), {int(k): float(v) for k, v in readings.items()})
-            for t, pan, readings in d["steps"]
+            ScanStep(float(t), float(pan), _id_map(readings)) for t, pan, readings in d["steps"]
         )
         sweep = Sweep(
             rover_id=int(d["rover"]),
@@ -91,14 +88,20 @@ def sweep_from_json(data: bytes) -> Sweep:
             yaw_start_rad=float(d["yaw_start_rad"]),
             yaw_end_rad=float(d["yaw_end_rad"]),
             steps=steps,
-            ranges_m={int(k): float(v) for k, v in d.get("ranges_m", {}).items()},
-            bearings_rad={int(k): float(v) for k, v in d.get("bearings_rad", {}).items()},
+            ranges_m=_id_map(d.get("ranges_m", {})),
+            bearings_rad=_id_map(d.get("bearings_rad", {})),
         )
     except (ValueError, KeyError, TypeError, AttributeError) as exc:
         raise FeedError(f"malformed sweep: {exc}") from None
     values = [sweep.t_start_s, sweep.t_end_s, sweep.yaw_start_rad, sweep.yaw_end_rad]
     values += [s.pan_rad for s in steps] + [v for s in steps for v in s.rssi_dbm.values()]
-    values += list(sweep.bearings_rad.values())
-    if not all(math.isfinite(v) for v in values) or not steps:
+    values += sweep.bearings_rad.values()
+    if not steps or not all(map(math.isfinite, values)):
         raise FeedError("malformed sweep: non-finite values or no steps")
     return sweep
+
+
+def _id_map(d: dict[str, Any]) -> dict[int, float]:
+    """{"7": -61.5} -> {7: -61.5}; raises ValueError or TypeError on a key or value that is
+    not a number (int() and float() over the whole map at C speed)."""
+    return dict(zip(map(int, d), map(float, d.values()), strict=True))
