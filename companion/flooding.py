@@ -139,7 +139,7 @@ class Flooder:
             frozenset(),
             frozenset(),
         )
-        self._graph_dirty = False  # the database changed since the key was computed
+        self._graph_shape = self.db.shape  # the database's shape the key was computed at
         # origins whose advert, new since the last flush, came from a rover that covers us
         self._pruned: set[int] = set()
         self._station_only: dict[int, core.LinkStateAdvert] = {}  # pruned, for the station
@@ -152,18 +152,17 @@ class Flooder:
         self._note_graph()  # what arrived since the last round changed it in that round
         self.round_index = index
         self.counters.rounds += 1
-        changed = bool(self.db.expire(now_s))
+        self.db.expire(now_s)
         # as the wire carries them: a float64 range would come back from a neighbour as a
         # float32 copy of the same seq that reads as another advert (see `as_float32`)
         wire = {n: as_float32(w) for n, w in neighbours.items()}
-        changed |= self.db.originate(wire, now_s) is not None
+        self.db.originate(wire, now_s)
         ids = frozenset(neighbours)
         if ids != self._own_ids:
             if ids - self._own_ids:
                 self._pruned.clear()  # a new neighbour is sent everything held (the database)
             self._own_ids = ids
             self.own_changed_round = index
-        self._graph_dirty |= changed
         return self.flush(now_s)
 
     def flush(self, now_s: float) -> list[Any]:
@@ -207,7 +206,6 @@ class Flooder:
             return False
         stale_before = self.db.stale_dropped
         if self.db.receive(converted, now_s, sender=sender):
-            self._graph_dirty = True
             origin = converted.origin
             if self.config.prune and origin != self.rover_id and self.db.covers(sender, now_s):
                 self._pruned.add(origin)
@@ -242,11 +240,12 @@ class Flooder:
         return True
 
     def _note_graph(self) -> None:
-        """Recompute the graph's key if the database changed (it costs O(edges), so not at
-        every advert: at the next round or when someone looks)."""
-        if not self._graph_dirty:
+        """Recompute the graph's key if the database's shape changed (it costs O(edges), so
+        not at every advert: at the next round or when someone looks; and not when a refresh
+        only moved weights, which leaves nodes and edges as they were)."""
+        if self.db.shape == self._graph_shape:
             return
-        self._graph_dirty = False
+        self._graph_shape = self.db.shape
         edges = frozenset(self.db.edge_weights())
         key = (self.db.origins, edges)
         if key != self._graph_key:

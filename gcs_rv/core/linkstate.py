@@ -152,6 +152,7 @@ class LinkStateDb:
         self._outgoing: dict[int, None] = {}  # origins to forward, in order, without repeats
         self._next_expiry_s = math.inf  # no entry of another origin expires before this
         self._counters = LinkStateCounters()
+        self._shape = 0  # counts the changes of origins held or of an origin's neighbour ids
 
     @property
     def seq(self) -> int:
@@ -166,6 +167,13 @@ class LinkStateDb:
     def stale_dropped(self) -> int:
         """`counters.stale_dropped` without copying the counters (read per advert)."""
         return self._counters.stale_dropped
+
+    @property
+    def shape(self) -> int:
+        """A number that changes whenever an origin comes or goes or an origin's neighbour
+        ids change, and only then: what `graph()`'s nodes and edges depend on (weights
+        aside). A refresh that only moves weights leaves it as it was."""
+        return self._shape
 
     @property
     def origins(self) -> frozenset[int]:
@@ -231,6 +239,7 @@ class LinkStateDb:
         for origin in dropped:
             del self._entries[origin]
             self._outgoing.pop(origin, None)
+        self._shape += len(dropped)
         self._counters.expired += len(dropped)
         self._next_expiry_s = min(
             (e.expires_at_s for o, e in self._entries.items() if o != self.rover_id),
@@ -328,7 +337,11 @@ class LinkStateDb:
 
     def _store(self, advert: LinkStateAdvert, now_s: float) -> None:
         expires_at_s = now_s - advert.age_s + self.max_age_s
-        self._entries[advert.origin] = _Entry(advert, now_s, expires_at_s, dict(advert.edges))
+        weights = dict(advert.edges)
+        old = self._entries.get(advert.origin)
+        if old is None or old.weights.keys() != weights.keys():
+            self._shape += 1
+        self._entries[advert.origin] = _Entry(advert, now_s, expires_at_s, weights)
         if advert.origin != self.rover_id:
             self._next_expiry_s = min(self._next_expiry_s, expires_at_s)
 

@@ -417,3 +417,54 @@ def _scaled(graph: nx.Graph[int], rover: int, factor: float) -> nx.Graph[int]:
     for n in scaled.adj[rover]:
         scaled.edges[rover, n]["weight"] = factor * graph.edges[rover, n]["weight"]
     return scaled
+
+
+def test_shape_moves_with_origins_and_neighbour_ids_not_with_weights() -> None:
+    db = make_db(1)
+    start = db.shape
+    db.originate({2: 1.0}, 0.0)
+    assert db.shape != start  # our own entry came
+    s = db.shape
+    db.receive(advert(2, 1, (1, 1.0), (3, 2.0)), 0.0)
+    assert db.shape != s  # a new origin
+    s = db.shape
+    db.receive(advert(2, 2, (1, 1.5), (3, 2.5)), 1.0)
+    db.originate({2: 1.4}, 11.0)  # a refresh with another weight
+    assert db.shape == s and db.edge_weights() == {(1, 2): pytest.approx(1.45)}
+    db.receive(advert(2, 3, (1, 1.5)), 12.0)
+    assert db.shape != s  # 2 dropped 3
+    s = db.shape
+    db.originate({2: 1.4}, 20.0)  # keeps our own entry alive past 2's
+    db.expire(60.0)
+    assert db.shape != s and db.origins == {1}
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(
+        st.tuples(
+            st.integers(2, 5),  # origin
+            st.sets(st.integers(1, 5), max_size=4),  # its neighbour ids
+            st.floats(0.5, 3.0),  # their weight
+            st.floats(0.0, 20.0),  # seconds later
+        ),
+        max_size=25,
+    )
+)
+def test_an_unchanged_shape_means_unchanged_nodes_and_edges(
+    steps: list[tuple[int, set[int], float, float]],
+) -> None:
+    db = make_db(1, max_age_s=30.0, refresh_s=10.0)
+    seqs: dict[int, int] = {}
+    now_s = 0.0
+    db.originate({2: 1.0, 3: 1.0}, now_s)
+    for origin, ids, weight, later_s in steps:
+        before = (db.shape, db.origins, frozenset(db.edge_weights()))
+        now_s += later_s
+        seqs[origin] = seqs.get(origin, 0) + 1
+        edges = tuple((n, weight) for n in sorted(ids - {origin}))
+        db.receive(advert(origin, seqs[origin], *edges), now_s)
+        db.expire(now_s)
+        after = (db.shape, db.origins, frozenset(db.edge_weights()))
+        if after[0] == before[0]:
+            assert after[1:] == before[1:]
