@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import json
 import math
-from itertools import chain
-from operator import attrgetter
 from typing import Any
+
+import orjson
 
 from gcs_rv.core.model import NeighbourReport
 from gcs_rv.labels import rover_label
@@ -38,72 +38,24 @@ def finite(obj: Any) -> Any:
 
 
 def json_bytes(obj: Any) -> bytes:
-    """Compact JSON; the slow path (sanitising) only when a non-finite float is present."""
+    """Compact JSON, as orjson writes it: NaN and infinities as null and int keys as their
+    strings, which is what the standard library's encoder writes after `finite` (the
+    station records a JSON message for each of some 2,000 messages a second at 60 rovers,
+    and orjson writes them several times faster; `tests/log/test_json_bytes.py` holds the two
+    equal as parsed). What orjson refuses (an int beyond 64 bits, a float subclass) goes
+    the standard library's way."""
+    try:
+        return orjson.dumps(obj, option=orjson.OPT_NON_STR_KEYS)
+    except orjson.JSONEncodeError:
+        pass
     try:
         return _DUMPS(obj).encode()
     except ValueError:
         return _DUMPS(finite(obj)).encode()
 
 
-# A neighbour report, the one core input that comes at the rate of the lists, gets its JSON
-# spelled out (a test holds it equal to json_bytes of the payload's dicts): a template puts in
-# the keys instead of a dict per neighbour encoded key by key, and the numbers are written as
-# the JSON encoder writes them -- an int as int.__repr__, a finite float as float.__repr__
-# (looked up in a table: the lists' floats are wire integers scaled, so they repeat), None as
-# null. A report holding anything else goes the generic way, and so does a non-finite float
-# (json_bytes writes it as null, and so does the table).
-_ROVER_ID = attrgetter("rover_id")
-_REALS = attrgetter("bearing_rad", "rssi_dbm", "range_m", "quality")
-_NEIGHBOUR_JSON = '{"rover_id":%d,"bearing_rad":%s,"rssi_dbm":%s,"range_m":%s,"quality":%s}'
-_REPORT_JSON = (
-    '{"kind":"report","t_s":%s,"payload":{"rover_id":%s,"t_s":%s,"neighbours":[%s],"yaw_rad":%s}}'
-)
-_INT = frozenset({int})
-_REAL = frozenset({float, type(None)})
-_HEAD = frozenset({int, float, type(None)})
-
-
-class _RealText(dict[float | None, str]):
-    """float (or None) -> its JSON text, filled as met, up to `limit` entries (the wire's
-    scaled integers: about 36,000 bearings, 16,000 RSSIs, 65,535 ranges, 101 qualities)."""
-
-    def __init__(self, limit: int) -> None:
-        super().__init__({None: "null"})
-        self.limit = limit
-
-    def __missing__(self, x: float) -> str:
-        if not math.isfinite(x):
-            return "null"
-        text = float.__repr__(x)
-        if x != 0.0 and len(self) < self.limit:  # 0.0 == -0.0, but their texts differ
-            self[x] = text
-        return text
-
-
-_REAL_TEXT = _RealText(1 << 17)
-
-
 def report_input_bytes(t_s: float, report: NeighbourReport) -> bytes:
-    """`json_bytes` of the core input {"kind": "report", "t_s", "payload"} of a report, the
-    payload being `report_payload(report)`: the same bytes."""
-    neighbours = report.neighbours
-    head = [t_s, report.rover_id, report.t_s, report.yaw_rad]
-    ids = list(map(_ROVER_ID, neighbours))
-    reals = list(chain.from_iterable(map(_REALS, neighbours)))
-    if (
-        _HEAD.issuperset(map(type, head))
-        and _INT.issuperset(map(type, ids))
-        and _REAL.issuperset(map(type, reals))
-    ):
-        try:
-            top = _DUMPS(head)[1:-1].split(",")
-        except ValueError:  # a non-finite time or yaw: the generic way writes it as null
-            pass
-        else:
-            texts = iter(list(map(_REAL_TEXT.__getitem__, reals)))
-            args = tuple(chain.from_iterable(zip(ids, texts, texts, texts, texts, strict=True)))
-            body = ",".join([_NEIGHBOUR_JSON] * len(neighbours)) % args
-            return (_REPORT_JSON % (top[0], top[1], top[2], body, top[3])).encode()
+    """The core input {"kind": "report", "t_s", "payload"} of a neighbour report."""
     return json_bytes({"kind": "report", "t_s": t_s, "payload": report_payload(report)})
 
 

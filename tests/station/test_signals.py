@@ -4,6 +4,7 @@ Before SIGTERM was handled, the process died on the spot and left an MCAP withou
 
 from __future__ import annotations
 
+import select
 import signal
 import socket
 import subprocess
@@ -21,6 +22,22 @@ pytestmark = pytest.mark.slow
 D = load_dialect()
 
 
+def _line_starting(proc: subprocess.Popen[str], prefix: str, timeout_s: float) -> bool:
+    """Read the process's stdout until a line starts with `prefix` (True) or the time is up."""
+    assert proc.stdout is not None
+    deadline = time.monotonic() + timeout_s
+    while (left := deadline - time.monotonic()) > 0:
+        ready, _, _ = select.select([proc.stdout], [], [], left)
+        if not ready:
+            break
+        line = proc.stdout.readline()
+        if not line:  # the process ended
+            return False
+        if line.startswith(prefix):
+            return True
+    return False
+
+
 def _free_udp_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
@@ -36,16 +53,18 @@ def test_a_signal_stops_the_station_and_its_log_is_finished(
     cmd = [sys.executable, "-m", "gcs_rv.cli", "run", "--headless"]
     cmd += ["--connect", f"udpin:127.0.0.1:{port}", "--log", str(log)]
     proc = subprocess.Popen(
-        cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True
     )
     mav = D.MAVLink(None, srcSystem=7, srcComponent=1)
     beat = D.MAVLink_heartbeat_message(10, 3, 0, 0, 3, 3).pack(mav)
     try:
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as rover:
-            # a bound on the process's start (imports, the dialect), not a speed
-            deadline = time.monotonic() + 60.0
-            while not log.exists() and time.monotonic() < deadline:
-                time.sleep(0.1)
+            # listening once it says it waits for the fleet (the log is opened before the
+            # link: heartbeats sent then are lost, as a loaded machine showed); the deadline
+            # bounds the process's start (imports, the dialect), it is not a speed
+            assert _line_starting(proc, "waiting for the fleet", 60.0), (
+                "the station never said it was listening"
+            )
             assert log.exists(), "the station never opened its log"
             for _ in range(20):  # 2 s of a rover's heartbeats at 10 Hz
                 rover.sendto(beat, ("127.0.0.1", port))
