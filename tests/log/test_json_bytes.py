@@ -25,9 +25,8 @@ ODD = st.sampled_from([math.nan, math.inf, -math.inf, 0.0, -0.0, 1.0, 1, True, -
 REAL = st.one_of(st.floats(allow_nan=True, allow_infinity=True), ODD)
 WIRE = st.integers(-18000, 18000).map(lambda c: c * math.pi / 18000.0)  # as the lists' floats
 ID = st.one_of(st.integers(0, 255), st.sampled_from([True, 2.0]))
-SCALAR = st.one_of(
-    st.none(), st.booleans(), st.integers(), REAL, st.text(max_size=8)  # ints of any size
-)
+# ints of any size: beyond 64 bits orjson refuses them and the standard library writes them
+SCALAR = st.one_of(st.none(), st.booleans(), st.integers(), REAL, st.text(max_size=8))
 KEY = st.one_of(st.text(max_size=6), st.integers(-1000, 1000))
 VALUES = st.recursive(
     SCALAR,
