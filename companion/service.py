@@ -181,9 +181,18 @@ class Companion:
                 await self._sleep(1.0)
 
     async def _lists(self, period_s: float) -> None:
+        """A neighbour list every `period_s` of companion time. With the simulator the clock
+        follows the world, so when the machine lags the lists slow down with it: paced by the
+        wall clock, they kept their nominal rate whatever the world's pace, and a lagging
+        machine spent ever more on lists per simulated second (at the station too) the
+        further it fell behind."""
+        due_s = self.clock() + period_s
         while True:
-            await self._sleep(period_s)
-            self.tracker.expire(self.clock())
+            while (left := due_s - self.clock()) > 0:
+                await self._sleep(max(left, 0.25 * period_s))
+            now_s = self.clock()
+            due_s = due_s + period_s if due_s + period_s > now_s else now_s + period_s
+            self.tracker.expire(now_s)
             self.send_neighbour_list()
 
     async def _rounds(self) -> None:

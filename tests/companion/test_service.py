@@ -93,7 +93,7 @@ def free_tcp_port() -> int:
 
 @contextlib.asynccontextmanager
 async def companion_with_autopilot_on(
-    port: int, gcs: str | None = None
+    port: int, gcs: str | None = None, clock_speedup: float = 5.0
 ) -> AsyncIterator[Companion]:
     """Rover 1's companion (of paper-1, no simulator running) with its autopilot on TCP."""
     gcs_flag = {} if gcs is None else {"gcs": gcs}
@@ -104,7 +104,7 @@ async def companion_with_autopilot_on(
         5.0,
         {"autopilot": f"tcp:127.0.0.1:{port}", **gcs_flag},
     )[0]
-    (companion,) = build_companions([settings], cli.resolve, SpeedupClock(5.0))
+    (companion,) = build_companions([settings], cli.resolve, SpeedupClock(clock_speedup))
     stop = asyncio.Event()
     task = asyncio.create_task(companion.run(stop))
     try:
@@ -276,3 +276,27 @@ async def test_a_recording_replays_through_the_whole_companion(tmp_path: Path) -
     finally:
         stop.set()
         await asyncio.wait_for(task, 5.0)
+
+
+@pytest.mark.parametrize("world_pace", [1.0, 0.25])
+async def test_lists_come_at_their_rate_of_companion_time_when_the_world_lags(
+    world_pace: float,
+) -> None:
+    """At --speedup 5 with a world that keeps up (the clock at 5x) or runs at a quarter of
+    that (a loaded machine: the clock follows the simulator), the lists come at
+    neighbour_rate_hz of companion time; paced by the wall clock they came 4x too often in
+    the lagging world, and cost a lagging machine more per simulated second."""
+    port = free_tcp_port()
+    gcs = f"udpout:127.0.0.1:{free_tcp_port()}"  # nobody listens: UDP sends all the same
+    async with companion_with_autopilot_on(port, gcs, clock_speedup=5.0 * world_pace) as c:
+        sweeping = asyncio.create_task(keep_sweeping(c))
+        try:
+            await until(lambda: c.lists_sent > 0, 10.0, "a first list")
+            sent0, t0 = c.lists_sent, c.clock()
+            await asyncio.sleep(2.0)
+            rate_hz = (c.lists_sent - sent0) / (c.clock() - t0)
+        finally:
+            sweeping.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await sweeping
+    assert rate_hz == pytest.approx(c.settings.neighbour_rate_hz, rel=0.3)
