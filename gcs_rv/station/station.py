@@ -101,6 +101,10 @@ class StationEvent:
         return f"{who}{self.kind.replace('_', ' ')} {other}{self.detail}".strip()
 
 
+TICK_WAIT_PERIODS = 8.0  # a tick waits for station time at most this many wall periods
+TICK_EARLY = 0.05  # a tick due within this fraction of a period is taken now
+
+
 class Station:
     """Use as `async with Station(link, config) as station: ...`."""
 
@@ -251,10 +255,31 @@ class Station:
     # -- the tick -----------------------------------------------------------------------------
 
     async def _ticks(self) -> None:
-        period = 1.0 / (self.config.control_rate_hz * self.config.speedup)
+        """Step the core every 1 / control_rate_hz of station time. With the vehicle clock (a
+        simulation) station time follows the world, so on a machine that lags real time x
+        --speedup the ticks, and the commands they send every rover, slow down with it: paced
+        by the wall clock they kept their rate whatever the world's pace, and a lagging
+        machine spent more per simulated second the further it fell behind (rv-sitl takes
+        every command in too). A clock that stands still (no source heard) holds a tick back
+        for TICK_WAIT_PERIODS wall periods at most, so the station still ticks."""
+        period_s = 1.0 / self.config.control_rate_hz
+        wall_period_s = period_s / self.config.speedup
+        loop = asyncio.get_running_loop()
+        due_s = self.now_s()
         while True:
             self.tick()
-            await asyncio.sleep(period)
+            now_s = self.now_s()
+            # on schedule; never more than a period ahead of the clock (it may have stood
+            # still) and, far behind, the next tick at once rather than a burst of them
+            due_s = min(max(due_s + period_s, now_s), now_s + period_s)
+            give_up = loop.time() + TICK_WAIT_PERIODS * wall_period_s
+            while (left := due_s - self.now_s()) > TICK_EARLY * period_s:
+                wall_left = give_up - loop.time()
+                if wall_left <= 0:
+                    break
+                step = max(left / self.config.speedup, wall_period_s / 4)
+                await asyncio.sleep(min(step, wall_left))
+            await asyncio.sleep(0)  # yield to the loop whatever the clock says
 
     def tick(self) -> StepResult:
         now = self.now_s()
