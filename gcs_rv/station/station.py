@@ -273,13 +273,15 @@ class Station:
             # still) and, far behind, the next tick at once rather than a burst of them
             due_s = min(max(due_s + period_s, now_s), now_s + period_s)
             give_up = loop.time() + TICK_WAIT_PERIODS * wall_period_s
+            # a quarter period at least between two ticks whatever the clock says, for what
+            # the loop receives (a station slower than its ticks does not tick back to back)
+            await asyncio.sleep(wall_period_s / 4)
             while (left := due_s - self.now_s()) > TICK_EARLY * period_s:
                 wall_left = give_up - loop.time()
                 if wall_left <= 0:
                     break
                 step = max(left / self.config.speedup, wall_period_s / 4)
                 await asyncio.sleep(min(step, wall_left))
-            await asyncio.sleep(0)  # yield to the loop whatever the clock says
 
     def tick(self) -> StepResult:
         now = self.now_s()

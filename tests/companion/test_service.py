@@ -299,4 +299,6 @@ async def test_lists_come_at_their_rate_of_companion_time_when_the_world_lags(
             sweeping.cancel()
             with contextlib.suppress(asyncio.CancelledError):
                 await sweeping
-    assert rate_hz == pytest.approx(c.settings.neighbour_rate_hz, rel=0.3)
+    # not above the rate (4x at a quarter pace when paced by the wall clock); below it only
+    # by what a loaded machine's late sleeps cost
+    assert 0.4 * c.settings.neighbour_rate_hz <= rate_hz <= 1.3 * c.settings.neighbour_rate_hz

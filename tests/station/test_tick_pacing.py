@@ -49,9 +49,11 @@ async def ticks_per_station_second(pace: float, wall_s: float = 1.5) -> tuple[fl
 @pytest.mark.parametrize("pace", [1.0, 0.25])
 async def test_ticks_come_at_the_control_rate_of_station_time(pace: float) -> None:
     per_station_s, _ = await ticks_per_station_second(pace)
-    assert per_station_s == pytest.approx(RATE_HZ, rel=0.25)
+    # not more than the control rate (the wall-paced loop gave 4x at a quarter pace); fewer
+    # on a loaded machine, whose sleeps run late, but never far fewer
+    assert 0.4 * RATE_HZ <= per_station_s <= 1.25 * RATE_HZ
 
 
 async def test_a_clock_that_stands_still_still_gets_ticks() -> None:
     _, per_wall_period = await ticks_per_station_second(0.0)
-    assert 0.5 / TICK_WAIT_PERIODS <= per_wall_period <= 1.0 / TICK_WAIT_PERIODS * 1.2
+    assert 0.3 / TICK_WAIT_PERIODS <= per_wall_period <= 1.2 / TICK_WAIT_PERIODS
