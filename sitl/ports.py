@@ -48,7 +48,7 @@ def sweep_to_json(sweep: Sweep) -> bytes:
 
     Encoded by orjson as the values are (float64, shortest round-trip text), not rounded:
     `json.dumps` with a `round` per value cost rv-sitl a quarter of its CPU at 60 rovers (600
-    sweeps of 59 neighbours a second); orjson writes the same schema some 25x faster
+    sweeps of 59 neighbours a second); orjson writes the same schema 9-15x faster
     (bench/bench_sensor_feed.py). A non-finite value is written as null, which
     `sweep_from_json` rejects.
     """

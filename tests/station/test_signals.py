@@ -4,11 +4,11 @@ Before SIGTERM was handled, the process died on the spot and left an MCAP withou
 
 from __future__ import annotations
 
-import select
 import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -23,19 +23,20 @@ D = load_dialect()
 
 
 def _line_starting(proc: subprocess.Popen[str], prefix: str, timeout_s: float) -> bool:
-    """Read the process's stdout until a line starts with `prefix` (True) or the time is up."""
+    """True once a line of the process's stdout starts with `prefix`, False if none does
+    within `timeout_s`. A thread reads the lines: select() on a buffered text pipe misses
+    lines already read into the buffer."""
     assert proc.stdout is not None
-    deadline = time.monotonic() + timeout_s
-    while (left := deadline - time.monotonic()) > 0:
-        ready, _, _ = select.select([proc.stdout], [], [], left)
-        if not ready:
-            break
-        line = proc.stdout.readline()
-        if not line:  # the process ended
-            return False
-        if line.startswith(prefix):
-            return True
-    return False
+    stdout, found = proc.stdout, threading.Event()
+
+    def read() -> None:
+        for line in stdout:
+            if line.startswith(prefix):
+                found.set()
+                return
+
+    threading.Thread(target=read, daemon=True).start()
+    return found.wait(timeout_s)
 
 
 def _free_udp_port() -> int:
