@@ -24,7 +24,12 @@ MAVLink system ids are 8-bit (1-250 for vehicles; the dialect's neighbour ids ar
 one link addresses at most 250 rovers. Beyond that the bench runs ceil(N/250) links, one per
 250 rovers, into one core, and maps their ids to the core's (the id map is counted in ours).
 
+`--settle K` holds the fleet still for K ticks before all that: the lists' RSSI is drawn
+afresh every tick, so marginal edges come up one by one for some simulated seconds after the
+start (never down), and until they have, every tick at 250 rovers and more rebuilds the tree.
+
 Run: .venv/bin/python bench/bench_station_tick.py [--rovers 10,60,250,1000] [--ticks T]
+[--settle K]
 """
 
 from __future__ import annotations
@@ -309,7 +314,7 @@ class Timing:
 
 
 def run(
-    n: int, ticks: int, creep_m_s: float, seed: int, station_gc: bool = True
+    n: int, ticks: int, creep_m_s: float, seed: int, station_gc: bool = True, settle: int = 0
 ) -> tuple[list[Timing], int]:
     fleet = Fleet.random(n, seed)
     rng = np.random.default_rng(seed + 1)
@@ -319,10 +324,11 @@ def run(
     mav = D.MAVLink(None)
     graph = station.controller_feed.controller.topology.graph
     out: list[Timing] = []
-    plan = [("warm", 0.0)] * 5 + [("creep", creep_m_s)] * ticks + [("still", 0.0)] * ticks
-    drop_at = 5 + ticks + ticks // 2  # one edge left out of one list: a forced rebuild
+    warm = 5 + settle
+    plan = [("warm", 0.0)] * warm + [("creep", creep_m_s)] * ticks + [("still", 0.0)] * ticks
+    drop_at = warm + ticks + ticks // 2  # one edge left out of one list: a forced rebuild
     for i, (phase, speed) in enumerate(plan):
-        if i == 5:
+        if i == warm:
             station.controller_feed.start(station.now_s)
         fleet.creep(speed)
         drop = None
@@ -351,7 +357,7 @@ def run(
             )
         station.now_s += DT_S
     sent = sum(t.frames for t in station.transports)
-    assert sent >= n * (len(plan) - 5), (sent, n)  # every rover got a setpoint every tick
+    assert sent >= n * (len(plan) - warm), (sent, n)  # every rover got a setpoint every tick
     return out, station.controller_feed.controller.tree_rebuilds
 
 
@@ -366,6 +372,14 @@ def main() -> None:
     parser.add_argument("--creep", type=float, default=0.05, help="creep speed, m/s")
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument(
+        "--settle",
+        type=int,
+        default=0,
+        help="ticks held still before the 5 warm-up ticks: the lists' fresh RSSI draws bring "
+        "marginal edges up one by one for some seconds (docs/benchmarks.md), so that without "
+        "settling every tick at 250+ rovers rebuilds the tree",
+    )
+    parser.add_argument(
         "--default-gc",
         action="store_true",
         help="leave the garbage collector as CPython sets it, not as the station tunes it",
@@ -374,9 +388,10 @@ def main() -> None:
     sizes = [int(s) for s in args.rovers.split(",")]
     print(
         f"one station tick; profile sim (R_m {SIM.sensing_range_m} m, ranges), mean degree "
-        f"~{MEAN_DEGREE:.0f}, creep {args.creep} m/s, {args.ticks} ticks creeping + "
-        f"{args.ticks} still; CPU ms per tick (median); % core = share of one core at "
-        f"{RATE_HZ:.0f} Hz; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; "
+        f"~{MEAN_DEGREE:.0f}, creep {args.creep} m/s, {args.settle} ticks settling, then "
+        f"{args.ticks} creeping + {args.ticks} still; CPU ms per tick (median); % core = "
+        f"share of one core at {RATE_HZ:.0f} Hz; load average {os.getloadavg()[0]:.1f} on "
+        f"{os.cpu_count()} cores; "
         f"garbage collector {'default' if args.default_gc else 'tuned (tune_collector)'}"
     )
     header = (
@@ -387,7 +402,7 @@ def main() -> None:
     rows = []
     split_rows = []
     for n in sizes:
-        timings, _ = run(n, args.ticks, args.creep, args.seed, not args.default_gc)
+        timings, _ = run(n, args.ticks, args.creep, args.seed, not args.default_gc, args.settle)
         creep = [t for t in timings if t.phase == "creep"]
         still = [t.ours_s for t in timings if t.phase == "still" and not t.rebuilt]
         rebuild = [t.ours_s for t in timings if t.rebuilt]
