@@ -120,6 +120,7 @@ def run_all(args: argparse.Namespace) -> dict[str, list[Done]]:
             rovers=args.rovers, runs=args.runs, jobs=1, seed=args.seed, dt_s=args.dt, core=core
         )
         for name, core in variants()
+        if args.only is None or name == args.only
     }
     results: dict[str, list[Done]] = {name: [] for name in configs}
     seeds = range(args.seed, args.seed + args.runs)
@@ -148,6 +149,11 @@ def main() -> None:
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--dt", type=float, default=0.1)
+    p.add_argument(
+        "--only",
+        choices=[name for name, _ in variants()],
+        help="run this variant alone (its column only, no per-seed comparison)",
+    )
     args = p.parse_args()
     t0 = time.perf_counter()
     results = run_all(args)
@@ -157,7 +163,8 @@ def main() -> None:
         f"{time.perf_counter() - t0:.0f} s wall on {args.jobs} workers\n"
     )
     print("\n".join(table(results)))
-    print("\n" + paired(results))
+    if len(results) == 2:
+        print("\n" + paired(results))
 
 
 if __name__ == "__main__":
