@@ -41,7 +41,7 @@ import os
 import resource
 import statistics
 import time
-from collections.abc import Callable, Hashable
+from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -54,7 +54,7 @@ from gcs_rv.link import Link, LinkConfig, PeerCodec, Received
 from gcs_rv.protocol import NeighbourEntry, encode_neighbour_list, load_dialect
 from gcs_rv.station.collector import tune_collector
 from gcs_rv.station.inputs import AUTOPILOT, COMPANION, Inbound
-from gcs_rv.station.recording import CoreFeed, NullRecorder
+from gcs_rv.station.recording import CoreFeed, NoRecorder
 from gcs_rv.station.station import INBOUND, _from_core
 
 D = load_dialect()
@@ -112,6 +112,25 @@ class IdMap:
             for i, n in zip(ids, report.neighbours, strict=True)
         )
         self.feed.add_report(NeighbourReport(rover, report.t_s, neighbours, report.yaw_rad))
+
+    def add_columns(
+        self,
+        rover_id: int,
+        t_s: float,
+        rover_ids: Sequence[int],
+        bearings_rad: Sequence[float],
+        rssis_dbm: Sequence[float],
+        ranges_m: Sequence[float | None],
+        qualities: Sequence[float],
+        yaw_rad: float | None,
+    ) -> None:
+        rover = self.base + rover_id
+        ids = self.sent[rover]
+        if len(ids) != len(rover_ids):
+            raise ValueError(f"rover {rover} listed {len(rover_ids)}, sent {len(ids)}")
+        self.feed.add_columns(
+            rover, t_s, ids, bearings_rad, rssis_dbm, ranges_m, qualities, yaw_rad
+        )
 
     def add_telemetry(self, telemetry: Telemetry) -> None:
         tel = dataclasses.replace(telemetry, rover_id=self.base + telemetry.rover_id)
@@ -219,7 +238,7 @@ class StationTick:
             self.links.append(link)
             self.inbounds.append(inbound)
         self.record = Record()
-        self.recorder = NullRecorder()
+        self.recorder = NoRecorder()
         self.stages_s = (0.0, 0.0, 0.0, 0.0)
         # each rover's autopilot and companion, each its own peer, with its own codec
         self.companions = {
@@ -237,7 +256,7 @@ class StationTick:
     def _feed() -> CoreFeed:
         from gcs_rv.core.controller import RendezvousController
 
-        return CoreFeed(RendezvousController(1, SIM.core_config()), NullRecorder())
+        return CoreFeed(RendezvousController(1, SIM.core_config()), NoRecorder())
 
     @property
     def rovers(self) -> range:

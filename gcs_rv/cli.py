@@ -29,7 +29,7 @@ from gcs_rv.log.watch import watch_recorder
 from gcs_rv.station.collector import tune_collector
 from gcs_rv.station.headless import HeadlessConfig, run_headless
 from gcs_rv.station.profiles import PROFILES
-from gcs_rv.station.recording import NullRecorder
+from gcs_rv.station.recording import NoRecorder
 from gcs_rv.station.station import Station, StationConfig
 from gcs_rv.station.summary import summary
 from gcs_rv.station.truth import TruthState, listen
@@ -266,7 +266,7 @@ def station_config(args: argparse.Namespace) -> StationConfig:
     )
 
 
-class NullLog(NullRecorder):
+class NullLog(NoRecorder):
     """--no-log: nothing recorded (for measurements only)."""
 
     def health(self) -> Any:

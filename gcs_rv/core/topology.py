@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import enum
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from math import isfinite
 
@@ -159,6 +160,20 @@ class Topology:
                 link.state, link.omitted = _DOWN, True
                 link.resume_by_t_s = -math.inf
         self._heard[a] = listed | {b for b in before if (a, b) in links}
+
+    def add_columns(
+        self,
+        rover_id: RoverId,
+        t_s: float,
+        rover_ids: Sequence[RoverId],
+        bearings_rad: Sequence[float],
+        rssis_dbm: Sequence[float],
+        ranges_m: Sequence[float | None],
+        qualities: Sequence[float],
+    ) -> None:
+        """`add_report` of a list given as columns (entry i of each)."""
+        n = tuple(map(Neighbour, rover_ids, bearings_rad, rssis_dbm, ranges_m, qualities))
+        self.add_report(NeighbourReport(rover_id, t_s, n))
 
     def _direction_up(self, link: _Directed, now_s: float) -> bool:
         """Advance one direction's machine to now_s (staleness, debounce); is it UP?

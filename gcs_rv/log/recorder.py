@@ -99,6 +99,8 @@ class Recorder:
     it over (the station builds a fresh one for every call).
     """
 
+    records = True
+
     def __init__(
         self,
         output: str | Path | IO[bytes],

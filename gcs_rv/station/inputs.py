@@ -10,17 +10,18 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from gcs_rv.core.linkstate import LISTENER_ID, LinkStateAdvert, LinkStateDb
-from gcs_rv.core.model import Neighbour, NeighbourReport, ObstacleAdvice, Telemetry
+from gcs_rv.core.model import Neighbour, ObstacleAdvice, Telemetry
 from gcs_rv.protocol import (
     FieldValueError,
     LinkStateAssembler,
     NeighbourListAssembler,
     decode_obstacle_state,
 )
+from gcs_rv.protocol.neighbour_list import NeighbourColumns
 from gcs_rv.station import screening
 from gcs_rv.station.recording import CoreFeed
 from gcs_rv.station.screening import Drops
@@ -37,7 +38,17 @@ class RoverInputs:
     ground_speed_m_s: float | None = None
     lists: int = 0
     last_list_s: float | None = None
-    neighbours: dict[int, Neighbour] = field(default_factory=dict)
+    last_list: NeighbourColumns | None = None
+
+    @property
+    def neighbours(self) -> dict[int, Neighbour]:
+        """The last list's neighbours by id (built when asked: the display asks, not the
+        tick)."""
+        c = self.last_list
+        if c is None:
+            return {}
+        n = map(Neighbour, c.system_ids, c.bearings_rad, c.rssis_dbm, c.ranges_m, c.qualities)
+        return dict(zip(c.system_ids, n, strict=True))
 
 
 class Inbound:
@@ -100,15 +111,20 @@ class Inbound:
         if fault is not None:
             self.drops[fault] += 1
             return
-        ids = done.system_ids
-        neighbours = tuple(
-            map(Neighbour, ids, done.bearings_rad, done.rssis_dbm, done.ranges_m, done.qualities)
-        )
         inputs = self.rover(done.rover_id)
         inputs.lists += 1
         inputs.last_list_s = now_s
-        inputs.neighbours = dict(zip(ids, neighbours, strict=True))
-        self.controller.add_report(NeighbourReport(done.rover_id, now_s, neighbours, done.yaw_rad))
+        inputs.last_list = done
+        self.controller.add_columns(
+            done.rover_id,
+            now_s,
+            done.system_ids,
+            done.bearings_rad,
+            done.rssis_dbm,
+            done.ranges_m,
+            done.qualities,
+            done.yaw_rad,
+        )
 
     def _obstacle(self, msg: Any, now_s: float) -> None:
         sender = msg.get_srcSystem()

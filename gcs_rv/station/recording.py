@@ -10,6 +10,7 @@ same inputs to a fresh controller and check it decides the same (`gcs-rv replay 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from typing import Any, Protocol
 
 from gcs_rv.core.controller import RendezvousController, StepResult
@@ -17,6 +18,10 @@ from gcs_rv.core.model import Neighbour, NeighbourReport, ObstacleAdvice, Teleme
 
 
 class RunRecorder(Protocol):
+    # False only for a recorder that keeps nothing (`NoRecorder`): the core feed then builds
+    # no record for it (a neighbour list's report, a step's decision)
+    records: bool
+
     def mavlink(self, t_s: float, direction: str, msg: Any) -> None: ...
 
     def core_input(self, t_s: float, kind: str, payload: dict[str, Any]) -> None: ...
@@ -35,6 +40,10 @@ class RunRecorder(Protocol):
 
 
 class NullRecorder:
+    """Records nothing, but is handed every record (a base for recorders that keep some)."""
+
+    records = True
+
     def mavlink(self, t_s: float, direction: str, msg: Any) -> None:
         pass
 
@@ -52,6 +61,13 @@ class NullRecorder:
 
     def truth(self, t_s: float, frame: dict[str, Any]) -> None:
         pass
+
+
+class NoRecorder(NullRecorder):
+    """Records nothing and is handed nothing (`--no-log`): what is built only to be recorded
+    is not built at all."""
+
+    records = False
 
 
 def decision(result: StepResult, graph: Any = None) -> dict[str, Any]:
@@ -105,10 +121,33 @@ class CoreFeed:
     def __init__(self, controller: RendezvousController, recorder: RunRecorder) -> None:
         self.controller, self.recorder = controller, recorder
         self._forwarded: dict[tuple[int, int], float] = {}
+        self._records = recorder.records
 
     def add_report(self, report: NeighbourReport) -> None:
         self.recorder.core_report(report.t_s, report)
         self.controller.add_report(report)
+
+    def add_columns(
+        self,
+        rover_id: int,
+        t_s: float,
+        rover_ids: Sequence[int],
+        bearings_rad: Sequence[float],
+        rssis_dbm: Sequence[float],
+        ranges_m: Sequence[float | None],
+        qualities: Sequence[float],
+        yaw_rad: float | None,
+    ) -> None:
+        """`add_report` of a list given as columns (entry i of each): the report (one
+        `Neighbour` per entry) is built only for a recorder that keeps it."""
+        if self._records:
+            neighbours = tuple(
+                map(Neighbour, rover_ids, bearings_rad, rssis_dbm, ranges_m, qualities)
+            )
+            self.recorder.core_report(t_s, NeighbourReport(rover_id, t_s, neighbours, yaw_rad))
+        self.controller.add_columns(
+            rover_id, t_s, rover_ids, bearings_rad, rssis_dbm, ranges_m, qualities, yaw_rad
+        )
 
     def add_telemetry(self, telemetry: Telemetry) -> None:
         payload = {
@@ -153,7 +192,8 @@ class CoreFeed:
     def step(self, t_s: float) -> StepResult:
         self.recorder.core_input(t_s, "step", {})
         result = self.controller.step(t_s)
-        self.recorder.step(t_s, decision(result, self.controller.topology.graph))
+        if self._records:
+            self.recorder.step(t_s, decision(result, self.controller.topology.graph))
         return result
 
 

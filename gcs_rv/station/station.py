@@ -34,7 +34,7 @@ from gcs_rv.protocol import RendezvousStatus, encode_rendezvous_status
 from gcs_rv.station.clock import VehicleClock
 from gcs_rv.station.inputs import AUTOPILOT, COMPANION, Inbound
 from gcs_rv.station.profiles import FIELD, Profile
-from gcs_rv.station.recording import CoreFeed, NullRecorder, RunRecorder
+from gcs_rv.station.recording import CoreFeed, NoRecorder, RunRecorder
 from gcs_rv.station.truth import TruthState
 from gcs_rv.station.wire_state import wire_state
 
@@ -118,7 +118,7 @@ class Station:
         self.link, self.config = link, config
         self._clock = clock
         self._t0 = clock()
-        self.recorder: RunRecorder = recorder or NullRecorder()
+        self.recorder: RunRecorder = recorder or NoRecorder()
         self.vehicle_clock = VehicleClock(config.speedup) if config.vehicle_clock else None
         self.controller = RendezvousController(
             config.root, config.profile.core_config(config.detect_faults)
