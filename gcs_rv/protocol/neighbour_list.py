@@ -102,11 +102,12 @@ class PageColumns(NamedTuple):
     yaw_rad: float | None
 
 
-@dataclass(frozen=True, slots=True)
-class NeighbourColumns:
+class NeighbourColumns(NamedTuple):
     """A complete received list, its neighbours as parallel tuples (entry i is
     `system_ids[i]`, `bearings_rad[i]`, ...): a `NeighbourList` without a `NeighbourEntry` per
-    neighbour, for a receiver that builds its own values from the columns (the station)."""
+    neighbour, for a receiver that builds its own values from the columns (the station). A
+    named tuple, not a frozen dataclass: one is built for every list received, and a frozen
+    dataclass's `__init__` costs three times as much."""
 
     rover_id: int
     t_s: float
@@ -220,6 +221,20 @@ class NeighbourListAssembler:
         return None if done is None else done.to_list()
 
     def _add(self, page: PageColumns, now_s: float) -> NeighbourColumns | None:
+        if page.page_count == 1:  # the usual list: one page, no set to keep
+            if not self._pages.add_whole(page.rover_id, page.list_seq, now_s):
+                return None
+            return NeighbourColumns(
+                page.rover_id,
+                page.time_boot_ms / 1000.0,
+                page.list_seq,
+                page.system_ids,
+                page.bearings_rad,
+                page.rssis_dbm,
+                page.ranges_m,
+                page.qualities,
+                page.yaw_rad,
+            )
         ref = PageRef(
             page.rover_id, page.list_seq, page.page, page.page_count, page.time_boot_ms, page
         )

@@ -111,6 +111,36 @@ class PageAssembler(Generic[P]):
         self.stats.completed += 1
         return [part.pages[i] for i in range(part.count)]
 
+    def add_whole(self, source: int, seq: int, now_s: float) -> bool:
+        """`add` of a set of one page (page 0 of 1), with no `PageRef` built: is it delivered
+        (the caller has the page)? The same checks and counts as `add`."""
+        src = self._sources.get(source)
+        if src is None or now_s - src.last_seen_s > self._forget_after_s:
+            src = self._sources[source] = _Source(last_seen_s=now_s)
+        src.last_seen_s = now_s
+        delivered = src.delivered_seq
+        if delivered is not None:
+            if seq == delivered:
+                self.stats.duplicate += 1
+                return False
+            if not is_newer(seq, delivered, self._modulus):
+                self.stats.stale += 1
+                return False
+        part = src.partial
+        if part is not None:
+            if part.seq == seq:  # a partial set is never of one page: it disagrees
+                self.stats.inconsistent += 1
+                src.partial = None
+                return False
+            if not is_newer(seq, part.seq, self._modulus):
+                self.stats.stale += 1
+                return False
+            self.stats.incomplete += 1
+            src.partial = None
+        src.delivered_seq = seq
+        self.stats.completed += 1
+        return True
+
     def forget(self, source: int) -> None:
         """Drop all state of a source (for instance when the registry marks it lost)."""
         self._sources.pop(source, None)

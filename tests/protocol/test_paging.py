@@ -122,3 +122,39 @@ def test_any_list_round_trips_in_any_page_order(
         assert (g.range_m is None) == (e.range_m is None)
         assert g.range_m is None or g.range_m == pytest.approx(e.range_m, abs=0.006)
         assert g.quality == pytest.approx(e.quality, abs=0.006)
+
+
+# one page as the assembler sees it: (source, seq, index, count, meta), and the time it arrives
+page_ref = st.tuples(
+    st.sampled_from([1, 2]),
+    st.integers(0, 6).map(lambda k: (k * 21_000) % (1 << 16)),  # wraps, both sides of half
+    st.integers(0, 2),
+    st.sampled_from([1, 1, 2, 3]),
+    st.sampled_from([0, 1]),
+    st.sampled_from([0.0, 0.5, 4.0]),
+)
+
+
+@settings(max_examples=400, deadline=None)
+@given(refs=st.lists(page_ref, max_size=30))
+def test_a_one_page_set_is_assembled_alike_by_add_and_add_whole(
+    refs: list[tuple[int, int, int, int, int, float]],
+) -> None:
+    """`add_whole` (the usual one-page list, no PageRef) delivers, drops and counts exactly
+    what `add` does, interleaved with sets of several pages, across forgetting."""
+    from gcs_rv.protocol.paging import PageAssembler, PageRef
+
+    plain: PageAssembler[str] = PageAssembler(1 << 16, forget_after_s=3.0)
+    fast: PageAssembler[str] = PageAssembler(1 << 16, forget_after_s=3.0)
+    now_s = 0.0
+    for source, seq, index, count, meta, dt_s in refs:
+        now_s += dt_s
+        index = min(index, count - 1)
+        ref = PageRef(source, seq, index, count, meta, f"{seq}/{index}")
+        expected = plain.add(ref, now_s)
+        if count == 1:
+            got = [ref.page] if fast.add_whole(source, seq, now_s) else None
+        else:
+            got = fast.add(ref, now_s)
+        assert got == expected
+        assert fast.stats == plain.stats
