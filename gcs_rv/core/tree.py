@@ -18,6 +18,7 @@ from __future__ import annotations
 import heapq
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import networkx as nx
 
@@ -127,7 +128,13 @@ def shortest_path_tree(
 
 
 def _weight(graph: nx.Graph[RoverId], u: RoverId, v: RoverId) -> float:
-    return max(float(graph.adj[u][v].get("weight", 1.0)), MIN_WEIGHT)
+    return max(float(_adjacency(graph)[u][v].get("weight", 1.0)), MIN_WEIGHT)
+
+
+def _adjacency(graph: nx.Graph[RoverId]) -> dict[RoverId, dict[RoverId, dict[str, Any]]]:
+    """The plain dicts behind `graph.adj` (networkx's own algorithms read them so), to be read
+    only: `graph.adj[u]` builds a view per node and iterates through it in Python."""
+    return graph._adj  # type: ignore[attr-defined,no-any-return]
 
 
 def _dijkstra(
@@ -137,7 +144,7 @@ def _dijkstra(
     parent: dict[RoverId, RoverId] = {}
     done: set[RoverId] = set()
     heap: list[tuple[float, RoverId]] = [(0.0, root)]
-    adj = graph.adj
+    adj = _adjacency(graph)
     while heap:
         d_u, u = heapq.heappop(heap)
         if u in done:

@@ -8,6 +8,7 @@ of one list (see paging.py for what is dropped and why).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import chain
@@ -136,25 +137,45 @@ class NeighbourColumns(NamedTuple):
 
 
 def decode_page_columns(msg: Any) -> PageColumns:
-    """Check and convert one received page; raises FieldValueError on an absurd field."""
+    """Check and convert one received page; raises FieldValueError on an absurd field.
+
+    The column forms of units.py's checks and conversions, inlined: this runs for every list
+    the station receives (tests/protocol hold it to the per-entry decoders)."""
     count = msg.count
     if count > PAGE_CAPACITY:
         raise FieldValueError(f"count {count} > {PAGE_CAPACITY}")
     page, page_count = msg.page, msg.page_count
     if page_count < 1 or page >= page_count:
         raise FieldValueError(f"page {page} of {page_count}")
+    rover_id = units.check_system_id("rover_id", msg.rover_id)
+    yaw = msg.yaw
+    yaw_rad = None if yaw == YAW_UNKNOWN else units.bearing_from_cdeg(yaw)
+    if not count:
+        return PageColumns(
+            rover_id, msg.time_boot_ms, msg.list_seq, page, page_count, (), (), (), (), (), yaw_rad
+        )
+    ids = msg.neighbour_id[:count]
+    cdeg = msg.bearing[:count]
+    percent = msg.quality[:count]
+    if not (min(ids) >= 1 and max(ids) <= units.MAX_SYSTEM_ID):
+        raise FieldValueError(f"neighbour_id must be in 1-{units.MAX_SYSTEM_ID}, got {ids}")
+    if not (min(cdeg) >= -18000 and max(cdeg) <= 18000):
+        raise FieldValueError(f"bearing outside [-18000, 18000] cdeg in {cdeg}")
+    if not (min(percent) >= 0 and max(percent) <= 100):
+        raise FieldValueError(f"quality outside [0, 100] % in {percent}")
+    pi, k, unknown = math.pi, units.RAD_PER_CDEG, units.UINT16_MAX
     return PageColumns(
-        units.check_system_id("rover_id", msg.rover_id),
+        rover_id,
         msg.time_boot_ms,
         msg.list_seq,
         page,
         page_count,
-        units.check_system_ids("neighbour_id", msg.neighbour_id[:count]),
-        units.bearings_from_cdeg(msg.bearing[:count]),
-        units.rssis_from_cdbm(msg.rssi[:count]),
-        units.distances_from_cm(msg.distance[:count]),
-        units.qualities_from_percent(msg.quality[:count]),
-        None if msg.yaw == YAW_UNKNOWN else units.bearing_from_cdeg(msg.yaw),
+        tuple(ids),
+        tuple([pi if c == 18000 or c == -18000 else c * k for c in cdeg]),
+        tuple([c / 100.0 for c in msg.rssi[:count]]),
+        tuple([None if c == unknown else c / 100.0 for c in msg.distance[:count]]),
+        tuple([p / 100.0 for p in percent]),
+        yaw_rad,
     )
 
 

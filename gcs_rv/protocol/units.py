@@ -9,7 +9,6 @@ the way in (the link layer counts and drops such messages).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 
 from gcs_rv.protocol.errors import FieldValueError
 
@@ -17,7 +16,7 @@ UINT16_MAX = 0xFFFF
 UINT8_MAX = 0xFF
 MAX_SYSTEM_ID = 250
 _CDEG_PER_RAD = 18000.0 / math.pi
-_RAD_PER_CDEG = math.pi / 18000.0
+RAD_PER_CDEG = math.pi / 18000.0
 
 
 def _finite(name: str, value: float) -> float:
@@ -43,7 +42,7 @@ def bearing_from_cdeg(cdeg: int) -> float:
     """A received bearing in cdeg to rad in (-pi, pi]; -18000 is accepted as +18000."""
     if not -18000 <= cdeg <= 18000:
         raise FieldValueError(f"bearing {cdeg} cdeg outside [-18000, 18000]")
-    return math.pi if abs(cdeg) == 18000 else cdeg * _RAD_PER_CDEG
+    return math.pi if abs(cdeg) == 18000 else cdeg * RAD_PER_CDEG
 
 
 def distance_to_cm(distance_m: float | None) -> int:
@@ -67,39 +66,6 @@ def rssi_to_cdbm(rssi_dbm: float) -> int:
 
 def rssi_from_cdbm(cdbm: int) -> float:
     return cdbm / 100.0
-
-
-# Column forms of the received conversions, for paged lists: one check (min/max) and one
-# comprehension per field of a page instead of a call per entry; the same values and the same
-# FieldValueError as the scalar forms (a test holds them equal).
-
-
-def bearings_from_cdeg(cdeg: Sequence[int]) -> tuple[float, ...]:
-    if cdeg and not (min(cdeg) >= -18000 and max(cdeg) <= 18000):
-        raise FieldValueError(f"bearing outside [-18000, 18000] cdeg in {list(cdeg)}")
-    pi, k = math.pi, _RAD_PER_CDEG
-    return tuple([pi if c == 18000 or c == -18000 else c * k for c in cdeg])
-
-
-def rssis_from_cdbm(cdbm: Sequence[int]) -> tuple[float, ...]:
-    return tuple([c / 100.0 for c in cdbm])
-
-
-def distances_from_cm(cm: Sequence[int]) -> tuple[float | None, ...]:
-    return tuple([None if c == UINT16_MAX else c / 100.0 for c in cm])
-
-
-def qualities_from_percent(percent: Sequence[int]) -> tuple[float, ...]:
-    if percent and not (min(percent) >= 0 and max(percent) <= 100):
-        raise FieldValueError(f"quality outside [0, 100] % in {list(percent)}")
-    return tuple([p / 100.0 for p in percent])
-
-
-def check_system_ids(name: str, system_ids: Sequence[int]) -> tuple[int, ...]:
-    """System ids in 1-250, as a tuple."""
-    if system_ids and not (min(system_ids) >= 1 and max(system_ids) <= MAX_SYSTEM_ID):
-        raise FieldValueError(f"{name} must be in 1-{MAX_SYSTEM_ID}, got {list(system_ids)}")
-    return tuple(system_ids)
 
 
 def quality_to_percent(quality: float) -> int:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Iterable
+from math import isfinite
 
 from gcs_rv.protocol.model import NeighbourList
 from gcs_rv.protocol.neighbour_list import NeighbourColumns
@@ -42,8 +43,18 @@ def list_fault(done: NeighbourList) -> str | None:
 
 
 def columns_fault(done: NeighbourColumns) -> str | None:
-    """`list_fault` of a list received as columns (the same walk, over the columns)."""
-    return _first_fault(done.rover_id, zip(done.system_ids, done.rssis_dbm, strict=True))
+    """`list_fault` of a list received as columns (the same walk, over the columns; a list
+    with no fault, the usual one, is passed by three whole-column tests first)."""
+    ids, rssis = done.system_ids, done.rssis_dbm
+    if not ids or (
+        done.rover_id not in ids
+        and len(set(ids)) == len(ids)
+        and isfinite(sum(rssis))  # no NaN, which min and max would pass over
+        and min(rssis) >= MIN_PLAUSIBLE_RSSI_DBM
+        and max(rssis) <= MAX_PLAUSIBLE_RSSI_DBM
+    ):
+        return None
+    return _first_fault(done.rover_id, zip(ids, rssis, strict=True))
 
 
 def _first_fault(rover_id: int, entries: Iterable[tuple[int, float]]) -> str | None:
