@@ -300,9 +300,9 @@ class StationTick:
             self.recorder.event(event.t_s, dataclasses.asdict(_from_core(event)))
         self.record.note(result)
         t3 = cpu_s()
-        aps = [
-            {v.system_id for v in link.registry.vehicles() if v.component_id == AUTOPILOT}
-            for link in links
+        aps = [  # Station.autopilot_ids
+            {s for s, c in keys if c == AUTOPILOT and 1 <= s <= 250}
+            for keys in (link.registry.keys() for link in links)
         ]
         for cmd in result.commands:
             k, sysid = split(cmd.rover_id)

@@ -238,6 +238,11 @@ class Station:
             if v.component_id == AUTOPILOT and 1 <= v.system_id <= 250
         }
 
+    def autopilot_ids(self) -> set[int]:
+        """The system ids of `autopilots()`, with no vehicle state built (every tick asks)."""
+        keys = self.link.registry.keys()
+        return {s for s, c in keys if c == AUTOPILOT and 1 <= s <= 250}
+
     def with_lists(self) -> set[int]:
         now = self.now_s()
         stale = self.controller.config.topology.stale_s
@@ -300,8 +305,12 @@ class Station:
 
     def _engage_late(self, now_s: float) -> None:
         """Engage every ready rover the run has not engaged yet (in the background)."""
-        for rover in self.ready_rovers():
-            if rover in self._engaged or rover in self._engaging:
+        waiting = [
+            r for r in self.with_lists() if r not in self._engaged and r not in self._engaging
+        ]
+        for rover in sorted(waiting):  # the ready ones among them, as `ready_rovers` orders them
+            autopilot = self.link.registry.get((rover, AUTOPILOT)) if 1 <= rover <= 250 else None
+            if autopilot is None or autopilot.lost:
                 continue
             if rover in self.controller.faulty or self.link.conflicted(rover):
                 continue
@@ -351,7 +360,7 @@ class Station:
         return ""
 
     def _send(self, result: StepResult) -> None:
-        aps = self.autopilots()
+        aps = self.autopilot_ids()
         for cmd in result.commands:
             if cmd.rover_id in self._held or cmd.rover_id not in self._engaged:
                 continue  # held, or never set to GUIDED and armed in this run
