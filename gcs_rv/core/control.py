@@ -132,15 +132,17 @@ def velocity(
 ) -> VelocityCommand:
     """Eq. (1) with the switch of eq. (10); the speed is capped at S_m whatever is asked."""
     speed = min(max(speed_m_s, 0.0), cfg.max_speed_m_s)
+    if not sectors:  # nothing sensed in the way: eq. (1) as it is (safe_direction's first case)
+        return VelocityCommand(
+            rover_id, speed * math.cos(target_bearing_rad), speed * math.sin(target_bearing_rad)
+        )
     direction = safe_direction(sectors, target_bearing_rad, cfg, target_range_m)
     alpha = direction.bearing_rad
+    # positional: a frozen dataclass built by keyword costs twice as much (1000 rovers a tick)
     return VelocityCommand(
-        rover_id=rover_id,
-        vx_m_s=speed * math.cos(alpha),
-        vy_m_s=speed * math.sin(alpha),
-        avoiding_obstacle=not direction.safe,
+        rover_id, speed * math.cos(alpha), speed * math.sin(alpha), not direction.safe
     )
 
 
 def stop(rover_id: RoverId) -> VelocityCommand:
-    return VelocityCommand(rover_id=rover_id, vx_m_s=0.0, vy_m_s=0.0)
+    return VelocityCommand(rover_id, 0.0, 0.0)

@@ -340,13 +340,14 @@ class Hierarchy:
         for rover, role in self.roles.items():
             if role.target is not None and role.state not in EXCLUDED:
                 children.setdefault(role.target, []).append(rover)
+        parent = self.tree.parent
         return [
-            RoverView(
-                rover_id=rover,
-                state=role.state,
-                target_id=role.target,
-                parent_id=self.tree.parent.get(rover),
-                children=tuple(sorted(children.get(rover, []))),
+            RoverView(  # positional: built for every rover every tick
+                rover,
+                role.state,
+                role.target,
+                parent.get(rover),
+                tuple(sorted(children.get(rover, ()))),
             )
             for rover, role in sorted(self.roles.items())
         ]
