@@ -4,8 +4,10 @@ Why this exists: pymavlink's `parse_buffer` trusts the length byte of whatever s
 magic byte, so one corrupted header swallows the valid frames behind it, and it raises on
 noise. This codec frames the stream itself and resynchronises byte by byte: a candidate frame
 whose id is unknown (no CRC extra to check it by), whose CRC fails or whose header is
-impossible costs one byte, never the frames after it. Every frame that passes is decoded by
-pymavlink (CRC and unpacking), then checked for signing and for absurd dialect fields.
+impossible costs one byte, never the frames after it. Every frame that passes is decoded into
+pymavlink's message object (CRC and unpacking; by `gcs_rv.protocol.fastcodec`, which builds
+the same object as pymavlink's `decode` with the per-type work done once), then checked for
+signing and for absurd dialect fields.
 Nothing raises: what is dropped is counted in `PeerCounters`. Sans-IO: no sockets, no clock
 but the injected wall clock used for signing timestamps.
 
@@ -25,6 +27,7 @@ from typing import Any
 
 from gcs_rv.link.signing import SignatureChecker, SigningConfig, Verdict, timestamp_from_unix
 from gcs_rv.protocol import FieldValueError
+from gcs_rv.protocol.fastcodec import fast_decoder
 from gcs_rv.protocol.validate import VALIDATORS
 
 _MAGIC = re.compile(b"[\xfd\xfe]")
@@ -103,10 +106,13 @@ class PeerCodec:
         wall_clock: Callable[[], float] = time.time,
         validators: Mapping[int, Callable[[Any], object]] = VALIDATORS,
         checker: SignatureChecker | None = None,
+        fast_decode: bool = True,
     ) -> None:
+        # the receiving MAVLink object never gets a secret key: pymavlink's own signature
+        # check stays off, signatures are checked by `_accept_signing`
         self._rx = dialect.MAVLink(None)
         self._tx = dialect.MAVLink(None, src_system, src_component)
-        self._decode = self._rx.decode
+        self._decode = fast_decoder(dialect, self._rx.decode) if fast_decode else self._rx.decode
         self._known = dialect.mavlink_map
         self._datagram = datagram
         self._validators = validators
