@@ -27,7 +27,7 @@ from typing import Any
 
 from gcs_rv.link.signing import SignatureChecker, SigningConfig, Verdict, timestamp_from_unix
 from gcs_rv.protocol import FieldValueError
-from gcs_rv.protocol.fastcodec import fast_decoder
+from gcs_rv.protocol.fastcodec import FramePacker, fast_decoder
 from gcs_rv.protocol.validate import VALIDATORS
 
 _MAGIC = re.compile(b"[\xfd\xfe]")
@@ -142,6 +142,18 @@ class PeerCodec:
                 tx.signing.timestamp, timestamp_from_unix(self._wall_clock())
             )
         data: bytes = msg.pack(tx)
+        tx.seq = (tx.seq + 1) & 0xFF
+        self.counters.frames_out += 1
+        self.counters.bytes_out += len(data)
+        return data
+
+    def pack_payload(self, packer: FramePacker, payload: bytes) -> bytes:
+        """Frame a payload made by `packer.payload` with our sequence number, as `pack`
+        would frame its message (unsigned links only: a signature needs pymavlink's path)."""
+        tx = self._tx
+        if tx.signing.sign_outgoing:
+            raise ValueError("a signing codec packs messages, not bare payloads")
+        data = packer.frame(payload, tx.seq, tx.srcSystem, tx.srcComponent)
         tx.seq = (tx.seq + 1) & 0xFF
         self.counters.frames_out += 1
         self.counters.bytes_out += len(data)

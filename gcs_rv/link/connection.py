@@ -107,6 +107,11 @@ class Link:
         signing = config.signing
         self._checker = None if signing is None else SignatureChecker(signing.key)
         self._conflict_listeners: list[Callable[[SourceConflict], None]] = []
+        # velocity setpoints are framed without pymavlink where that gives the same bytes:
+        # not when signing (the signature is pymavlink's), not without fastcrc
+        packer = outbound.velocity_packer()
+        unsigned = signing is None or not signing.sign_outgoing
+        self._velocity_packer = packer if packer.available and unsigned else None
 
     @classmethod
     @contextlib.asynccontextmanager
@@ -310,14 +315,7 @@ class Link:
         congested peer drops it and counts it.
         """
         assert self._transport is not None
-        route = None
-        if system_id is not None:
-            route = (
-                self._component_routes.get((system_id, component_id))
-                if component_id is not None
-                else None
-            ) or self._routes.get(system_id)
-        peers = [route] if route is not None else list(self._peers)
+        peers = self._targets(system_id, component_id)
         sent = 0
         for peer in peers:
             p = self._peers[peer]
@@ -330,6 +328,17 @@ class Link:
                 tap("out", msg)
         return sent
 
+    def _targets(self, system_id: int | None, component_id: int | None) -> list[PeerId]:
+        """The peers `send` writes to: the route of this system (component), else all."""
+        route = None
+        if system_id is not None:
+            route = (
+                self._component_routes.get((system_id, component_id))
+                if component_id is not None
+                else None
+            ) or self._routes.get(system_id)
+        return [route] if route is not None else list(self._peers)
+
     def send_velocity(
         self,
         system_id: int,
@@ -337,13 +346,35 @@ class Link:
         vy_m_s: float,
         frame: VelocityFrame = VelocityFrame.BODY_NED,
     ) -> int:
-        """A velocity-only setpoint to one rover (target_system is never 0)."""
+        """A velocity-only setpoint to one rover (target_system is never 0).
+
+        Sent as `send(outbound.velocity_setpoint(...))` would send it, byte for byte; but
+        where no tap wants the message object and no signature is due, the frame is packed
+        straight from the fields (`outbound.velocity_payload`), without a pymavlink message.
+        """
         t_ms = int(self._clock() * 1000)
-        return self.send(
-            outbound.velocity_setpoint(system_id, vx_m_s, vy_m_s, frame=frame, time_boot_ms=t_ms),
-            system_id,
-            1,
+        packer = self._velocity_packer
+        if packer is None or self._taps:
+            return self.send(
+                outbound.velocity_setpoint(
+                    system_id, vx_m_s, vy_m_s, frame=frame, time_boot_ms=t_ms
+                ),
+                system_id,
+                1,
+            )
+        payload = outbound.velocity_payload(
+            system_id, vx_m_s, vy_m_s, frame=frame, time_boot_ms=t_ms
         )
+        transport = self._transport
+        assert transport is not None
+        sent = 0
+        for peer in self._targets(system_id, 1):
+            p = self._peers[peer]
+            if transport.write(peer, p.codec.pack_payload(packer, payload)):
+                sent += 1
+            else:
+                p.codec.counters.dropped_out += 1
+        return sent
 
     async def command(self, request: CommandRequest) -> CommandAck:
         """COMMAND_LONG, awaiting its ack; raises CommandTimeoutError / CommandRejectedError."""

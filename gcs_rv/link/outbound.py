@@ -8,6 +8,7 @@ must never be 0 for motion); building them here, from SI values, checks the rule
 from __future__ import annotations
 
 import enum
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -15,6 +16,7 @@ from typing import Any
 from gcs_rv.link.commands import CommandRequest
 from gcs_rv.link.modes import rover_mode_number
 from gcs_rv.protocol import load_dialect
+from gcs_rv.protocol.fastcodec import FramePacker
 
 MAV_CMD_DO_SET_MODE = 176
 MAV_CMD_COMPONENT_ARM_DISARM = 400
@@ -114,19 +116,18 @@ def message_interval_request(
     )
 
 
-def velocity_setpoint(
+def _velocity_fields(
     system_id: int,
     vx_m_s: float,
     vy_m_s: float,
-    *,
-    frame: VelocityFrame = VelocityFrame.BODY_NED,
-    time_boot_ms: int = 0,
-    component_id: int = 1,
-) -> Any:
-    """SET_POSITION_TARGET_LOCAL_NED, velocity only (x forward, y right in body frames)."""
+    frame: VelocityFrame,
+    time_boot_ms: int,
+    component_id: int,
+) -> tuple[Any, ...]:
+    """SET_POSITION_TARGET_LOCAL_NED's fields (in its constructor's order), checked."""
     if not (math.isfinite(vx_m_s) and math.isfinite(vy_m_s)):
         raise ValueError(f"velocity must be finite, got ({vx_m_s}, {vy_m_s})")
-    return load_dialect().MAVLink_set_position_target_local_ned_message(
+    return (
         time_boot_ms & 0xFFFFFFFF,
         check_target(system_id),
         component_id,
@@ -144,6 +145,41 @@ def velocity_setpoint(
         0.0,
         0.0,
     )
+
+
+def velocity_setpoint(
+    system_id: int,
+    vx_m_s: float,
+    vy_m_s: float,
+    *,
+    frame: VelocityFrame = VelocityFrame.BODY_NED,
+    time_boot_ms: int = 0,
+    component_id: int = 1,
+) -> Any:
+    """SET_POSITION_TARGET_LOCAL_NED, velocity only (x forward, y right in body frames)."""
+    fields = _velocity_fields(system_id, vx_m_s, vy_m_s, frame, time_boot_ms, component_id)
+    return load_dialect().MAVLink_set_position_target_local_ned_message(*fields)
+
+
+@functools.cache
+def velocity_packer() -> FramePacker:
+    """Frames SET_POSITION_TARGET_LOCAL_NED without a pymavlink message (see fastcodec)."""
+    return FramePacker(load_dialect(), "SET_POSITION_TARGET_LOCAL_NED")
+
+
+def velocity_payload(
+    system_id: int,
+    vx_m_s: float,
+    vy_m_s: float,
+    *,
+    frame: VelocityFrame = VelocityFrame.BODY_NED,
+    time_boot_ms: int = 0,
+    component_id: int = 1,
+) -> bytes:
+    """The payload of `velocity_setpoint`'s message, as its `pack` would lay it out (the
+    same checks, the same errors), to frame with `PeerCodec.pack_payload`."""
+    fields = _velocity_fields(system_id, vx_m_s, vy_m_s, frame, time_boot_ms, component_id)
+    return velocity_packer().payload(*fields)
 
 
 def set_gps_global_origin(

@@ -1,0 +1,130 @@
+"""`Link.send_velocity` framed without pymavlink sends what pymavlink's path sends.
+
+Two links side by side, one forced onto pymavlink's `pack` (`_velocity_packer = None`), get
+the same peers, routes and commands: the bytes each peer receives, the return values and the
+counters must be equal, for random velocities, times, frames and sequence numbers, with a
+congested peer now and then. With a tap, or when signing, the pymavlink path is taken and
+the tap still gets the message object.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Hashable
+from typing import Any
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from gcs_rv.link import Link, LinkConfig, PeerCodec, SigningConfig
+from gcs_rv.link.outbound import VelocityFrame, velocity_setpoint
+from tests.link.helpers import dialect, packer, rover_heartbeat
+from tests.protocol.test_fastcodec import describe
+
+KEY = SigningConfig.key_from_passphrase("rendezvous")
+PEERS = [("10.0.0.1", 14550), ("10.0.0.2", 14550), ("10.0.0.3", 14550)]
+
+
+class Wire:
+    """An in-memory datagram transport that keeps what was written, and can refuse."""
+
+    datagram = True
+    local_address = None
+
+    def __init__(self) -> None:
+        self.fixed_peers: list[Hashable] = []
+        self.written: list[tuple[Hashable, bytes]] = []
+        self.refuse = False
+
+    def write(self, peer: Hashable, data: bytes) -> bool:
+        if self.refuse:
+            return False
+        self.written.append((peer, data))
+        return True
+
+
+def _link(t_s: list[float], signing: SigningConfig | None = None) -> tuple[Link, Wire]:
+    link = Link(LinkConfig("udpin:127.0.0.1:0", signing=signing), lambda: t_s[0], lambda: 1.75e9)
+    wire = Wire()
+    link._transport = wire  # type: ignore[assignment]  # no socket here
+    for k, peer in enumerate(PEERS[:2]):  # rovers 1 and 2 each behind their own peer
+        link.on_data(peer, packer(k + 1, 1).pack(rover_heartbeat()))
+    link._peer(PEERS[2])  # a third peer that never spoke: reached only by broadcasts
+    return link, wire
+
+
+commands = st.lists(
+    st.tuples(
+        st.integers(1, 250),  # the target: 1 and 2 are routed, the others go to every peer
+        st.floats(-20.0, 20.0),
+        st.floats(-20.0, 20.0),
+        st.sampled_from(list(VelocityFrame)),
+        st.floats(0.0, 5e6),  # the clock, so time_boot_ms wraps too
+        st.booleans(),  # the transport refuses
+    ),
+    max_size=40,
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(cmds=commands, skip=st.integers(0, 255))
+def test_fast_velocity_frames_are_pymavlink_frames(cmds: list[Any], skip: int) -> None:
+    t_s = [0.0]
+    fast, fast_wire = _link(t_s)
+    slow, slow_wire = _link(t_s)
+    slow._velocity_packer = None
+    assert fast._velocity_packer is not None
+    for link in (fast, slow):
+        for _ in range(skip):  # sequence numbers anywhere in their cycle
+            link.send(rover_heartbeat())
+    for system_id, vx, vy, frame, clock_s, refuse in cmds:
+        t_s[0] = clock_s
+        fast_wire.refuse = slow_wire.refuse = refuse
+        assert fast.send_velocity(system_id, vx, vy, frame) == slow.send_velocity(
+            system_id, vx, vy, frame
+        )
+    assert fast_wire.written == slow_wire.written
+    counters = [
+        {p: dataclasses.asdict(c) for p, c in link.peer_counters().items()} for link in (fast, slow)
+    ]
+    assert counters[0] == counters[1]
+
+
+def test_a_bad_velocity_or_target_raises_before_anything_is_sent() -> None:
+    link, wire = _link([0.0])
+    for args in ((1, float("nan"), 0.0), (0, 0.5, 0.0), (251, 0.5, 0.0)):
+        try:
+            link.send_velocity(*args)
+        except ValueError:
+            pass
+        else:
+            raise AssertionError(f"{args} was sent")
+    assert wire.written == []
+    assert all(c.frames_out == 0 for c in link.peer_counters().values())
+
+
+def test_with_a_tap_the_message_is_built_and_tapped_as_before() -> None:
+    t_s = [12.345]
+    link, wire = _link(t_s)
+    tapped: list[tuple[str, Any]] = []
+    link.add_tap(lambda way, msg: tapped.append((way, msg)))
+    assert link.send_velocity(2, 0.5, -0.25, VelocityFrame.LOCAL_NED) == 1
+    ((way, msg),) = tapped
+    want = velocity_setpoint(2, 0.5, -0.25, frame=VelocityFrame.LOCAL_NED, time_boot_ms=12345)
+    tx = dialect().MAVLink(None, 255, 190)
+    want.pack(tx)
+    assert way == "out" and describe(msg) == describe(want)
+    assert wire.written == [(PEERS[1], bytes(want.get_msgbuf()))]
+
+
+def test_signed_links_sign_their_velocity_setpoints_through_pymavlink() -> None:
+    signing = SigningConfig(KEY, link_id=3, require_signed=False)
+    link, wire = _link([1.0], signing)
+    assert link._velocity_packer is None
+    assert link.send_velocity(1, 0.5, 0.0) == 1
+    ((peer, frame),) = wire.written
+    assert peer == PEERS[0] and frame[2] == 1 and len(frame) == frame[1] + 12 + 13
+    assert frame[-13] == 3  # our link id in the signature
+    rover = PeerCodec(dialect(), 1, 1, datagram=True, signing=signing, wall_clock=lambda: 1.75e9)
+    (msg,) = rover.feed(frame)
+    assert msg.get_signed() and msg.vx == 0.5 and msg.target_system == 1
