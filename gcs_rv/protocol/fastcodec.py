@@ -20,6 +20,7 @@ is installed; without it (or with `MAV_IGNORE_CRC` set) `fast_decoder` returns p
 
 from __future__ import annotations
 
+import functools
 import struct
 from collections.abc import Callable
 from operator import itemgetter
@@ -83,12 +84,18 @@ def _builder(picks: list[tuple[int, int | None]]) -> Callable[[tuple[Any, ...]],
     return lambda t: [t[a] if b is None else list(t[a:b]) for a, b in picks]
 
 
+@functools.cache
+def _plans(dialect: ModuleType) -> dict[int, _Plan]:
+    """The plans of a dialect's message types (made once: ~2 ms, and a codec per peer)."""
+    return {msg_id: _Plan(cls) for msg_id, cls in dialect.mavlink_map.items()}
+
+
 class FastDecoder:
     """`decode(frame)`: pymavlink's `MAVLink.decode` for the dialect, planned per type."""
 
     def __init__(self, dialect: ModuleType, fallback: Decode) -> None:
         self._fallback = fallback
-        self._plans = {msg_id: _Plan(cls) for msg_id, cls in dialect.mavlink_map.items()}
+        self._plans = _plans(dialect)
         self._crc = dialect.mcrf4xx
         self._header = dialect.MAVLink_header
         self._error = dialect.MAVError
