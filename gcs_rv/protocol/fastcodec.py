@@ -73,15 +73,23 @@ class _Plan:
 
 def _builder(picks: list[tuple[int, int | None]]) -> Callable[[tuple[Any, ...]], list[Any]]:
     """The constructor's arguments from the unpacked tuple, in the order pymavlink passes."""
-    if all(end is None for _, end in picks):
-        if not picks:
-            return lambda t: []
-        if len(picks) == 1:
-            ((only, _),) = picks
-            return lambda t: [t[only]]
-        get = itemgetter(*(item for item, _ in picks))
+    if not picks:
+        return lambda t: []
+    if len(picks) == 1:
+        ((only, end),) = picks
+        return lambda t: [t[only] if end is None else list(t[only:end])]
+    get = itemgetter(*(item if end is None else slice(item, end) for item, end in picks))
+    arrays = tuple(k for k, (_, end) in enumerate(picks) if end is not None)
+    if not arrays:
         return lambda t: list(get(t))
-    return lambda t: [t[a] if b is None else list(t[a:b]) for a, b in picks]
+
+    def build(t: tuple[Any, ...]) -> list[Any]:
+        args = list(get(t))
+        for k in arrays:  # the slices are tuples; pymavlink passes lists
+            args[k] = list(args[k])
+        return args
+
+    return build
 
 
 @functools.cache
@@ -126,7 +134,7 @@ class FastDecoder:
             return self._fallback(msgbuf)  # MAVLink_unknown
         end = n - 2
         crc = msgbuf[end] | msgbuf[end + 1] << 8
-        crc_calc = self._crc(plan.crc_extra, self._crc(memoryview(msgbuf)[1:end], 0xFFFF))
+        crc_calc = self._crc(msgbuf[1:end] + plan.crc_extra, 0xFFFF)
         if crc != crc_calc:
             raise self._error(
                 f"invalid MAVLink CRC in msgID {msg_id} 0x{crc:04x} should be 0x{crc_calc:04x}"
