@@ -54,17 +54,21 @@ class SourceConflicts:
         trusted = self._trusted.get(key)
         if trusted is not None:
             return Verdict.OK if peer == trusted else Verdict.REFUSED
-        self._order += 1
-        sources = self._sources.setdefault(key, {})
+        order = self._order = self._order + 1
+        sources = self._sources.get(key)
+        if sources is None:
+            sources = self._sources[key] = {}
         seen = sources.get(peer)
         if seen is None:
             if len(sources) >= self._max:  # bounded: forget the longest silent
                 del sources[min(sources, key=lambda p: sources[p].last)]
-            seen = sources[peer] = _Seen(self._order, self._order)
-        seen.last = self._order
+            seen = sources[peer] = _Seen(order, order)
+        seen.last = order
         if key in self._conflicted:
             if peer not in self._conflicted[key].peers:
                 self._conflicted[key] = SourceConflict(key, (*self._conflicted[key].peers, peer))
+            return Verdict.OK
+        if len(sources) == 1:  # the usual case: this peer alone speaks for the key
             return Verdict.OK
         for other, o in sources.items():
             if other == peer:
