@@ -182,18 +182,21 @@ class Link:
         if not msgs:
             return
         now_s = self._clock()
+        sources_observe, registry_observe = self.sources.observe, self.registry.observe
+        component_routes = self._component_routes
         for msg in msgs:
-            src = msg._header.srcSystem
-            comp_key = (src, msg._header.srcComponent)
-            verdict = self.sources.observe(comp_key, peer)
+            header = msg._header
+            src = header.srcSystem
+            comp_key = (src, header.srcComponent)
+            verdict = sources_observe(comp_key, peer)
             if verdict is not Verdict.OK and not self._on_conflict(verdict, comp_key, p):
                 continue
             if src not in p.systems:
                 p.systems.add(src)
                 self._routes[src] = peer
-            if self._component_routes.get(comp_key) != peer:
-                self._component_routes[comp_key] = peer
-            event = self.registry.observe(msg, now_s)
+            if component_routes.get(comp_key) != peer:
+                component_routes[comp_key] = peer
+            event = registry_observe(msg, now_s)
             if event is not None:
                 if isinstance(event, VehicleAppeared) and self.sources.key_conflicted(comp_key):
                     self.registry.set_conflict(comp_key, True)  # in conflict before its beat
@@ -202,7 +205,8 @@ class Link:
                 self._on_command_ack(msg, now_s)
             for tap in self._taps:
                 tap("in", msg)
-            self._dispatch(Received(peer, now_s, msg))
+            if self._subs or self._handlers.get(msg._type):  # else no one to build it for
+                self._dispatch(Received(peer, now_s, msg))
 
     def _on_conflict(self, verdict: Verdict, key: tuple[int, int], p: _Peer) -> bool:
         """Account for a message that is not plainly OK; True if it is still delivered."""
