@@ -12,7 +12,10 @@ transport, no socket). A second set of frames is the mixed telemetry of
 bench_link_decode.py (heartbeat, attitude, VFR_HUD, SYS_STATUS, position, our dialect).
 
 Times are this process's CPU time (time.process_time), best of R, the two sides of every
-row alternating repetition by repetition; the ratio is pymavlink's time over ours.
+row alternating repetition by repetition; the ratio is pymavlink's time over ours. The
+garbage collector runs as in the station (`tune_collector`, after the frames are built):
+with CPython's default threshold the young collections set off by the message objects
+added 1-1.5 us a command to either side of the pack rows in a first version of this bench.
 
 Run: .venv/bin/python bench/bench_link.py [--frames N] [--repeat R]
 """
@@ -29,6 +32,7 @@ from typing import Any
 from gcs_rv import protocol as p
 from gcs_rv.link import Link, LinkConfig, PeerCodec, outbound
 from gcs_rv.protocol.fastcodec import FastDecoder
+from gcs_rv.station.collector import tune_collector
 
 D = p.load_dialect()
 
@@ -165,12 +169,14 @@ def row(label: str, unit: str, n: int, slow_s: float, fast_s: float) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=20_000)
-    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--repeat", type=int, default=7)
     args = parser.parse_args()
-    for name, frames in (
+    sets = (
         ("GCSRV_NEIGHBOUR_LIST", neighbour_lists(args.frames)),
         ("mixed telemetry", telemetry(args.frames)),
-    ):
+    )
+    tune_collector()
+    for name, frames in sets:
         sizes = sorted({len(f) for f in frames})
         print(f"{name}: {len(frames)} frames, {sizes[0]}-{sizes[-1]} bytes")
         buffers = [bytearray(f) for f in frames]
@@ -195,7 +201,10 @@ def main() -> None:
     ):
         t_slow, t_fast = best_of(args.repeat, [repeated(slow, reps), repeated(fast, reps)])
         row(label, "command", n * reps, t_slow, t_fast)
-    print(f"CPU time, best of {args.repeat}; load average {os.getloadavg()[0]:.1f} on 2 cores")
+    print(
+        f"CPU time, best of {args.repeat}; load average {os.getloadavg()[0]:.1f} on 2 cores;"
+        " garbage collector tuned (tune_collector)"
+    )
 
 
 if __name__ == "__main__":
