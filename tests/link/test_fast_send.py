@@ -10,14 +10,17 @@ the tap still gets the message object.
 from __future__ import annotations
 
 import dataclasses
+import types
 from collections.abc import Hashable
 from typing import Any
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from gcs_rv.link import Link, LinkConfig, PeerCodec, SigningConfig
+from gcs_rv.link import Link, LinkConfig, PeerCodec, SigningConfig, outbound
 from gcs_rv.link.outbound import VelocityFrame, velocity_setpoint
+from gcs_rv.protocol.fastcodec import FramePacker
 from tests.link.helpers import dialect, packer, rover_heartbeat
 from tests.protocol.test_fastcodec import describe
 
@@ -128,3 +131,22 @@ def test_signed_links_sign_their_velocity_setpoints_through_pymavlink() -> None:
     rover = PeerCodec(dialect(), 1, 1, datagram=True, signing=signing, wall_clock=lambda: 1.75e9)
     (msg,) = rover.feed(frame)
     assert msg.get_signed() and msg.vx == 0.5 and msg.target_system == 1
+
+
+def test_without_fastcrc_the_link_packs_through_pymavlink(monkeypatch: pytest.MonkeyPatch) -> None:
+    fake = types.ModuleType("fake_dialect")
+    fake.__dict__.update(vars(dialect()))
+    fake.mcrf4xx = None  # type: ignore[attr-defined]
+    packer_without = FramePacker(fake, "SET_POSITION_TARGET_LOCAL_NED")
+    monkeypatch.setattr(outbound, "velocity_packer", lambda: packer_without)
+    link, wire = _link([2.0])
+    assert link._velocity_packer is None
+    assert link.send_velocity(1, 0.5, 0.0) == 1
+    want = velocity_setpoint(1, 0.5, 0.0, time_boot_ms=2000).pack(_seq(dialect(), 0))
+    assert wire.written == [(PEERS[0], want)]
+
+
+def _seq(d: Any, seq: int) -> Any:
+    tx = d.MAVLink(None, 255, 190)
+    tx.seq = seq
+    return tx

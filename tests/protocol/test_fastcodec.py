@@ -11,6 +11,7 @@ of its header. Outbound, `FramePacker` must frame what pymavlink's `pack` frames
 from __future__ import annotations
 
 import math
+import types
 from typing import Any
 
 import pytest
@@ -233,3 +234,21 @@ def _tx(seq: int) -> Any:
 def test_frame_packer_refuses_array_messages() -> None:
     with pytest.raises(ValueError, match="array"):
         FramePacker(D, "GCSRV_NEIGHBOUR_LIST")
+
+
+def _without(**changes: Any) -> Any:
+    """A copy of the dialect module as pymavlink would be without fastcrc, or told to
+    ignore CRCs (MAV_IGNORE_CRC)."""
+    fake = types.ModuleType("fake_dialect")
+    fake.__dict__.update(vars(D))
+    fake.__dict__.update(changes)
+    return fake
+
+
+@pytest.mark.parametrize("changes", [{"mcrf4xx": None}, {"MAVLINK_IGNORE_CRC": "1"}])
+def test_where_pymavlink_does_without_fastcrc_so_do_we(changes: dict[str, Any]) -> None:
+    fake = _without(**changes)
+    fallback = D.MAVLink(None).decode
+    assert not crc_available(fake)
+    assert fast_decoder(fake, fallback) is fallback
+    assert not FramePacker(fake, "SET_POSITION_TARGET_LOCAL_NED").available
