@@ -107,6 +107,11 @@ class Link:
         signing = config.signing
         self._checker = None if signing is None else SignatureChecker(signing.key)
         self._conflict_listeners: list[Callable[[SourceConflict], None]] = []
+        # velocity setpoints are framed without pymavlink where that gives the same bytes:
+        # not when signing (the signature is pymavlink's), not without fastcrc
+        packer = outbound.velocity_packer()
+        unsigned = signing is None or not signing.sign_outgoing
+        self._velocity_packer = packer if packer.available and unsigned else None
 
     @classmethod
     @contextlib.asynccontextmanager
@@ -177,18 +182,21 @@ class Link:
         if not msgs:
             return
         now_s = self._clock()
+        sources_observe, registry_observe = self.sources.observe, self.registry.observe
+        component_routes = self._component_routes
         for msg in msgs:
-            src = msg._header.srcSystem
-            comp_key = (src, msg._header.srcComponent)
-            verdict = self.sources.observe(comp_key, peer)
+            header = msg._header
+            src = header.srcSystem
+            comp_key = (src, header.srcComponent)
+            verdict = sources_observe(comp_key, peer)
             if verdict is not Verdict.OK and not self._on_conflict(verdict, comp_key, p):
                 continue
             if src not in p.systems:
                 p.systems.add(src)
                 self._routes[src] = peer
-            if self._component_routes.get(comp_key) != peer:
-                self._component_routes[comp_key] = peer
-            event = self.registry.observe(msg, now_s)
+            if component_routes.get(comp_key) != peer:
+                component_routes[comp_key] = peer
+            event = registry_observe(msg, now_s)
             if event is not None:
                 if isinstance(event, VehicleAppeared) and self.sources.key_conflicted(comp_key):
                     self.registry.set_conflict(comp_key, True)  # in conflict before its beat
@@ -197,7 +205,8 @@ class Link:
                 self._on_command_ack(msg, now_s)
             for tap in self._taps:
                 tap("in", msg)
-            self._dispatch(Received(peer, now_s, msg))
+            if self._subs or self._handlers.get(msg._type):  # else no one to build it for
+                self._dispatch(Received(peer, now_s, msg))
 
     def _on_conflict(self, verdict: Verdict, key: tuple[int, int], p: _Peer) -> bool:
         """Account for a message that is not plainly OK; True if it is still delivered."""
@@ -310,14 +319,7 @@ class Link:
         congested peer drops it and counts it.
         """
         assert self._transport is not None
-        route = None
-        if system_id is not None:
-            route = (
-                self._component_routes.get((system_id, component_id))
-                if component_id is not None
-                else None
-            ) or self._routes.get(system_id)
-        peers = [route] if route is not None else list(self._peers)
+        peers = self._targets(system_id, component_id)
         sent = 0
         for peer in peers:
             p = self._peers[peer]
@@ -330,6 +332,17 @@ class Link:
                 tap("out", msg)
         return sent
 
+    def _targets(self, system_id: int | None, component_id: int | None) -> list[PeerId]:
+        """The peers `send` writes to: the route of this system (component), else all."""
+        route = None
+        if system_id is not None:
+            route = (
+                self._component_routes.get((system_id, component_id))
+                if component_id is not None
+                else None
+            ) or self._routes.get(system_id)
+        return [route] if route is not None else list(self._peers)
+
     def send_velocity(
         self,
         system_id: int,
@@ -337,13 +350,35 @@ class Link:
         vy_m_s: float,
         frame: VelocityFrame = VelocityFrame.BODY_NED,
     ) -> int:
-        """A velocity-only setpoint to one rover (target_system is never 0)."""
+        """A velocity-only setpoint to one rover (target_system is never 0).
+
+        Sent as `send(outbound.velocity_setpoint(...))` would send it, byte for byte; but
+        where no tap wants the message object and no signature is due, the frame is packed
+        straight from the fields (`outbound.velocity_payload`), without a pymavlink message.
+        """
         t_ms = int(self._clock() * 1000)
-        return self.send(
-            outbound.velocity_setpoint(system_id, vx_m_s, vy_m_s, frame=frame, time_boot_ms=t_ms),
-            system_id,
-            1,
+        packer = self._velocity_packer
+        if packer is None or self._taps:
+            return self.send(
+                outbound.velocity_setpoint(
+                    system_id, vx_m_s, vy_m_s, frame=frame, time_boot_ms=t_ms
+                ),
+                system_id,
+                1,
+            )
+        payload = outbound.velocity_payload(
+            system_id, vx_m_s, vy_m_s, frame=frame, time_boot_ms=t_ms
         )
+        transport = self._transport
+        assert transport is not None
+        sent = 0
+        for peer in self._targets(system_id, 1):
+            p = self._peers[peer]
+            if transport.write(peer, p.codec.pack_payload(packer, payload)):
+                sent += 1
+            else:
+                p.codec.counters.dropped_out += 1
+        return sent
 
     async def command(self, request: CommandRequest) -> CommandAck:
         """COMMAND_LONG, awaiting its ack; raises CommandTimeoutError / CommandRejectedError."""
