@@ -27,7 +27,7 @@ from gcs_rv.core.leader import RULE, next_leader
 from gcs_rv.core.model import Event, EventKind, RoverState, VelocityCommand
 from gcs_rv.core.record import Record
 from gcs_rv.labels import rover_label
-from gcs_rv.link import CommandError, Link, SourceConflict
+from gcs_rv.link import CommandError, Link, Received, SourceConflict
 from gcs_rv.link.registry import VehicleState
 from gcs_rv.link.transport import PeerId
 from gcs_rv.protocol import RendezvousStatus, encode_rendezvous_status
@@ -146,11 +146,14 @@ class Station:
     # -- life cycle ---------------------------------------------------------------------------
 
     async def __aenter__(self) -> Station:
+        if self.vehicle_clock is not None:  # first: the handlers below read the clock
+            self._removers.append(self.link.on("GCSRV_NEIGHBOUR_LIST", self._observe_clock))
         for name in INBOUND:
             self._removers.append(
                 self.link.on(name, lambda item: self.inbound.handle(item.msg, self.now_s()))
             )
-        self._removers.append(self.link.add_tap(self._tap))
+        if self.recorder.records:  # a tap costs every message: the link builds messages for it
+            self._removers.append(self.link.add_tap(self._tap))
         self._removers.append(self.link.on_conflict(self._on_conflict))
         self._tasks = [
             asyncio.create_task(self._ticks(), name="station-ticks"),
@@ -165,14 +168,12 @@ class Station:
         for remove in self._removers:
             remove()
 
-    def _tap(self, direction: str, msg: Any) -> None:
-        if (
-            self.vehicle_clock is not None
-            and direction == "in"
-            and msg.get_type() == "GCSRV_NEIGHBOUR_LIST"
-            and msg.get_srcComponent() == COMPANION
-        ):
+    def _observe_clock(self, item: Received) -> None:
+        msg = item.msg
+        if self.vehicle_clock is not None and msg.get_srcComponent() == COMPANION:
             self.vehicle_clock.observe(msg.time_boot_ms / 1000.0, msg.get_srcSystem())
+
+    def _tap(self, direction: str, msg: Any) -> None:
         self.recorder.mavlink(self.now_s(), direction, msg)
 
     def names(self) -> dict[int, str]:
