@@ -22,18 +22,26 @@ Edges the rovers flooded among themselves (Algorithm 2, `set_forwarded`) fill in
 station hears no neighbour list of its own from an end: between two rovers it hears, the
 direct lists (and their hysteresis) decide; an edge with an end it does not hear comes from
 the forwarded graph, which the companions' own hysteresis already filtered.
+
+The machine runs over arrays (gcs_rv/core/links.py), and a list is applied lazily, at the next
+update or read, exactly as if it had been applied on arrival; tests/core/topology_reference.py
+is the same machine written plainly, and the two must agree tick by tick.
 """
 
 from __future__ import annotations
 
-import enum
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from math import isfinite
+from operator import attrgetter
 
 import networkx as nx
+import numpy as np
 
+from gcs_rv.core.links import I64, PENDING, LinkStore, key_pairs, pair_keys
 from gcs_rv.core.model import Neighbour, NeighbourReport, RoverId
+
+_COLUMNS = attrgetter("rover_id", "bearing_rad", "rssi_dbm", "range_m", "quality")
 
 
 @dataclass(frozen=True, slots=True)
@@ -49,27 +57,6 @@ class TopologyConfig:
             raise ValueError("sense_down_dbm must not be above sense_up_dbm")
         if min(self.debounce_s, self.stale_s, self.lost_s) < 0:
             raise ValueError("debounce_s, stale_s and lost_s must be >= 0")
-
-
-class _Sense(enum.Enum):
-    DOWN = 0
-    PENDING = 1
-    UP = 2
-
-
-_DOWN, _PENDING, _UP = _Sense.DOWN, _Sense.PENDING, _Sense.UP
-
-
-@dataclass(slots=True)
-class _Directed:
-    """What rover a knows of rover b: the hysteresis state and the last sample."""
-
-    last: Neighbour
-    last_seen_t_s: float
-    state: _Sense = _Sense.DOWN
-    since_t_s: float = 0.0
-    omitted: bool = False  # a newer list of a's left b out
-    resume_by_t_s: float = -math.inf  # went DOWN by silence alone: a sample by then resumes
 
 
 @dataclass(frozen=True, slots=True)
@@ -92,19 +79,25 @@ class Topology:
 
     config: TopologyConfig = field(default_factory=TopologyConfig)
     graph: nx.Graph[RoverId] = field(default_factory=nx.Graph)
-    _links: dict[tuple[RoverId, RoverId], _Directed] = field(default_factory=dict)
     _alive_t_s: dict[RoverId, float] = field(default_factory=dict)
     now_s: float = -math.inf  # the time of the last update
     _forwarded: dict[tuple[RoverId, RoverId], float] = field(default_factory=dict)
     _reported_t_s: dict[RoverId, float] = field(default_factory=dict)
-    _heard: dict[RoverId, set[RoverId]] = field(default_factory=dict)  # a -> b's a has sensed
-    _edge_data: dict[tuple[RoverId, RoverId], dict[str, object]] = field(
-        default_factory=dict, init=False, repr=False
-    )
+    _links: LinkStore = field(init=False, repr=False)
+    # G's edges, mirrored: their keys (a < b, ascending) and each edge's own attribute dict
+    _edge_keys: I64 = field(init=False, repr=False)
+    _edge_data: np.ndarray[tuple[int], np.dtype[np.object_]] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        for a, b in self.graph.edges:
-            self._edge_data[(min(a, b), max(a, b))] = self.graph.adj[a][b]
+        cfg = self.config
+        self._links = LinkStore(
+            cfg.sense_up_dbm, cfg.sense_down_dbm, cfg.debounce_s, cfg.stale_s, cfg.lost_s
+        )
+        pairs = sorted((min(a, b), max(a, b)) for a, b in self.graph.edges)
+        self._edge_keys = np.array([(a << 32) + b for a, b in pairs], dtype=np.int64)
+        self._edge_data = np.empty(len(pairs), dtype=object)
+        for i, (a, b) in enumerate(pairs):
+            self._edge_data[i] = self.graph.adj[a][b]
 
     def note_alive(self, rover_id: RoverId, t_s: float) -> None:
         """A sign of life that is not a neighbour list (a heartbeat)."""
@@ -116,85 +109,103 @@ class Topology:
         self._forwarded = edges
 
     def add_report(self, report: NeighbourReport) -> None:
-        a, t_s = report.rover_id, report.t_s
-        self.note_alive(a, t_s)
-        if t_s > self._reported_t_s.get(a, -math.inf):
-            self._reported_t_s[a] = t_s
-        listed = set()
-        links = self._links
-        up_dbm, down_dbm = self.config.sense_up_dbm, self.config.sense_down_dbm
-        for n in report.neighbours:  # runs for every entry of every list: kept inline
-            b, rssi, r = n.rover_id, n.rssi_dbm, n.range_m
-            if b == a or not (
-                isfinite(rssi)
-                and isfinite(n.bearing_rad)
-                and (r is None or (isfinite(r) and r >= 0.0))
-            ):
-                continue
-            listed.add(b)
-            link = links.get((a, b))
-            if link is None:
-                link = links[(a, b)] = _Directed(last=n, last_seen_t_s=t_s)
-            elif t_s < link.last_seen_t_s:
-                continue  # an older sample arriving late changes nothing
-            link.last, link.last_seen_t_s, link.omitted = n, t_s, False
-            resumes = t_s <= link.resume_by_t_s and rssi >= down_dbm
-            link.resume_by_t_s = -math.inf
-            if link.state is _DOWN and resumes:
-                link.state = _UP
-            elif rssi >= up_dbm:
-                if link.state is _DOWN:
-                    link.state, link.since_t_s = _PENDING, t_s
-            elif rssi < down_dbm or link.state is _PENDING:
-                link.state = _DOWN
-        # A list is whole (its pages are reassembled first): a neighbour left out of a newer
-        # list is not sensed any more, at once; silence is what `stale_s` is for.
-        before = self._heard.get(a)
-        if before is None:
-            self._heard[a] = listed
-            return
-        for b in before - listed:
-            link = links.get((a, b))
-            if link is not None and link.last_seen_t_s < t_s:
-                link.state, link.omitted = _DOWN, True
-                link.resume_by_t_s = -math.inf
-        self._heard[a] = listed | {b for b in before if (a, b) in links}
+        ns = report.neighbours
+        if ns:
+            ids, bearings, rssis, ranges, qualities = zip(*map(_COLUMNS, ns), strict=True)
+            self._add(report.rover_id, report.t_s, ids, bearings, rssis, ranges, qualities, ns)
+        else:
+            self._add(report.rover_id, report.t_s, (), (), (), (), (), ns)
 
-    def _direction_up(self, link: _Directed, now_s: float) -> bool:
-        """Advance one direction's machine to now_s (staleness, debounce); is it UP?
+    def add_columns(
+        self,
+        rover_id: RoverId,
+        t_s: float,
+        rover_ids: Sequence[RoverId],
+        bearings_rad: Sequence[float],
+        rssis_dbm: Sequence[float],
+        ranges_m: Sequence[float | None],
+        qualities: Sequence[float],
+    ) -> None:
+        """`add_report` of a list given as columns (one entry per neighbour; a range None
+        where unknown), without a `Neighbour` per entry."""
+        self._add(rover_id, t_s, rover_ids, bearings_rad, rssis_dbm, ranges_m, qualities, None)
 
-        (`_advance` in `update` is the same, inlined: it runs for every directed link.)
-        """
-        cfg = self.config
-        if now_s - link.last_seen_t_s > cfg.stale_s:
-            if link.state is _UP:
-                link.resume_by_t_s = link.last_seen_t_s + cfg.lost_s
-            link.state = _DOWN
-        elif link.state is _PENDING and link.last_seen_t_s - link.since_t_s >= cfg.debounce_s:
-            link.state = _UP
-        return link.state is _UP
+    def _add(
+        self,
+        a: RoverId,
+        t_s: float,
+        ids: Sequence[RoverId],
+        bearings: Sequence[float],
+        rssis: Sequence[float],
+        ranges: Sequence[float | None],
+        qualities: Sequence[float],
+        objs: Sequence[Neighbour] | None,
+    ) -> None:
+        alive = self._alive_t_s
+        if t_s > alive.get(a, -math.inf):
+            alive[a] = t_s
+        reported = self._reported_t_s
+        if t_s > reported.get(a, -math.inf):
+            reported[a] = t_s
+        # The entries are checked and applied at the next read (`LinkStore.flush`). A list is
+        # whole (its pages are reassembled first): a neighbour left out of a newer list is not
+        # sensed any more, at once; silence is what `stale_s` is for.
+        self._links.buffer(a, t_s, ids, bearings, rssis, ranges, qualities, objs)
 
     def coming_up(self) -> set[tuple[RoverId, RoverId]]:
         """Pairs (a < b) not in G of which one end has a fresh PENDING sense of the other:
         an edge that will be up within `debounce_s` if its samples hold (as of the last
         `update`)."""
-        now_s, stale_s, g = self.now_s, self.config.stale_s, self.graph
+        links, g = self._links, self.graph
+        links.flush()
+        n = links.n
+        fresh = self.now_s - links.seen[:n] <= self.config.stale_s
         found: set[tuple[RoverId, RoverId]] = set()
-        for (a, b), link in self._links.items():
-            if (
-                link.state is _PENDING
-                and now_s - link.last_seen_t_s <= stale_s
-                and not g.has_edge(a, b)
-            ):
+        for s in np.flatnonzero((links.state[:n] == PENDING) & fresh).tolist():
+            a, b = links.src.item(s), links.dst.item(s)
+            if not g.has_edge(a, b):
                 found.add((min(a, b), max(a, b)))
         return found
 
     def sensed(self, a: RoverId, b: RoverId, now_s: float) -> Neighbour | None:
         """What `a` last sensed of `b`, if that sample is younger than `stale_s`."""
-        link = self._links.get((a, b))
-        if link is None or link.omitted or now_s - link.last_seen_t_s > self.config.stale_s:
+        links = self._links
+        if links.rep_a:
+            links.flush()
+        s = links.slot_of.get((a, b))
+        if s is None or links.omitted.item(s) or now_s - links.seen.item(s) > self.config.stale_s:
             return None
-        return link.last
+        return links.sample(s)
+
+    def _link_states(self) -> dict[tuple[RoverId, RoverId], tuple[int, float, float, bool, float]]:
+        """Each directed link's (state, since_t_s, last_seen_t_s, omitted, resume_by_t_s), as
+        the plain reference keeps them (for the differential tests)."""
+        links = self._links
+        links.flush()
+        n = links.n
+        return dict(
+            zip(
+                zip(links.src[:n].tolist(), links.dst[:n].tolist(), strict=True),
+                zip(
+                    links.state[:n].tolist(),
+                    links.since[:n].tolist(),
+                    links.seen[:n].tolist(),
+                    links.omitted[:n].tolist(),
+                    links.resume[:n].tolist(),
+                    strict=True,
+                ),
+                strict=True,
+            )
+        )
+
+    def _heard_sets(self) -> dict[RoverId, set[RoverId]]:
+        """Each rover that sent a list -> the rovers it has listed and not forgotten."""
+        links = self._links
+        links.flush()
+        heard: dict[RoverId, set[RoverId]] = {a: set() for a in links.reporters}
+        for a, b in zip(links.src[: links.n].tolist(), links.dst[: links.n].tolist(), strict=True):
+            heard[a].add(b)
+        return heard
 
     def update(self, now_s: float) -> TopologyChange:
         """Advance the hysteresis to `now_s`, rebuild G and say what changed."""
@@ -204,121 +215,81 @@ class Topology:
         for rover in [r for r in self._alive_t_s if r not in alive]:
             del self._alive_t_s[rover]
             self._reported_t_s.pop(rover, None)
-        # Every link's source has a `_heard` entry; with no silent source among them there is
-        # nothing to delete, and the links are walked in place (the usual tick).
-        if any(s and a not in alive for a, s in self._heard.items()):
-            edges = self._walk_deleting(alive, now_s)
-        else:
-            edges = self._walk(alive, now_s)
-        heard = {r for r, t in self._reported_t_s.items() if now_s - t <= cfg.stale_s}
-        for (a, b), weight in self._forwarded.items():
-            if a in alive and b in alive and not (a in heard and b in heard):
-                edges.setdefault((a, b), weight)
-        return self._apply(alive, edges)
-
-    def _walk(self, alive: set[RoverId], now_s: float) -> dict[tuple[RoverId, RoverId], float]:
-        """Each pair's edge: both directions UP. `_direction_up` inlined, called exactly
-        where `_walk_deleting` calls it (a direction whose reverse is not UP is not advanced:
-        the order of advances and samples decides the machine, so it must not change)."""
         links = self._links
-        get = links.get
-        stale_s, debounce_s, lost_s = (
-            self.config.stale_s,
-            self.config.debounce_s,
-            self.config.lost_s,
-        )
-        up, pending, down = _UP, _PENDING, _DOWN
-        edges: dict[tuple[RoverId, RoverId], float] = {}
-        for key, link in links.items():
-            a, b = key
-            if a < b:
-                if b not in alive:
-                    continue
-                seen = link.last_seen_t_s
-                if now_s - seen > stale_s:
-                    if link.state is up:
-                        link.resume_by_t_s = seen + lost_s
-                    link.state = down
-                    continue
-                if link.state is pending and seen - link.since_t_s >= debounce_s:
-                    link.state = up
-                elif link.state is not up:
-                    continue
-                back = get((b, a))
-                if back is None:
-                    continue
-                seen = back.last_seen_t_s
-                if now_s - seen > stale_s:
-                    if back.state is up:
-                        back.resume_by_t_s = seen + lost_s
-                    back.state = down
-                    continue
-                if back.state is pending and seen - back.since_t_s >= debounce_s:
-                    back.state = up
-                elif back.state is not up:
-                    continue
-                r_ab, r_ba = link.last.range_m, back.last.range_m
-                edges[key] = 1.0 if r_ab is None or r_ba is None else (r_ab + r_ba) / 2.0
-            elif (b, a) not in links:  # keep its state current for `sensed`
-                seen = link.last_seen_t_s
-                if now_s - seen > stale_s:
-                    if link.state is up:
-                        link.resume_by_t_s = seen + lost_s
-                    link.state = down
-                elif link.state is pending and seen - link.since_t_s >= debounce_s:
-                    link.state = up
-        return edges
-
-    def _walk_deleting(
-        self, alive: set[RoverId], now_s: float
-    ) -> dict[tuple[RoverId, RoverId], float]:
-        """`_walk`, forgetting the links of silent rovers as it goes (in iteration order)."""
-        edges: dict[tuple[RoverId, RoverId], float] = {}
-        for (a, b), link in list(self._links.items()):
-            if a not in alive:
-                del self._links[(a, b)]
-                self._heard.get(a, set()).discard(b)
-                continue
-            if a < b and b in alive and self._direction_up(link, now_s):
-                back = self._links.get((b, a))
-                if back is not None and self._direction_up(back, now_s):
-                    edges[(a, b)] = _weight(link.last, back.last)
-            elif a > b and (b, a) not in self._links:
-                self._direction_up(link, now_s)  # keep its state current for `sensed`
-        return edges
+        links.flush()
+        rix = links.rix
+        alive_ix = np.zeros(len(rix), dtype=np.bool_)
+        alive_ix[[rix[r] for r in alive if r in rix]] = True
+        both, weight = links.walk(alive_ix, now_s)
+        keys = links.keys()[both]  # each pair's edge (both directions UP), in link order
+        weights = np.empty(len(keys), dtype=object)
+        weights[:] = weight.tolist()
+        heard = {r for r, t in self._reported_t_s.items() if now_s - t <= cfg.stale_s}
+        extra = [
+            (a, b, w)
+            for (a, b), w in self._forwarded.items()
+            if a in alive and b in alive and not (a in heard and b in heard)
+        ]
+        if extra:
+            keys, weights = _fill_in(keys, weights, extra)
+        return self._apply(alive, keys, weights)
 
     def _apply(
-        self, alive: set[RoverId], edges: dict[tuple[RoverId, RoverId], float]
+        self,
+        alive: set[RoverId],
+        keys: I64,
+        weights: np.ndarray[tuple[int], np.dtype[np.object_]],
     ) -> TopologyChange:
-        """Bring G to `alive` and `edges`. G's edges are mirrored in `_edge_data` (a < b ->
-        the edge's own attribute dict), so that a tick touches networkx only for what changed
-        and writes the weights straight into the edges' dicts."""
+        """Bring G to `alive` and the edges `keys` (in the order they are added to G) with
+        `weights`, touching networkx only for what changed and writing the weights straight
+        into the edges' own dicts."""
         g = self.graph
-        mirror = self._edge_data
         nodes = g.nodes
         joined = tuple(sorted(r for r in alive if r not in nodes))
         lost = tuple(sorted(set(nodes) - alive)) if len(nodes) + len(joined) > len(alive) else ()
         g.remove_nodes_from(lost)
         g.add_nodes_from(joined)
-        up = tuple(sorted(e for e in edges if e not in mirror))
-        gone = [e for e in mirror if e not in edges]
-        down = tuple(sorted(e for e in gone if e[0] in alive and e[1] in alive))
+        old, old_data = self._edge_keys, self._edge_data
+        order = np.argsort(keys, kind="stable")
+        new = keys[order]
+        at = np.minimum(np.searchsorted(old, new), max(len(old) - 1, 0))
+        kept = old[at] == new if len(old) else np.zeros(len(new), dtype=np.bool_)
+        stays = np.zeros(len(old), dtype=np.bool_)
+        stays[at[kept]] = True
+        ga, gb = key_pairs(old[~stays])
+        gone = list(zip(ga, gb, strict=True))
+        down = tuple(e for e in gone if e[0] in alive and e[1] in alive)
         g.remove_edges_from(down)
-        lost_edges = tuple(sorted(e for e in gone if not (e[0] in alive and e[1] in alive)))
-        for e in gone:
-            del mirror[e]
-        for e, w in edges.items():
-            data = mirror.get(e)
-            if data is None:
-                a, b = e
-                g.add_edge(a, b, weight=w)
-                mirror[e] = g.adj[a][b]
-            else:
-                data["weight"] = w
+        lost_edges = tuple(e for e in gone if not (e[0] in alive and e[1] in alive))
+        data = np.empty(len(new), dtype=object)
+        data[kept] = old_data[at[kept]]
+        w = weights[order]
+        adj = g.adj
+        fresh = np.flatnonzero(~kept)
+        ua, ub = key_pairs(new[fresh])
+        up = tuple(zip(ua, ub, strict=True))
+        for j in np.argsort(order[fresh], kind="stable").tolist():  # in the order of `keys`
+            i, a, b = int(fresh[j]), ua[j], ub[j]
+            g.add_edge(a, b, weight=w[i])
+            data[i] = adj[a][b]
+        for d, wi in zip(data[kept].tolist(), w[kept].tolist(), strict=True):
+            d["weight"] = wi
+        self._edge_keys, self._edge_data = new, data
         return TopologyChange(edges_up=up, edges_down=down + lost_edges, joined=joined, lost=lost)
 
 
-def _weight(ab: Neighbour, ba: Neighbour) -> float:
-    if ab.range_m is not None and ba.range_m is not None:
-        return (ab.range_m + ba.range_m) / 2.0
-    return 1.0
+def _fill_in(
+    keys: I64,
+    weights: np.ndarray[tuple[int], np.dtype[np.object_]],
+    extra: list[tuple[RoverId, RoverId, float]],
+) -> tuple[I64, np.ndarray[tuple[int], np.dtype[np.object_]]]:
+    """The forwarded edges `extra` after the direct ones `keys`, where they are not one."""
+    have = np.sort(keys)
+    fa = np.array([a for a, _, _ in extra], dtype=np.int64)
+    fb = np.array([b for _, b, _ in extra], dtype=np.int64)
+    fk = pair_keys(fa, fb)
+    at = np.minimum(np.searchsorted(have, fk), max(len(have) - 1, 0))
+    new = ~(have[at] == fk) if len(have) else np.ones(len(fk), dtype=np.bool_)
+    fw = np.empty(len(extra), dtype=object)
+    fw[:] = [w for _, _, w in extra]
+    return np.concatenate((keys, fk[new])), np.concatenate((weights, fw[new]))

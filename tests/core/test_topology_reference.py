@@ -46,15 +46,20 @@ tick = st.tuples(
 
 def state(topo: Topology | ref.Topology, now_s: float) -> object:
     g = topo.graph
+    if isinstance(topo, Topology):  # the fast one keeps its links in arrays
+        links, heard = topo._link_states(), topo._heard_sets()
+    else:
+        links = {
+            k: (v.state.value, v.since_t_s, v.last_seen_t_s, v.omitted, v.resume_by_t_s)
+            for k, v in topo._links.items()
+        }
+        heard = topo._heard
     return (
         sorted(g.nodes),
         sorted((min(a, b), max(a, b), d["weight"]) for a, b, d in g.edges(data=True)),
-        {
-            k: (v.state.value, v.since_t_s, v.last_seen_t_s, v.omitted, v.resume_by_t_s)
-            for k, v in topo._links.items()
-        },
+        links,
         {(a, b): topo.sensed(a, b, now_s) for a in ROVERS for b in ROVERS},
-        {a: sorted(s) for a, s in topo._heard.items()},
+        {a: sorted(s) for a, s in heard.items()},
         dict(topo._alive_t_s),
         dict(topo._reported_t_s),
     )
