@@ -1,0 +1,197 @@
+"""The topology alone at station scale: neighbour lists in, G out, at N = 1000 rovers.
+
+Why this exists: the station's control tick at 1000 rovers must fit 20 ms, and the topology
+(`Topology.add_report` for every rover's list, then `Topology.update`) was about 15 ms of it.
+This times, on one seeded input, three implementations side by side:
+
+- "reference": tests/core/topology_reference.py, the plain reading of the machine;
+- "before": gcs_rv/core/topology.py as it was at commit af30fef (the Python loops made fast),
+  taken from git when git has it (else the column is left out);
+- "arrays": gcs_rv/core/topology.py now (links in numpy arrays, lists applied in bulk), fed
+  `NeighbourReport`s as the station does, and "columns": the same fed `add_columns`.
+
+The fleet is bench_station_tick.py's (a seeded random geometric graph of mean degree about 6,
+the simulation profile's R_m and RSSI law, ranges known), creeping at `--creep` m/s so that the
+lists change every tick, then holding still. Every implementation gets the same lists, made
+before anything is timed, and each update's change is checked to agree with the reference's.
+Times are this process's CPU time (`time.process_time`), the median over the ticks.
+
+Run: .venv/bin/python bench/bench_topology.py [--rovers 1000] [--ticks 20] [--seed 1]
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+from bench_station_tick import DT_S, Fleet, neighbour_lists
+
+from gcs_rv.core.model import Neighbour, NeighbourReport
+from gcs_rv.core.profile import SIM
+from gcs_rv.core.topology import Topology
+
+ROOT = Path(__file__).resolve().parents[1]
+BEFORE = "af30fef"
+
+
+def load(name: str, path: Path) -> ModuleType:
+    spec = importlib.util.spec_from_file_location(name, path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module  # dataclasses look their module up
+    spec.loader.exec_module(module)
+    return module
+
+
+def before_module(tmp: Path) -> ModuleType | None:
+    try:
+        text = subprocess.run(
+            ["git", "-C", str(ROOT), "show", f"{BEFORE}:gcs_rv/core/topology.py"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    path = tmp / "topology_before.py"
+    path.write_text(text)
+    return load("topology_before", path)
+
+
+def lists_per_tick(n: int, ticks: int, creep_m_s: float, seed: int) -> list[list[NeighbourReport]]:
+    fleet = Fleet.random(n, seed)
+    rng = np.random.default_rng(seed + 1)
+    plan = [0.0] * 5 + [creep_m_s] * ticks + [0.0] * ticks  # 5 ticks of warm-up, not timed
+    out = []
+    for i, speed in enumerate(plan):
+        fleet.creep(speed)
+        t_s = i * DT_S
+        out.append(
+            [
+                NeighbourReport(
+                    a,
+                    t_s,
+                    tuple(
+                        Neighbour(e.system_id, e.bearing_rad, e.rssi_dbm, e.range_m, e.quality)
+                        for e in entries
+                    ),
+                )
+                for a, entries in neighbour_lists(fleet, rng, None).items()
+            ]
+        )
+    return out
+
+
+def run(topo: Any, ticks: list[list[NeighbourReport]], columns: bool) -> tuple[list[Any], Any]:
+    """Per tick: (add_report us per list, update ms, the change)."""
+    times, changes = [], []
+    for i, reports in enumerate(ticks):
+        if columns:  # the columns are the station's to make: not timed
+            cols = [
+                (
+                    r.rover_id,
+                    r.t_s,
+                    [n.rover_id for n in r.neighbours],
+                    [n.bearing_rad for n in r.neighbours],
+                    [n.rssi_dbm for n in r.neighbours],
+                    [n.range_m for n in r.neighbours],
+                    [n.quality for n in r.neighbours],
+                )
+                for r in reports
+            ]
+            t0 = time.process_time()
+            for c in cols:
+                topo.add_columns(*c)
+        else:
+            t0 = time.process_time()
+            for r in reports:
+                topo.add_report(r)
+        t1 = time.process_time()
+        change = topo.update(i * DT_S)
+        t2 = time.process_time()
+        changes.append(change)
+        if i >= 5:
+            times.append(((t1 - t0) / len(reports) * 1e6, (t2 - t1) * 1e3))
+    return times, changes
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--rovers", type=int, default=1000)
+    p.add_argument("--ticks", type=int, default=20, help="creeping ticks, then as many still")
+    p.add_argument("--creep", type=float, default=0.2, help="m/s")
+    p.add_argument("--seed", type=int, default=1)
+    args = p.parse_args()
+    ticks = lists_per_tick(args.rovers, args.ticks, args.creep, args.seed)
+    links = sum(len(r.neighbours) for r in ticks[-1])
+    cfg = SIM.core_config().topology
+    with tempfile.TemporaryDirectory() as tmp:
+        ref = load("topology_reference", ROOT / "tests" / "core" / "topology_reference.py")
+        before = before_module(Path(tmp))
+        variants: list[tuple[str, Any, bool]] = [
+            ("reference", ref.Topology(ref.TopologyConfig(**_fields(cfg))), False)
+        ]
+        if before is not None:
+            variants.append(
+                ("before", before.Topology(before.TopologyConfig(**_fields(cfg))), False)
+            )
+        variants += [("arrays", Topology(cfg), False), ("columns", Topology(cfg), True)]
+        results = {name: run(topo, ticks, cols) for name, topo, cols in variants}
+    _, expected = results["reference"]
+    for name, (_, changes) in results.items():
+        same = [
+            (c.edges_up, c.edges_down, c.joined, c.lost)
+            == (e.edges_up, e.edges_down, e.joined, e.lost)
+            for c, e in zip(changes, expected, strict=True)
+        ]
+        assert all(same), f"{name} disagrees with the reference at tick {same.index(False)}"
+    edges = variants[-1][1].graph.number_of_edges()
+    print(
+        f"{args.rovers} rovers, {links} directed links, {edges} edges in G, "
+        f"{2 * args.ticks} ticks timed ({args.ticks} creeping at {args.creep} m/s, "
+        f"{args.ticks} still), seed {args.seed}; medians of CPU time"
+    )
+    base = "arrays"
+    names = list(results)
+    print(
+        f"{'':24}"
+        + "".join(f"{n:>12}" for n in names)
+        + "".join(f"{n + '/' + base:>20}" for n in names if n != base)
+    )
+    for col, label in ((0, "add_report (us/list)"), (1, "update (ms)")):
+        med = {n: statistics.median(t[col] for t in results[n][0]) for n in names}
+        total = {n: med[n] for n in names}
+        print(
+            f"{label:24}"
+            + "".join(f"{med[n]:12.2f}" for n in names)
+            + "".join(f"{total[n] / med[base]:20.2f}" for n in names if n != base)
+        )
+    per_tick = {
+        n: statistics.median(t[0] * len(ticks[0]) / 1e3 + t[1] for t in results[n][0])
+        for n in names
+    }
+    print(
+        f"{'both, per tick (ms)':24}"
+        + "".join(f"{per_tick[n]:12.2f}" for n in names)
+        + "".join(f"{per_tick[n] / per_tick[base]:20.2f}" for n in names if n != base)
+    )
+
+
+def _fields(cfg: Any) -> dict[str, float]:
+    return {
+        k: getattr(cfg, k)
+        for k in ("sense_up_dbm", "sense_down_dbm", "debounce_s", "stale_s", "lost_s")
+    }
+
+
+if __name__ == "__main__":
+    main()
