@@ -14,7 +14,9 @@ The fleet is bench_station_tick.py's (a seeded random geometric graph of mean de
 the simulation profile's R_m and RSSI law, ranges known), creeping at `--creep` m/s so that the
 lists change every tick, then holding still. Every implementation gets the same lists, made
 before anything is timed, and each update's change is checked to agree with the reference's.
-Times are this process's CPU time (`time.process_time`), the median over the ticks.
+Times are this process's CPU time (`time.process_time`), the median over the ticks; the
+implementations take turns within each tick, so that a load on the machine falls on all of
+them alike, and the collector is tuned as the station tunes it (gcs_rv/station/collector.py).
 
 Run: .venv/bin/python bench/bench_topology.py [--rovers 1000] [--ticks 20] [--seed 1]
 """
@@ -38,6 +40,7 @@ from bench_station_tick import DT_S, Fleet, neighbour_lists
 from gcs_rv.core.model import Neighbour, NeighbourReport
 from gcs_rv.core.profile import SIM
 from gcs_rv.core.topology import Topology
+from gcs_rv.station.collector import tune_collector
 
 ROOT = Path(__file__).resolve().parents[1]
 BEFORE = "af30fef"
@@ -91,37 +94,37 @@ def lists_per_tick(n: int, ticks: int, creep_m_s: float, seed: int) -> list[list
     return out
 
 
-def run(topo: Any, ticks: list[list[NeighbourReport]], columns: bool) -> tuple[list[Any], Any]:
-    """Per tick: (add_report us per list, update ms, the change)."""
-    times, changes = [], []
-    for i, reports in enumerate(ticks):
-        if columns:  # the columns are the station's to make: not timed
-            cols = [
-                (
-                    r.rover_id,
-                    r.t_s,
-                    [n.rover_id for n in r.neighbours],
-                    [n.bearing_rad for n in r.neighbours],
-                    [n.rssi_dbm for n in r.neighbours],
-                    [n.range_m for n in r.neighbours],
-                    [n.quality for n in r.neighbours],
-                )
-                for r in reports
-            ]
-            t0 = time.process_time()
-            for c in cols:
-                topo.add_columns(*c)
-        else:
-            t0 = time.process_time()
-            for r in reports:
-                topo.add_report(r)
-        t1 = time.process_time()
-        change = topo.update(i * DT_S)
-        t2 = time.process_time()
-        changes.append(change)
-        if i >= 5:
-            times.append(((t1 - t0) / len(reports) * 1e6, (t2 - t1) * 1e3))
-    return times, changes
+def columns_of(reports: list[NeighbourReport]) -> list[tuple[Any, ...]]:
+    """The lists as the station could hand them over without Neighbours."""
+    return [
+        (
+            r.rover_id,
+            r.t_s,
+            [n.rover_id for n in r.neighbours],
+            [n.bearing_rad for n in r.neighbours],
+            [n.rssi_dbm for n in r.neighbours],
+            [n.range_m for n in r.neighbours],
+            [n.quality for n in r.neighbours],
+        )
+        for r in reports
+    ]
+
+
+def one_tick(
+    topo: Any, reports: list[Any], columns: bool, now_s: float
+) -> tuple[float, float, Any]:
+    """(add_report us per list, update ms, the change)."""
+    t0 = time.process_time()
+    if columns:
+        for c in reports:
+            topo.add_columns(*c)
+    else:
+        for r in reports:
+            topo.add_report(r)
+    t1 = time.process_time()
+    change = topo.update(now_s)
+    t2 = time.process_time()
+    return (t1 - t0) / len(reports) * 1e6, (t2 - t1) * 1e3, change
 
 
 def main() -> None:
@@ -145,7 +148,17 @@ def main() -> None:
                 ("before", before.Topology(before.TopologyConfig(**_fields(cfg))), False)
             )
         variants += [("arrays", Topology(cfg), False), ("columns", Topology(cfg), True)]
-        results = {name: run(topo, ticks, cols) for name, topo, cols in variants}
+        results: dict[str, tuple[list[tuple[float, float]], list[Any]]] = {
+            name: ([], []) for name, _, _ in variants
+        }
+        tune_collector()  # as the station does once it is up
+        for i, reports in enumerate(ticks):
+            cols = columns_of(reports)  # the station's to make: not timed
+            for name, topo, columns in variants:  # interleaved: the same load on each
+                us, ms, change = one_tick(topo, cols if columns else reports, columns, i * DT_S)
+                results[name][1].append(change)
+                if i >= 5:
+                    results[name][0].append((us, ms))
     _, expected = results["reference"]
     for name, (_, changes) in results.items():
         same = [

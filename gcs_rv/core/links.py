@@ -3,25 +3,31 @@
 Why this exists: the station runs the hysteresis machine of gcs_rv/core/topology.py over
 every directed link of the fleet every tick (about 6000 at 1000 rovers). Here each link a->b
 is a slot in a set of numpy arrays (its state, its times, its last sample), so that a tick
-is a few array operations instead of a Python loop, and a neighbour list is only buffered
-when it arrives: the buffered lists are applied in bulk at the next read (`flush`), exactly
-as if each had been applied on arrival, in arrival order.
+is a few array operations instead of a Python loop, and a neighbour list is only kept when it
+arrives: the kept lists are applied in bulk at the next read (`flush`), exactly as if each had
+been applied on arrival, in arrival order.
 
 Order is kept where it decides something. Lists of different rovers touch disjoint links, so
 only one rover's lists are ordered among themselves: they are applied in rounds (round k holds
-each rover's k-th buffered list), and a list naming the same neighbour twice in sub-rounds.
-Slots are created in arrival order and keep it (as the keys of a dict would): the order in
-which links were first heard decides which reverse of a forgotten link went first
-(`walk`), and the order in which edges enter G.
+each rover's k-th list), and a list naming the same neighbour twice in sub-rounds. Slots are
+created in arrival order and keep it (as the keys of a dict would): the order in which links
+were first heard decides which reverse of a forgotten link went first (`walk`), and the order
+in which edges enter G.
 
-Rover ids must fit a signed 32-bit integer (MAVLink's are 1-250): a pair is the key
-(a << 32) + b, ordered as (a, b) is.
+A link's last sample is not copied out of its list: the slot points at it (its entry, counted
+over every list ever flushed), so that `sensed` returns what was reported, as reported.
+
+A rover id is any int64 (MAVLink's are 1-250); each rover has a dense index, in order of
+appearance, and a pair (a, b) is the key (index of a << 32) + index of b.
 """
 
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from collections.abc import Sequence
+from itertools import accumulate, chain
+from operator import itemgetter
 from typing import Any
 
 import numpy as np
@@ -34,11 +40,26 @@ DOWN, PENDING, UP = 0, 1, 2
 F64 = npt.NDArray[np.float64]
 I64 = npt.NDArray[np.int64]
 Mask = npt.NDArray[np.bool_]
+Objects = npt.NDArray[np.object_]
+
+# One list as kept until the flush: (rover, t_s, ids, bearings, rssis, ranges, qualities,
+# the Neighbours themselves or None); qualities is None when the Neighbours are there.
+Entry = tuple[
+    RoverId,
+    float,
+    Sequence[RoverId],
+    Sequence[float],
+    Sequence[float],
+    Sequence[float | None],
+    Sequence[float] | None,
+    Sequence[Neighbour] | None,
+]
+_A, _T, _IDS, _BEARINGS, _RSSIS, _RANGES = (itemgetter(i) for i in range(6))
 
 _FIELDS: tuple[tuple[str, Any, Any], ...] = (  # name, dtype, value of a fresh slot
     ("src", np.int64, 0),
     ("dst", np.int64, 0),
-    ("src_ix", np.int64, 0),  # dense rover indices (`LinkStore.rix`)
+    ("src_ix", np.int64, 0),  # dense rover indices (`LinkStore.rovers`)
     ("dst_ix", np.int64, 0),
     ("rev", np.int64, -1),  # the slot of b->a, or -1
     ("state", np.int8, DOWN),
@@ -46,31 +67,95 @@ _FIELDS: tuple[tuple[str, Any, Any], ...] = (  # name, dtype, value of a fresh s
     ("seen", np.float64, -math.inf),
     ("resume", np.float64, -math.inf),
     ("omitted", np.bool_, False),
-    ("bearing", np.float64, 0.0),
     ("rssi", np.float64, 0.0),
     ("range", np.float64, math.nan),  # NaN: unknown
-    ("quality", np.float64, 0.0),
-    ("obj", object, None),  # the reported Neighbour itself, or None: built on demand
+    ("where", np.int64, -1),  # the last sample's entry, counted over all flushed lists
+    ("in_g", np.bool_, False),  # a direct edge of G, this slot its forward (a < b) link
+    ("edge", object, None),  # ... and that edge's attribute dict
+    ("weight", np.float64, math.nan),  # ... and the weight last written into it (NaN: none)
 )
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_EMPTY = np.iinfo(np.int64).min
+_SMALL = 1 << 16  # rover ids below this are looked up in a table, not hashed
+_SWEEP_EVERY = 16  # flushes
+_GRID_MAX = 2048  # rovers: a grid of pairs -> slot takes 4 bytes * (this, rounded up) ** 2
 
 
 def pair_keys(a: I64, b: I64) -> I64:
     return (a << 32) + b
 
 
-def key_pairs(keys: I64) -> tuple[list[int], list[int]]:
-    """(a list, b list) of keys made by `pair_keys`."""
-    a = (keys + (1 << 31)) >> 32
-    return a.tolist(), (keys - (a << 32)).tolist()
+class KeyIndex:
+    """int64 keys -> int64 values: a hash table (open addressing, linear probing) whose
+    look-ups and insertions are vectorised."""
+
+    def __init__(self, capacity: int = 32) -> None:
+        self._reset(capacity)
+
+    def _reset(self, capacity: int) -> None:
+        size = 1 << max(6, (4 * capacity - 1).bit_length())
+        self.keys: I64 = np.full(size, _EMPTY, dtype=np.int64)
+        self.vals: I64 = np.full(size, -1, dtype=np.int64)
+        self.shift = np.uint64(64 - (size.bit_length() - 1))
+        self.count = 0
+
+    def _slots(self, q: I64) -> I64:
+        return ((q.astype(np.uint64) * _GOLDEN) >> self.shift).astype(np.int64)
+
+    def get(self, q: I64) -> I64:
+        """The value of each key, -1 where there is none."""
+        h = self._slots(q)
+        k = self.keys[h]
+        hit = k == q
+        out = np.where(hit, self.vals[h], -1)
+        more = ~hit & (k != _EMPTY)
+        if not more.any():
+            return out
+        mask = len(self.keys) - 1
+        todo = np.flatnonzero(more)
+        h = (h[todo] + 1) & mask
+        while len(todo):
+            k = self.keys[h]
+            hit = k == q[todo]
+            out[todo[hit]] = self.vals[h[hit]]
+            more = ~hit & (k != _EMPTY)
+            todo, h = todo[more], (h[more] + 1) & mask
+        return out
+
+    def put(self, q: I64, v: I64) -> None:
+        """Insert distinct keys that are not in yet."""
+        if 4 * (self.count + len(q)) > len(self.keys):
+            used = self.keys != _EMPTY
+            old_k, old_v = self.keys[used], self.vals[used]
+            self._reset(self.count + len(q))
+            self._place(old_k, old_v)
+        self._place(q, v)
+
+    def _place(self, q: I64, v: I64) -> None:
+        h, todo, mask = self._slots(q), np.arange(len(q)), len(self.keys) - 1
+        self.count += len(q)
+        while len(todo):
+            free = self.keys[h] == _EMPTY
+            hf, mine = h[free], todo[free]
+            self.keys[hf] = q[mine]  # of keys after one free place, the last write wins it
+            won = self.keys[hf] == q[mine]
+            self.vals[hf[won]] = v[mine[won]]
+            again = ~free
+            again[np.flatnonzero(free)[~won]] = True
+            todo, h = todo[again], (h[again] + 1) & mask
 
 
 class LinkStore:
     """Every directed link a->b ever listed (and not forgotten), one slot each."""
 
     def __init__(
-        self, sense_up_dbm: float, sense_down_dbm: float, debounce_s: float, stale_s: float,
+        self,
+        sense_up_dbm: float,
+        sense_down_dbm: float,
+        debounce_s: float,
+        stale_s: float,
         lost_s: float,
-    ) -> None:  # fmt: skip
+    ) -> None:
         self.up_dbm, self.down_dbm = sense_up_dbm, sense_down_dbm
         self.debounce_s, self.stale_s, self.lost_s = debounce_s, stale_s, lost_s
         self.n = 0
@@ -86,26 +171,28 @@ class LinkStore:
         self.seen: F64
         self.resume: F64
         self.omitted: Mask
-        self.bearing: F64
         self.rssi: F64
         self.range: F64
-        self.quality: F64
-        self.obj: npt.NDArray[np.object_]
-        self.sorted_keys: I64 = np.zeros(0, np.int64)  # every slot's key, ascending
-        self.sorted_slots: I64 = np.zeros(0, np.int64)  # ... and its slot
+        self.where: I64
+        self.in_g: Mask
+        self.edge: Objects
+        self.weight: F64
+        self.index = KeyIndex()  # pair key -> slot
+        # ... and while the fleet is small enough, a grid of dense index pairs -> slot, which
+        # is quicker to look up
+        self.gridded, self.cap, self.grid = True, 0, np.zeros(0, dtype=np.int32)
         self.slot_of: dict[tuple[RoverId, RoverId], int] = {}
-        self.rix: dict[RoverId, int] = {}  # rover id -> dense index, in order of appearance
-        self.reporters: set[RoverId] = set()  # every rover that sent a list
-        # the buffer: one entry per list, and their entries end to end
-        self.rep_a: list[RoverId] = []
-        self.rep_t: list[float] = []
-        self.rep_n: list[int] = []
-        self.ids: list[RoverId] = []
-        self.bearings: list[float] = []
-        self.rssis: list[float] = []
-        self.ranges: list[float | None] = []
-        self.qualities: list[float] = []
-        self.objs: list[Neighbour | None] = []
+        self.rovers = KeyIndex()  # rover id -> dense index, in order of appearance
+        self.by_id: I64 = np.full(256, -1, dtype=np.int64)  # the same, for ids < _SMALL
+        self.rover_ids: list[RoverId] = []
+        self.reported: Mask = np.zeros(0, dtype=np.bool_)  # by dense index: sent a list
+        self.pending: list[Entry] = []  # kept in place: the topology appends to it
+        # the lists that hold the slots' samples, by the count of entries flushed before them
+        self.batches: dict[int, _Batch] = {}
+        self.bases: list[int] = []  # their keys, ascending
+        self.entries = 0  # entries flushed so far
+        self.flushes = 0
+        self.built: dict[int, Neighbour] = {}  # samples made from columns, until the flush
 
     # -- slots ------------------------------------------------------------------------------
 
@@ -116,153 +203,184 @@ class LinkStore:
             grown[:n] = getattr(self, name)[:n]
             setattr(self, name, grown)
 
-    def _dense(self, ids: list[RoverId]) -> I64:
-        rix = self.rix
-        for r in ids:
-            if r not in rix:
-                rix[r] = len(rix)
-        return np.array([rix[r] for r in ids], dtype=np.int64)
+    def dense(self, ids: I64) -> I64:
+        """Each rover's dense index, given one at its first appearance."""
+        small = len(ids) == 0 or (ids.min() >= 0 and ids.max() < _SMALL)
+        ix = self._dense(ids, small)
+        if (ix < 0).any():
+            new = np.array(list(dict.fromkeys(ids[ix < 0].tolist())), dtype=np.int64)
+            first = len(self.rover_ids)
+            self.rover_ids += new.tolist()
+            given = np.arange(first, len(self.rover_ids), dtype=np.int64)
+            self.rovers.put(new, given)
+            fits = (new >= 0) & (new < _SMALL)
+            if fits.any():
+                top = int(new[fits].max()) + 1
+                if top > len(self.by_id):
+                    grown = np.full(max(top, 2 * len(self.by_id)), -1, dtype=np.int64)
+                    grown[: len(self.by_id)] = self.by_id
+                    self.by_id = grown
+                self.by_id[new[fits]] = given[fits]
+            reported = np.zeros(len(self.rover_ids), dtype=np.bool_)
+            reported[: len(self.reported)] = self.reported
+            self.reported = reported
+            self._fit_grid()
+            ix = self._dense(ids, small)
+        return ix
 
-    def _create(self, keys: I64, a: I64, b: I64) -> None:
-        """New slots for these (unknown, distinct) keys, in this order."""
-        k, n = len(keys), self.n
+    def _dense(self, ids: I64, small: bool) -> I64:
+        if not small:
+            return self.rovers.get(ids)
+        table = self.by_id
+        if len(ids) and ids.max() >= len(table):
+            return np.where(ids < len(table), table[np.minimum(ids, len(table) - 1)], -1)
+        return table[ids]
+
+    def find(self, a_ix: I64, b_ix: I64) -> I64:
+        """The slot of each pair (by dense indices), -1 where there is none."""
+        if self.gridded:
+            slots: I64 = self.grid[a_ix * self.cap + b_ix].astype(np.int64)
+            return slots
+        return self.index.get(pair_keys(a_ix, b_ix))
+
+    def _fit_grid(self) -> None:
+        d = len(self.rover_ids)
+        if not self.gridded or d <= self.cap:
+            return
+        if d > _GRID_MAX:  # too big for a grid: the hash table alone from now on
+            self.gridded, self.cap, self.grid = False, 0, np.zeros(0, dtype=np.int32)
+            return
+        cap = max(64, 2 * self.cap)
+        while cap < d:
+            cap *= 2
+        self.cap, self.grid = cap, np.full(cap * cap, -1, dtype=np.int32)
+        self._fill_grid()
+
+    def _fill_grid(self) -> None:
+        if self.gridded:
+            n = self.n
+            self.grid[self.src_ix[:n] * self.cap + self.dst_ix[:n]] = np.arange(n)
+
+    def _create(self, a: I64, b: I64, a_ix: I64, b_ix: I64) -> None:
+        """New slots for these (unknown, distinct) pairs, in this order."""
+        k, n = len(a), self.n
         if n + k > len(self.src):
             self._resize(max(2 * len(self.src), n + k))
         new = np.arange(n, n + k, dtype=np.int64)
         self.src[n : n + k], self.dst[n : n + k] = a, b
-        a_list, b_list = a.tolist(), b.tolist()
-        self.src_ix[n : n + k] = self._dense(a_list)
-        self.dst_ix[n : n + k] = self._dense(b_list)
-        self.slot_of.update(zip(zip(a_list, b_list, strict=True), new.tolist(), strict=True))
-        order = np.argsort(keys, kind="stable")
-        at = np.searchsorted(self.sorted_keys, keys[order])
-        self.sorted_keys = np.insert(self.sorted_keys, at, keys[order])
-        self.sorted_slots = np.insert(self.sorted_slots, at, new[order])
+        self.src_ix[n : n + k], self.dst_ix[n : n + k] = a_ix, b_ix
+        pairs = zip(a.tolist(), b.tolist(), strict=True)
+        self.slot_of.update(zip(pairs, range(n, n + k), strict=True))
+        self.index.put(pair_keys(a_ix, b_ix), new)
+        if self.gridded:
+            self.grid[a_ix * self.cap + b_ix] = new
         self.n = n + k
-        back = self.find(pair_keys(b, a))
+        back = self.find(b_ix, a_ix)
         has = back >= 0
         self.rev[new[has]] = back[has]
         self.rev[back[has]] = new[has]
 
-    def find(self, keys: I64) -> I64:
-        """The slot of each key, -1 where there is none."""
-        sk = self.sorted_keys
-        if len(sk) == 0:
-            return np.full(len(keys), -1, dtype=np.int64)
-        at = np.minimum(np.searchsorted(sk, keys), len(sk) - 1)
-        return np.where(sk[at] == keys, self.sorted_slots[at], -1)
-
     def forget(self, keep: Mask) -> None:
         """Keep only the slots where `keep`, in their order."""
         n = self.n
-        for name, _dtype, _fresh in _FIELDS:
+        for name, _dtype, fresh in _FIELDS:
             arr = getattr(self, name)
             kept = arr[:n][keep]
             arr[: len(kept)] = kept
-            arr[len(kept) : n] = _fresh
+            arr[len(kept) : n] = fresh
         self.n = m = int(keep.sum())
-        keys = pair_keys(self.src[:m], self.dst[:m])
-        self.sorted_slots = np.argsort(keys, kind="stable")
-        self.sorted_keys = keys[self.sorted_slots]
+        src_ix, dst_ix = self.src_ix[:m], self.dst_ix[:m]
+        self.index = KeyIndex(m)
+        self.index.put(pair_keys(src_ix, dst_ix), np.arange(m, dtype=np.int64))
         pairs = zip(self.src[:m].tolist(), self.dst[:m].tolist(), strict=True)
         self.slot_of = {pair: i for i, pair in enumerate(pairs)}
-        self.rev[:m] = self.find(pair_keys(self.dst[:m], self.src[:m]))
+        if self.gridded:
+            self.grid[:] = -1
+            self._fill_grid()
+        self.rev[:m] = self.find(dst_ix, src_ix)
+        self.built.clear()
 
     # -- lists ------------------------------------------------------------------------------
 
-    def buffer(
-        self,
-        a: RoverId,
-        t_s: float,
-        ids: Sequence[RoverId],
-        bearings: Sequence[float],
-        rssis: Sequence[float],
-        ranges: Sequence[float | None],
-        qualities: Sequence[float],
-        objs: Sequence[Neighbour] | None,
-    ) -> None:
-        k = len(ids)
-        if not (len(bearings) == len(rssis) == len(ranges) == len(qualities) == k):
-            raise ValueError("the columns of a neighbour list must have one length")
-        self.rep_a.append(a)
-        self.rep_t.append(t_s)
-        self.rep_n.append(k)
-        self.ids.extend(ids)
-        self.bearings.extend(bearings)
-        self.rssis.extend(rssis)
-        self.ranges.extend(ranges)
-        self.qualities.extend(qualities)
-        if objs is None:
-            self.objs.extend([None] * k)
-        else:
-            self.objs.extend(objs)
-
     def flush(self) -> None:
-        """Apply the buffered lists, as if each had been applied when it arrived."""
-        if not self.rep_a:
+        """Apply the kept lists, as if each had been applied when it arrived."""
+        pend = self.pending
+        if not pend:
             return
-        rep_a = np.array(self.rep_a, dtype=np.int64)
-        rep_t = np.array(self.rep_t, dtype=np.float64)
-        counts = np.array(self.rep_n, dtype=np.int64)
-        e = len(self.ids)
-        ids = np.fromiter(self.ids, np.int64, e)
-        bearing = np.fromiter(self.bearings, np.float64, e)
-        rssi = np.fromiter(self.rssis, np.float64, e)
-        quality = np.fromiter(self.qualities, np.float64, e)
-        nones = self.ranges.count(None)
-        if nones == 0:
-            rng, unknown = np.fromiter(self.ranges, np.float64, e), np.zeros(e, np.bool_)
-        elif nones == e:
-            rng, unknown = np.full(e, math.nan), np.ones(e, np.bool_)
-        else:
-            unknown = np.fromiter((r is None for r in self.ranges), np.bool_, e)
-            rng = np.array(self.ranges, dtype=np.float64)  # None -> NaN
-        objs = np.empty(e, dtype=object)
-        objs[:] = self.objs
-        self.reporters.update(self.rep_a)
-        rep_ix = self._dense(self.rep_a)
-        repeated = len(set(self.rep_a)) < len(rep_a)  # a rover with two lists in the batch
-        self.rep_a, self.rep_t, self.rep_n = [], [], []
-        self.ids, self.bearings, self.rssis, self.ranges, self.qualities, self.objs = (
-            [], [], [], [], [], []
-        )  # fmt: skip
+        batch = list(pend)
+        pend.clear()
+        self.built.clear()
+        r = len(batch)
+        rep_a = np.fromiter(map(_A, batch), np.int64, r)
+        rep_t = np.fromiter(map(_T, batch), np.float64, r)
+        counts = np.fromiter(map(len, map(_IDS, batch)), np.int64, r)
+        e = int(counts.sum())
+        ids = np.fromiter(chain.from_iterable(map(_IDS, batch)), np.int64, e)
+        rssi = np.fromiter(chain.from_iterable(map(_RSSIS, batch)), np.float64, e)
+        rng = np.fromiter(chain.from_iterable(map(_RANGES, batch)), np.float64, e)  # None: NaN
+        bearing = np.fromiter(chain.from_iterable(map(_BEARINGS, batch)), np.float64, e)
+        ok: Mask = np.isfinite(bearing) & np.isfinite(rssi)
+        nan = np.isnan(rng)
+        if nan.any():  # an unknown range (None) is fine, a NaN one is not
+            flat = list(chain.from_iterable(map(_RANGES, batch)))
+            at = np.flatnonzero(nan)
+            nan[at[[flat[i] is None for i in at.tolist()]]] = False
+            ok &= ~nan
+        ok &= ~(rng < 0.0) & ~np.isinf(rng)
+        rep_ix = self.dense(rep_a)
+        self.reported[rep_ix] = True
+        base = self.entries
+        self.entries += e
+        self.flushes += 1
+        self.batches[base] = _Batch(batch)
+        self.bases.append(base)
 
-        of = np.repeat(np.arange(len(rep_a)), counts)  # each entry's list
-        a, t = rep_a[of], rep_t[of]
-        fine = (ids != a) & np.isfinite(rssi) & np.isfinite(bearing)
-        fine &= unknown | (np.isfinite(rng) & (rng >= 0.0))
-        valid = np.flatnonzero(fine)  # in arrival order
-        a, t, ids = a[valid], t[valid], ids[valid]
-        keys = pair_keys(a, ids)
-        slots = self.find(keys)
-        if (slots < 0).any():
-            fresh = np.flatnonzero(slots < 0)
-            _, first = np.unique(keys[fresh], return_index=True)
-            at = fresh[np.sort(first)]  # each new key's first entry, in arrival order
-            self._create(keys[at], a[at], ids[at])
-            slots = self.find(keys)
-        columns = (bearing[valid], rssi[valid], rng[valid], quality[valid], objs[valid])
+        of = np.repeat(np.arange(r), counts)  # each entry's list
+        ok &= ids != rep_a[of]
+        valid = np.flatnonzero(ok)  # in arrival order
+        of, ids = of[valid], ids[valid]
+        a_ix, b_ix = rep_ix[of], self.dense(ids)
+        slots = self.find(a_ix, b_ix)
+        fresh = np.flatnonzero(slots < 0)
+        if len(fresh):
+            first: dict[int, int] = {}
+            for k, i in zip(pair_keys(a_ix, b_ix)[fresh].tolist(), fresh.tolist(), strict=True):
+                first.setdefault(k, i)
+            at = np.array(list(first.values()), dtype=np.int64)  # first entries, in order
+            self._create(rep_a[of[at]], ids[at], a_ix[at], b_ix[at])
+            slots[fresh] = self.find(a_ix[fresh], b_ix[fresh])
+        t = rep_t[of]
+        cols = (rssi[valid], rng[valid], valid + base)
+        repeated = r > 1 and np.bincount(rep_ix).max() > 1  # a rover with two lists
         if not repeated and (len(slots) == 0 or np.bincount(slots).max() == 1):
-            self._samples(slots, t, list(columns))  # the usual batch: one list per rover
+            self._samples(slots, t, cols)  # the usual batch: one list per rover
             self._omissions(rep_ix, rep_t, slots)
-            return
-        rep_round = _ranks_within(np.zeros(len(rep_a), np.int64), rep_a)
-        rounds = rep_round[of[valid]]  # round k: each rover's k-th list
-        sub = _ranks_within(rounds, keys)  # the same neighbour twice in one list
-        for k in range(int(rep_round.max()) + 1):
-            in_round = rounds == k
-            for j in range(int(sub[in_round].max(initial=0)) + 1):
-                pick = np.flatnonzero(in_round & (sub == j))
-                self._samples(slots[pick], t[pick], [c[pick] for c in columns])
-            lists = np.flatnonzero(rep_round == k)
-            self._omissions(rep_ix[lists], rep_t[lists], slots[in_round])
+        else:
+            rep_round = _ranks_within(np.zeros(r, dtype=np.int64), rep_a)
+            rounds = rep_round[of]  # round k: each rover's k-th list
+            sub = _ranks_within(rounds, slots)  # the same neighbour twice in one list
+            for k in range(int(rep_round.max()) + 1):
+                in_round = rounds == k
+                for j in range(int(sub[in_round].max(initial=0)) + 1):
+                    pick = np.flatnonzero(in_round & (sub == j))
+                    self._samples(slots[pick], t[pick], tuple(c[pick] for c in cols))
+                lists = np.flatnonzero(rep_round == k)
+                self._omissions(rep_ix[lists], rep_t[lists], slots[in_round])
+        if self.flushes % _SWEEP_EVERY == 0:  # let go of the lists no slot points into
+            bases = np.array(self.bases, dtype=np.int64)
+            held = np.maximum(np.searchsorted(bases, self.where[: self.n], side="right") - 1, 0)
+            keep = set(bases[np.flatnonzero(np.bincount(held, minlength=len(bases)))].tolist())
+            keep.add(base)
+            self.bases = [b for b in self.bases if b in keep]
+            self.batches = {b: self.batches[b] for b in self.bases}
 
-    def _samples(self, s: I64, t: F64, columns: list[npt.NDArray[Any]]) -> None:
+    def _samples(self, s: I64, t: F64, cols: tuple[npt.NDArray[Any], ...]) -> None:
         """One sample each for distinct slots `s`: the machine's sample step."""
         late = t < self.seen[s]  # an older sample arriving late changes nothing
-        keep = ~late
-        s, t = s[keep], t[keep]
-        bearing, rssi, rng, quality, objs = (c[keep] for c in columns)
+        if late.any():
+            keep = ~late
+            s, t, cols = s[keep], t[keep], tuple(c[keep] for c in cols)
+        rssi, rng, where = cols
         state = self.state[s]
         resumes = (t <= self.resume[s]) & (rssi >= self.down_dbm)
         to_up = (state == DOWN) & resumes
@@ -275,20 +393,20 @@ class LinkStore:
         self.state[s] = state
         self.since[s[to_pending]] = t[to_pending]
         self.seen[s], self.omitted[s], self.resume[s] = t, False, -math.inf
-        self.bearing[s], self.rssi[s], self.range[s] = bearing, rssi, rng
-        self.quality[s], self.obj[s] = quality, objs
+        self.rssi[s], self.range[s] = rssi, rng
+        self.where[s] = where
 
     def _omissions(self, a_ix: I64, t: F64, listed: I64) -> None:
         """Lists of distinct rovers (dense indices `a_ix`) at `t` listed the slots `listed`:
         a link of theirs left out, older than its list, is DOWN at once."""
         n = self.n
-        by_rover = np.full(len(self.rix), math.nan)
+        by_rover = np.full(len(self.rover_ids), math.nan)
         by_rover[a_ix] = t
-        t_of = by_rover[self.src_ix[:n]]
-        out = self.seen[:n] < t_of  # NaN (not in these lists) compares False
+        out = self.seen[:n] < by_rover[self.src_ix[:n]]  # NaN (no list here) compares False
         out[listed] = False
-        self.state[:n][out], self.omitted[:n][out] = DOWN, True
-        self.resume[:n][out] = -math.inf
+        if out.any():
+            self.state[:n][out], self.omitted[:n][out] = DOWN, True
+            self.resume[:n][out] = -math.inf
 
     # -- the tick ---------------------------------------------------------------------------
 
@@ -304,10 +422,9 @@ class LinkStore:
         self.state[s] = state
 
     def walk(self, alive: Mask, now_s: float) -> tuple[I64, F64]:
-        """Advance the machines to `now_s` where `topology.py`'s walk does, forget the links
-        of rovers not `alive` (by dense index); each edge's forward slot (a < b, in slot
-        order) and its weight."""
-        self.flush()
+        """Advance the machines to `now_s` where `topology.py`'s walk does, with the rovers
+        (by dense index) `alive`; each edge's forward slot (a < b, in slot order) and its
+        weight. The links of rovers not alive are left for `forget`."""
         n = self.n
         src, dst, rev = self.src[:n], self.dst[:n], self.rev[:n]
         live, dst_live = alive[self.src_ix[:n]], alive[self.dst_ix[:n]]
@@ -317,40 +434,50 @@ class LinkStore:
         up_ahead = ahead[self.state[ahead] == UP]
         back = rev[up_ahead]
         back = back[back >= 0]
-        slot = np.arange(n)
-        # a link b->a (a < b) with no a->b of its own, or whose a->b is forgotten before it
-        gone_first = ~live[rev] & (rev < slot) if not live.all() else np.zeros(n, np.bool_)
-        alone = np.flatnonzero(~forward & live & ((rev < 0) | gone_first))
-        self._advance(np.concatenate((back, alone)), now_s)
-        both = up_ahead[(rev[up_ahead] >= 0)]
-        both = both[self.state[rev[both]] == UP]
-        r_ab, r_ba = self.range[both], self.range[rev[both]]
-        weight = (r_ab + r_ba) / 2.0
-        weight[np.isnan(weight)] = 1.0
+        # b->a (a < b) with no a->b, or with an a->b forgotten before it comes in link order
+        lone = rev < 0
         if not live.all():
-            self.forget(live)
-            both = np.cumsum(live)[both] - 1
+            lone |= ~live[rev] & (rev < np.arange(n))
+        alone = np.flatnonzero(~forward & live & lone)
+        self._advance(np.concatenate((back, alone)), now_s)
+        both = up_ahead[rev[up_ahead] >= 0]
+        both = both[self.state[rev[both]] == UP]
+        weight = (self.range[both] + self.range[rev[both]]) / 2.0
+        weight[np.isnan(weight)] = 1.0
         return both, weight
 
     # -- reads ------------------------------------------------------------------------------
 
     def sample(self, s: int) -> Neighbour:
-        """Slot s's last sample, as reported."""
-        obj = self.obj[s]
-        if obj is None:
-            r = self.range.item(s)
-            obj = self.obj[s] = Neighbour(
-                int(self.dst.item(s)),
-                self.bearing.item(s),
-                self.rssi.item(s),
-                None if math.isnan(r) else r,
-                self.quality.item(s),
-            )
-        assert isinstance(obj, Neighbour)
-        return obj
+        """Slot s's last sample, as it was reported."""
+        got = self.built.get(s)
+        if got is not None:
+            return got
+        where = self.where.item(s)
+        base = self.bases[bisect_right(self.bases, where) - 1]
+        rec, i = self.batches[base].entry(where - base)
+        objs = rec[7]
+        if objs is not None:
+            return objs[i]
+        qualities = rec[6]
+        assert qualities is not None
+        got = self.built[s] = Neighbour(rec[2][i], rec[3][i], rec[4][i], rec[5][i], qualities[i])
+        return got
 
-    def keys(self) -> I64:
-        return pair_keys(self.src[: self.n], self.dst[: self.n])
+
+class _Batch:
+    """The lists of one flush, end to end."""
+
+    def __init__(self, lists: list[Entry]) -> None:
+        self.lists = lists
+        self.starts: list[int] | None = None  # each list's first entry, made when asked
+
+    def entry(self, i: int) -> tuple[Entry, int]:
+        """The list that holds entry i, and where in it."""
+        if self.starts is None:
+            self.starts = list(accumulate((len(r[2]) for r in self.lists), initial=0))
+        j = bisect_right(self.starts, i) - 1
+        return self.lists[j], i - self.starts[j]
 
 
 def _ranks_within(groups: I64, keys: I64) -> I64:

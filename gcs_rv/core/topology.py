@@ -31,17 +31,20 @@ is the same machine written plainly, and the two must agree tick by tick.
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from itertools import repeat
 from operator import attrgetter
 
 import networkx as nx
 import numpy as np
 
-from gcs_rv.core.links import I64, PENDING, LinkStore, key_pairs, pair_keys
+from gcs_rv.core.links import F64, I64, PENDING, Entry, LinkStore
 from gcs_rv.core.model import Neighbour, NeighbourReport, RoverId
 
-_COLUMNS = attrgetter("rover_id", "bearing_rad", "rssi_dbm", "range_m", "quality")
+_COLUMNS = attrgetter("rover_id", "bearing_rad", "rssi_dbm", "range_m")
+_NO_EDGES: dict[tuple[RoverId, RoverId], float] = {}
 
 
 @dataclass(frozen=True, slots=True)
@@ -84,20 +87,18 @@ class Topology:
     _forwarded: dict[tuple[RoverId, RoverId], float] = field(default_factory=dict)
     _reported_t_s: dict[RoverId, float] = field(default_factory=dict)
     _links: LinkStore = field(init=False, repr=False)
-    # G's edges, mirrored: their keys (a < b, ascending) and each edge's own attribute dict
-    _edge_keys: I64 = field(init=False, repr=False)
-    _edge_data: np.ndarray[tuple[int], np.dtype[np.object_]] = field(init=False, repr=False)
+    _pending: list[Entry] = field(init=False, repr=False)  # the store's, appended to here
+    # G's edges that are not a direct edge of a slot (`LinkStore.in_g`): forwarded ones, and
+    # those G came with -> the edge's own attribute dict
+    _other: dict[tuple[RoverId, RoverId], dict[str, object]] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         cfg = self.config
         self._links = LinkStore(
             cfg.sense_up_dbm, cfg.sense_down_dbm, cfg.debounce_s, cfg.stale_s, cfg.lost_s
         )
-        pairs = sorted((min(a, b), max(a, b)) for a, b in self.graph.edges)
-        self._edge_keys = np.array([(a << 32) + b for a, b in pairs], dtype=np.int64)
-        self._edge_data = np.empty(len(pairs), dtype=object)
-        for i, (a, b) in enumerate(pairs):
-            self._edge_data[i] = self.graph.adj[a][b]
+        self._pending = self._links.pending
+        self._other = {(min(a, b), max(a, b)): d for a, b, d in self.graph.edges(data=True)}
 
     def note_alive(self, rover_id: RoverId, t_s: float) -> None:
         """A sign of life that is not a neighbour list (a heartbeat)."""
@@ -109,12 +110,20 @@ class Topology:
         self._forwarded = edges
 
     def add_report(self, report: NeighbourReport) -> None:
-        ns = report.neighbours
+        # Runs for every list: kept short. The entries are checked and applied at the next
+        # read (`LinkStore.flush`), as they would have been here.
+        a, t_s, ns = report.rover_id, report.t_s, report.neighbours
+        alive = self._alive_t_s
+        if t_s > alive.get(a, -math.inf):
+            alive[a] = t_s
+        reported = self._reported_t_s
+        if t_s > reported.get(a, -math.inf):
+            reported[a] = t_s
         if ns:
-            ids, bearings, rssis, ranges, qualities = zip(*map(_COLUMNS, ns), strict=True)
-            self._add(report.rover_id, report.t_s, ids, bearings, rssis, ranges, qualities, ns)
+            ids, bearings, rssis, ranges = zip(*map(_COLUMNS, ns), strict=True)
+            self._pending.append((a, t_s, ids, bearings, rssis, ranges, None, ns))
         else:
-            self._add(report.rover_id, report.t_s, (), (), (), (), (), ns)
+            self._pending.append((a, t_s, (), (), (), (), None, ns))
 
     def add_columns(
         self,
@@ -126,31 +135,16 @@ class Topology:
         ranges_m: Sequence[float | None],
         qualities: Sequence[float],
     ) -> None:
-        """`add_report` of a list given as columns (one entry per neighbour; a range None
+        """`add_report` of a list given as columns, one entry per neighbour (a range None
         where unknown), without a `Neighbour` per entry."""
-        self._add(rover_id, t_s, rover_ids, bearings_rad, rssis_dbm, ranges_m, qualities, None)
-
-    def _add(
-        self,
-        a: RoverId,
-        t_s: float,
-        ids: Sequence[RoverId],
-        bearings: Sequence[float],
-        rssis: Sequence[float],
-        ranges: Sequence[float | None],
-        qualities: Sequence[float],
-        objs: Sequence[Neighbour] | None,
-    ) -> None:
-        alive = self._alive_t_s
-        if t_s > alive.get(a, -math.inf):
-            alive[a] = t_s
-        reported = self._reported_t_s
-        if t_s > reported.get(a, -math.inf):
-            reported[a] = t_s
-        # The entries are checked and applied at the next read (`LinkStore.flush`). A list is
-        # whole (its pages are reassembled first): a neighbour left out of a newer list is not
-        # sensed any more, at once; silence is what `stale_s` is for.
-        self._links.buffer(a, t_s, ids, bearings, rssis, ranges, qualities, objs)
+        k = len(rover_ids)
+        if not (len(bearings_rad) == len(rssis_dbm) == len(ranges_m) == len(qualities) == k):
+            raise ValueError("the columns of a neighbour list must have one length")
+        self.note_alive(rover_id, t_s)
+        if t_s > self._reported_t_s.get(rover_id, -math.inf):
+            self._reported_t_s[rover_id] = t_s
+        entry = (rover_id, t_s, rover_ids, bearings_rad, rssis_dbm, ranges_m, qualities, None)
+        self._pending.append(entry)
 
     def coming_up(self) -> set[tuple[RoverId, RoverId]]:
         """Pairs (a < b) not in G of which one end has a fresh PENDING sense of the other:
@@ -170,7 +164,7 @@ class Topology:
     def sensed(self, a: RoverId, b: RoverId, now_s: float) -> Neighbour | None:
         """What `a` last sensed of `b`, if that sample is younger than `stale_s`."""
         links = self._links
-        if links.rep_a:
+        if self._pending:
             links.flush()
         s = links.slot_of.get((a, b))
         if s is None or links.omitted.item(s) or now_s - links.seen.item(s) > self.config.stale_s:
@@ -202,7 +196,10 @@ class Topology:
         """Each rover that sent a list -> the rovers it has listed and not forgotten."""
         links = self._links
         links.flush()
-        heard: dict[RoverId, set[RoverId]] = {a: set() for a in links.reporters}
+        ids = links.rover_ids
+        heard: dict[RoverId, set[RoverId]] = {
+            ids[i]: set() for i in np.flatnonzero(links.reported).tolist()
+        }
         for a, b in zip(links.src[: links.n].tolist(), links.dst[: links.n].tolist(), strict=True):
             heard[a].add(b)
         return heard
@@ -211,85 +208,110 @@ class Topology:
         """Advance the hysteresis to `now_s`, rebuild G and say what changed."""
         self.now_s = now_s
         cfg = self.config
-        alive = {r for r, t in self._alive_t_s.items() if now_s - t <= cfg.lost_s}
-        for rover in [r for r in self._alive_t_s if r not in alive]:
-            del self._alive_t_s[rover]
-            self._reported_t_s.pop(rover, None)
+        times = self._alive_t_s
+        rovers = np.fromiter(times, np.int64, len(times))
+        fresh = now_s - np.fromiter(times.values(), np.float64, len(times)) <= cfg.lost_s
+        if not fresh.all():
+            for rover in rovers[~fresh].tolist():
+                del times[rover]
+                self._reported_t_s.pop(rover, None)
+            rovers = rovers[fresh]
+        alive = set(rovers.tolist())
         links = self._links
         links.flush()
-        rix = links.rix
-        alive_ix = np.zeros(len(rix), dtype=np.bool_)
-        alive_ix[[rix[r] for r in alive if r in rix]] = True
+        alive_ix = np.zeros(len(links.rover_ids), dtype=np.bool_)
+        ix = links.rovers.get(rovers)
+        alive_ix[ix[ix >= 0]] = True
         both, weight = links.walk(alive_ix, now_s)
-        keys = links.keys()[both]  # each pair's edge (both directions UP), in link order
-        weights = np.empty(len(keys), dtype=object)
-        weights[:] = weight.tolist()
-        heard = {r for r, t in self._reported_t_s.items() if now_s - t <= cfg.stale_s}
-        extra = [
-            (a, b, w)
-            for (a, b), w in self._forwarded.items()
-            if a in alive and b in alive and not (a in heard and b in heard)
-        ]
-        if extra:
-            keys, weights = _fill_in(keys, weights, extra)
-        return self._apply(alive, keys, weights)
+        extra = self._fill_in(alive, both) if self._forwarded else _NO_EDGES
+        change = self._apply(alive, both, weight, extra)
+        live = alive_ix[links.src_ix[: links.n]]
+        if not live.all():  # a silent rover's links are forgotten
+            links.forget(live)
+        return change
+
+    def _fill_in(
+        self, alive: set[RoverId], both: I64
+    ) -> dict[tuple[RoverId, RoverId], float]:  # fmt: skip
+        """The forwarded edges G takes: with an end not heard directly, and not direct."""
+        now_s, stale_s = self.now_s, self.config.stale_s
+        heard = {r for r, t in self._reported_t_s.items() if now_s - t <= stale_s}
+        links = self._links
+        direct = np.zeros(links.n, dtype=np.bool_)
+        direct[both] = True
+        slot_of = links.slot_of
+        extra: dict[tuple[RoverId, RoverId], float] = {}
+        for (a, b), weight in self._forwarded.items():
+            if a in alive and b in alive and not (a in heard and b in heard):
+                s = slot_of.get((a, b))
+                if s is None or not direct[s]:
+                    extra[(a, b)] = weight
+        return extra
 
     def _apply(
         self,
         alive: set[RoverId],
-        keys: I64,
-        weights: np.ndarray[tuple[int], np.dtype[np.object_]],
+        both: I64,
+        weight: F64,
+        extra: dict[tuple[RoverId, RoverId], float],
     ) -> TopologyChange:
-        """Bring G to `alive` and the edges `keys` (in the order they are added to G) with
-        `weights`, touching networkx only for what changed and writing the weights straight
-        into the edges' own dicts."""
-        g = self.graph
-        nodes = g.nodes
-        joined = tuple(sorted(r for r in alive if r not in nodes))
-        lost = tuple(sorted(set(nodes) - alive)) if len(nodes) + len(joined) > len(alive) else ()
+        """Bring G to `alive` and its edges: the direct ones (their forward slots `both`, in
+        link order, with `weight`), then `extra`. G is touched only for what changed; the
+        weights are written straight into the edges' own dicts."""
+        g, links, other = self.graph, self._links, self._other
+        nodes = set(g)
+        joined = tuple(sorted(alive - nodes))
+        lost = tuple(sorted(nodes - alive)) if len(nodes) + len(joined) > len(alive) else ()
         g.remove_nodes_from(lost)
         g.add_nodes_from(joined)
-        old, old_data = self._edge_keys, self._edge_data
-        order = np.argsort(keys, kind="stable")
-        new = keys[order]
-        at = np.minimum(np.searchsorted(old, new), max(len(old) - 1, 0))
-        kept = old[at] == new if len(old) else np.zeros(len(new), dtype=np.bool_)
-        stays = np.zeros(len(old), dtype=np.bool_)
-        stays[at[kept]] = True
-        ga, gb = key_pairs(old[~stays])
-        gone = list(zip(ga, gb, strict=True))
-        down = tuple(e for e in gone if e[0] in alive and e[1] in alive)
+        n = links.n
+        was, now = links.in_g[:n], np.zeros(n, dtype=np.bool_)
+        now[both] = True
+        came, went = both[~was[both]], np.flatnonzero(was & ~now)
+        src, dst, edge = links.src, links.dst, links.edge
+        gone: list[tuple[RoverId, RoverId]] = []
+        for s in went.tolist():
+            e = (src.item(s), dst.item(s))
+            if e in extra:
+                other[e] = edge[s]  # direct no more, forwarded now
+            else:
+                gone.append(e)
+            edge[s] = None
+        for e in [e for e in other if e not in extra]:
+            slot = links.slot_of.get(e)
+            if slot is None or not now[slot]:
+                gone.append(e)
+                del other[e]
+        down = tuple(sorted(e for e in gone if e[0] in alive and e[1] in alive))
         g.remove_edges_from(down)
-        lost_edges = tuple(e for e in gone if not (e[0] in alive and e[1] in alive))
-        data = np.empty(len(new), dtype=object)
-        data[kept] = old_data[at[kept]]
-        w = weights[order]
+        lost_edges = tuple(sorted(e for e in gone if not (e[0] in alive and e[1] in alive)))
+        up: list[tuple[RoverId, RoverId]] = []
         adj = g.adj
-        fresh = np.flatnonzero(~kept)
-        ua, ub = key_pairs(new[fresh])
-        up = tuple(zip(ua, ub, strict=True))
-        for j in np.argsort(order[fresh], kind="stable").tolist():  # in the order of `keys`
-            i, a, b = int(fresh[j]), ua[j], ub[j]
-            g.add_edge(a, b, weight=w[i])
-            data[i] = adj[a][b]
-        for d, wi in zip(data[kept].tolist(), w[kept].tolist(), strict=True):
-            d["weight"] = wi
-        self._edge_keys, self._edge_data = new, data
-        return TopologyChange(edges_up=up, edges_down=down + lost_edges, joined=joined, lost=lost)
-
-
-def _fill_in(
-    keys: I64,
-    weights: np.ndarray[tuple[int], np.dtype[np.object_]],
-    extra: list[tuple[RoverId, RoverId, float]],
-) -> tuple[I64, np.ndarray[tuple[int], np.dtype[np.object_]]]:
-    """The forwarded edges `extra` after the direct ones `keys`, where they are not one."""
-    have = np.sort(keys)
-    fa = np.array([a for a, _, _ in extra], dtype=np.int64)
-    fb = np.array([b for _, b, _ in extra], dtype=np.int64)
-    fk = pair_keys(fa, fb)
-    at = np.minimum(np.searchsorted(have, fk), max(len(have) - 1, 0))
-    new = ~(have[at] == fk) if len(have) else np.ones(len(fk), dtype=np.bool_)
-    fw = np.empty(len(extra), dtype=object)
-    fw[:] = [w for _, _, w in extra]
-    return np.concatenate((keys, fk[new])), np.concatenate((weights, fw[new]))
+        for s in came.tolist():  # in link order, as the edges were walked
+            a, b = src.item(s), dst.item(s)
+            data = other.pop((a, b), None)
+            if data is None:
+                up.append((a, b))
+                g.add_edge(a, b)
+                data = adj[a][b]
+            edge[s] = data
+        links.in_g[:n] = now
+        links.weight[went] = math.nan
+        links.weight[came] = math.nan  # new, or forwarded before: written whatever it was
+        # what a tick costs per edge: only changed weights are written (compared bit for bit)
+        changed = both[links.weight[both].view(np.int64) != weight.view(np.int64)]
+        if len(changed):
+            w = weight[links.weight[both].view(np.int64) != weight.view(np.int64)]
+            deque(map(dict.__setitem__, edge[changed].tolist(), repeat("weight"), w.tolist()), 0)
+            links.weight[changed] = w
+        for e, w in extra.items():
+            data = other.get(e)
+            if data is None:
+                up.append(e)
+                g.add_edge(*e, weight=w)
+                other[e] = adj[e[0]][e[1]]
+            else:
+                data["weight"] = w
+        return TopologyChange(
+            edges_up=tuple(sorted(up)), edges_down=down + lost_edges, joined=joined, lost=lost
+        )
