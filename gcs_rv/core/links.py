@@ -17,15 +17,15 @@ in which edges enter G.
 A link's last sample is not copied out of its list: the slot points at it (its entry, counted
 over every list ever flushed), so that `sensed` returns what was reported, as reported.
 
-A rover id is any int64 (MAVLink's are 1-250); each rover has a dense index, in order of
-appearance, and a pair (a, b) is the key (index of a << 32) + index of b.
+A rover id is an int below 2**53 in size (MAVLink's are 1-250); each rover has a dense index,
+in order of appearance, and a pair (a, b) is the key (index of a << 32) + index of b.
 """
 
 from __future__ import annotations
 
 import math
 from bisect import bisect_right
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from itertools import accumulate, chain
 from operator import itemgetter
 from typing import Any
@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from gcs_rv.core.keyindex import KeyIndex
 from gcs_rv.core.model import Neighbour, RoverId
 
 DOWN, PENDING, UP = 0, 1, 2
@@ -42,19 +43,15 @@ I64 = npt.NDArray[np.int64]
 Mask = npt.NDArray[np.bool_]
 Objects = npt.NDArray[np.object_]
 
-# One list as kept until the flush: (rover, t_s, ids, bearings, rssis, ranges, qualities,
-# the Neighbours themselves or None); qualities is None when the Neighbours are there.
-Entry = tuple[
-    RoverId,
-    float,
-    Sequence[RoverId],
-    Sequence[float],
-    Sequence[float],
-    Sequence[float | None],
-    Sequence[float] | None,
-    Sequence[Neighbour] | None,
+# One list as kept until the flush: (rover, t_s, its entries as (id, bearing, rssi, range)
+# (a tuple, or an iterator over the columns), the Neighbours themselves or None, the columns
+# (ids, bearings, rssis, ranges, qualities) when the Neighbours are not there, its length).
+Row = tuple[RoverId, float, float, float | None]
+Columns = tuple[
+    Sequence[RoverId], Sequence[float], Sequence[float], Sequence[float | None], Sequence[float]
 ]
-_A, _T, _IDS, _BEARINGS, _RSSIS, _RANGES = (itemgetter(i) for i in range(6))
+Entry = tuple[RoverId, float, Iterable[Row], Sequence[Neighbour] | None, Columns | None, int]
+_A, _T, _ROWS, _LEN = itemgetter(0), itemgetter(1), itemgetter(2), itemgetter(5)
 
 _FIELDS: tuple[tuple[str, Any, Any], ...] = (  # name, dtype, value of a fresh slot
     ("src", np.int64, 0),
@@ -74,75 +71,13 @@ _FIELDS: tuple[tuple[str, Any, Any], ...] = (  # name, dtype, value of a fresh s
     ("edge", object, None),  # ... and that edge's attribute dict
     ("weight", np.float64, math.nan),  # ... and the weight last written into it (NaN: none)
 )
-_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
-_EMPTY = np.iinfo(np.int64).min
 _SMALL = 1 << 16  # rover ids below this are looked up in a table, not hashed
-_SWEEP_EVERY = 16  # flushes
+_SWEEP_EVERY = 1  # flushes
 _GRID_MAX = 2048  # rovers: a grid of pairs -> slot takes 4 bytes * (this, rounded up) ** 2
 
 
 def pair_keys(a: I64, b: I64) -> I64:
     return (a << 32) + b
-
-
-class KeyIndex:
-    """int64 keys -> int64 values: a hash table (open addressing, linear probing) whose
-    look-ups and insertions are vectorised."""
-
-    def __init__(self, capacity: int = 32) -> None:
-        self._reset(capacity)
-
-    def _reset(self, capacity: int) -> None:
-        size = 1 << max(6, (4 * capacity - 1).bit_length())
-        self.keys: I64 = np.full(size, _EMPTY, dtype=np.int64)
-        self.vals: I64 = np.full(size, -1, dtype=np.int64)
-        self.shift = np.uint64(64 - (size.bit_length() - 1))
-        self.count = 0
-
-    def _slots(self, q: I64) -> I64:
-        return ((q.astype(np.uint64) * _GOLDEN) >> self.shift).astype(np.int64)
-
-    def get(self, q: I64) -> I64:
-        """The value of each key, -1 where there is none."""
-        h = self._slots(q)
-        k = self.keys[h]
-        hit = k == q
-        out = np.where(hit, self.vals[h], -1)
-        more = ~hit & (k != _EMPTY)
-        if not more.any():
-            return out
-        mask = len(self.keys) - 1
-        todo = np.flatnonzero(more)
-        h = (h[todo] + 1) & mask
-        while len(todo):
-            k = self.keys[h]
-            hit = k == q[todo]
-            out[todo[hit]] = self.vals[h[hit]]
-            more = ~hit & (k != _EMPTY)
-            todo, h = todo[more], (h[more] + 1) & mask
-        return out
-
-    def put(self, q: I64, v: I64) -> None:
-        """Insert distinct keys that are not in yet."""
-        if 4 * (self.count + len(q)) > len(self.keys):
-            used = self.keys != _EMPTY
-            old_k, old_v = self.keys[used], self.vals[used]
-            self._reset(self.count + len(q))
-            self._place(old_k, old_v)
-        self._place(q, v)
-
-    def _place(self, q: I64, v: I64) -> None:
-        h, todo, mask = self._slots(q), np.arange(len(q)), len(self.keys) - 1
-        self.count += len(q)
-        while len(todo):
-            free = self.keys[h] == _EMPTY
-            hf, mine = h[free], todo[free]
-            self.keys[hf] = q[mine]  # of keys after one free place, the last write wins it
-            won = self.keys[hf] == q[mine]
-            self.vals[hf[won]] = v[mine[won]]
-            again = ~free
-            again[np.flatnonzero(free)[~won]] = True
-            todo, h = todo[again], (h[again] + 1) & mask
 
 
 class LinkStore:
@@ -227,6 +162,10 @@ class LinkStore:
             self._fit_grid()
             ix = self._dense(ids, small)
         return ix
+
+    def known(self, ids: I64) -> I64:
+        """Each rover's dense index, -1 for a rover not seen in a list."""
+        return self._dense(ids, len(ids) == 0 or (ids.min() >= 0 and ids.max() < _SMALL))
 
     def _dense(self, ids: I64, small: bool) -> I64:
         if not small:
@@ -313,18 +252,17 @@ class LinkStore:
         r = len(batch)
         rep_a = np.fromiter(map(_A, batch), np.int64, r)
         rep_t = np.fromiter(map(_T, batch), np.float64, r)
-        counts = np.fromiter(map(len, map(_IDS, batch)), np.int64, r)
+        counts = np.fromiter(map(_LEN, batch), np.int64, r)
         e = int(counts.sum())
-        ids = np.fromiter(chain.from_iterable(map(_IDS, batch)), np.int64, e)
-        rssi = np.fromiter(chain.from_iterable(map(_RSSIS, batch)), np.float64, e)
-        rng = np.fromiter(chain.from_iterable(map(_RANGES, batch)), np.float64, e)  # None: NaN
-        bearing = np.fromiter(chain.from_iterable(map(_BEARINGS, batch)), np.float64, e)
+        rows = chain.from_iterable(chain.from_iterable(map(_ROWS, batch)))
+        flat = np.fromiter(rows, np.float64, 4 * e).reshape(e, 4)  # a None range: NaN
+        ids, bearing, rssi, rng = flat[:, 0].astype(np.int64), flat[:, 1], flat[:, 2], flat[:, 3]
         ok: Mask = np.isfinite(bearing) & np.isfinite(rssi)
         nan = np.isnan(rng)
         if nan.any():  # an unknown range (None) is fine, a NaN one is not
-            flat = list(chain.from_iterable(map(_RANGES, batch)))
+            entries = list(chain.from_iterable(map(_rows, batch)))
             at = np.flatnonzero(nan)
-            nan[at[[flat[i] is None for i in at.tolist()]]] = False
+            nan[at[[entries[i][3] is None for i in at.tolist()]]] = False
             ok &= ~nan
         ok &= ~(rng < 0.0) & ~np.isinf(rng)
         rep_ix = self.dense(rep_a)
@@ -332,8 +270,9 @@ class LinkStore:
         base = self.entries
         self.entries += e
         self.flushes += 1
-        self.batches[base] = _Batch(batch)
-        self.bases.append(base)
+        if e:  # (a batch without entries is never pointed into, and would share a base)
+            self.batches[base] = _Batch(batch)
+            self.bases.append(base)
 
         of = np.repeat(np.arange(r), counts)  # each entry's list
         ok &= ids != rep_a[of]
@@ -370,7 +309,6 @@ class LinkStore:
             bases = np.array(self.bases, dtype=np.int64)
             held = np.maximum(np.searchsorted(bases, self.where[: self.n], side="right") - 1, 0)
             keep = set(bases[np.flatnonzero(np.bincount(held, minlength=len(bases)))].tolist())
-            keep.add(base)
             self.bases = [b for b in self.bases if b in keep]
             self.batches = {b: self.batches[b] for b in self.bases}
 
@@ -456,13 +394,20 @@ class LinkStore:
         where = self.where.item(s)
         base = self.bases[bisect_right(self.bases, where) - 1]
         rec, i = self.batches[base].entry(where - base)
-        objs = rec[7]
+        objs = rec[3]
         if objs is not None:
             return objs[i]
-        qualities = rec[6]
-        assert qualities is not None
-        got = self.built[s] = Neighbour(rec[2][i], rec[3][i], rec[4][i], rec[5][i], qualities[i])
+        cols = rec[4]
+        assert cols is not None
+        ids, bearings, rssis, ranges, qualities = cols
+        got = self.built[s] = Neighbour(ids[i], bearings[i], rssis[i], ranges[i], qualities[i])
         return got
+
+
+def _rows(entry: Entry) -> Iterable[Row]:
+    """A list's entries, again (its columns' iterator was used up by the flush)."""
+    cols = entry[4]
+    return entry[2] if cols is None else zip(*cols[:4], strict=True)
 
 
 class _Batch:
@@ -475,7 +420,7 @@ class _Batch:
     def entry(self, i: int) -> tuple[Entry, int]:
         """The list that holds entry i, and where in it."""
         if self.starts is None:
-            self.starts = list(accumulate((len(r[2]) for r in self.lists), initial=0))
+            self.starts = list(accumulate(map(_LEN, self.lists), initial=0))
         j = bisect_right(self.starts, i) - 1
         return self.lists[j], i - self.starts[j]
 

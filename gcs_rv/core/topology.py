@@ -119,11 +119,7 @@ class Topology:
         reported = self._reported_t_s
         if t_s > reported.get(a, -math.inf):
             reported[a] = t_s
-        if ns:
-            ids, bearings, rssis, ranges = zip(*map(_COLUMNS, ns), strict=True)
-            self._pending.append((a, t_s, ids, bearings, rssis, ranges, None, ns))
-        else:
-            self._pending.append((a, t_s, (), (), (), (), None, ns))
+        self._pending.append((a, t_s, tuple(map(_COLUMNS, ns)), ns, None, len(ns)))
 
     def add_columns(
         self,
@@ -143,8 +139,9 @@ class Topology:
         self.note_alive(rover_id, t_s)
         if t_s > self._reported_t_s.get(rover_id, -math.inf):
             self._reported_t_s[rover_id] = t_s
-        entry = (rover_id, t_s, rover_ids, bearings_rad, rssis_dbm, ranges_m, qualities, None)
-        self._pending.append(entry)
+        cols = (rover_ids, bearings_rad, rssis_dbm, ranges_m, qualities)
+        rows = zip(rover_ids, bearings_rad, rssis_dbm, ranges_m, strict=True)
+        self._pending.append((rover_id, t_s, rows, None, cols, k))
 
     def coming_up(self) -> set[tuple[RoverId, RoverId]]:
         """Pairs (a < b) not in G of which one end has a fresh PENDING sense of the other:
@@ -220,7 +217,7 @@ class Topology:
         links = self._links
         links.flush()
         alive_ix = np.zeros(len(links.rover_ids), dtype=np.bool_)
-        ix = links.rovers.get(rovers)
+        ix = links.known(rovers)
         alive_ix[ix[ix >= 0]] = True
         both, weight = links.walk(alive_ix, now_s)
         extra = self._fill_in(alive, both) if self._forwarded else _NO_EDGES

@@ -14,7 +14,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
+from gcs_rv.core import links as link_store
 from gcs_rv.core.model import Neighbour, NeighbourReport
 from gcs_rv.core.profile import SIM
 from gcs_rv.core.topology import Topology, TopologyConfig
@@ -39,8 +41,8 @@ SILENT = [
 
 
 def lists_at(
-    pos: np.ndarray, rng: np.random.Generator, tick: int
-) -> dict[int, list[Neighbour]]:  # fmt: skip
+    pos: np.ndarray, rng: np.random.Generator, first_id: int
+) -> dict[int, list[Neighbour]]:
     diff = pos[None, :, :] - pos[:, None, :]  # [a, b] = b - a
     dist = np.hypot(diff[..., 0], diff[..., 1])
     np.fill_diagonal(dist, np.inf)
@@ -53,17 +55,19 @@ def lists_at(
             d = float(dist[a, b])
             rssi = SIM.rssi_at(d) + float(noise[a, b])
             range_m = d if a % 2 == 0 else None
-            seen.append(Neighbour(b + 1, float(bearing[a, b]), rssi, range_m, 0.5 + (b % 5) / 10))
+            seen.append(
+                Neighbour(b + first_id, float(bearing[a, b]), rssi, range_m, 0.5 + (b % 5) / 10)
+            )
         rng.shuffle(seen)
         if rng.random() < 0.05:
-            seen.append(Neighbour(a + 1, 0.0, -50.0))  # itself
+            seen.append(Neighbour(a + first_id, 0.0, -50.0))  # itself
         if seen and rng.random() < 0.05:
             seen.append(Neighbour(seen[0].rover_id, math.nan, -50.0))  # malformed
         if seen and rng.random() < 0.03:
             seen.append(seen[-1])  # the same neighbour twice
         if len(seen) > 2 and rng.random() < 0.1:
             del seen[int(rng.integers(len(seen)))]  # left out of this one
-        out[a + 1] = seen
+        out[a + first_id] = seen
     return out
 
 
@@ -84,7 +88,16 @@ def feed(fast: Topology, plain: ref.Topology, report: NeighbourReport) -> None:
         )
 
 
-def test_a_creeping_fleet_with_silences_agrees_with_the_reference() -> None:
+@pytest.mark.parametrize(
+    ("first_id", "grid"),
+    [(1, True), (70_001, False)],  # ids past the lookup table; pairs hashed, not in a grid
+)
+def test_a_creeping_fleet_with_silences_agrees_with_the_reference(
+    first_id: int, grid: bool, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    if not grid:
+        monkeypatch.setattr(link_store, "_GRID_MAX", 0)
+    ids = first_id - 1
     rng = np.random.default_rng(7)
     side_m = math.sqrt((N - 1) * math.pi * SIM.sensing_range_m**2 / 6.0)  # mean degree ~6
     pos = rng.uniform(0.0, side_m, (N, 2))
@@ -97,9 +110,9 @@ def test_a_creeping_fleet_with_silences_agrees_with_the_reference() -> None:
         heading += rng.normal(0.0, 0.3, N)
         pos += 0.5 * PERIOD_S * np.stack((np.cos(heading), np.sin(heading)), axis=1)
         np.clip(pos, 0.0, side_m, out=pos)
-        silent = {r for t0, t1, rs, _ in SILENT if t0 <= tick < t1 for r in rs}
-        beating = {r for t0, t1, rs, beats in SILENT if t0 <= tick < t1 and beats for r in rs}
-        for rover, seen in lists_at(pos, rng, tick).items():
+        silent = {r + ids for t0, t1, rs, _ in SILENT if t0 <= tick < t1 for r in rs}
+        beating = {r + ids for t0, t1, rs, beats in SILENT if t0 <= tick < t1 and beats for r in rs}
+        for rover, seen in lists_at(pos, rng, first_id).items():
             if rover in silent:
                 continue
             late = 0.25 if rng.random() < 0.03 else 0.0
@@ -110,7 +123,7 @@ def test_a_creeping_fleet_with_silences_agrees_with_the_reference() -> None:
             fast.note_alive(rover, now)
             plain.note_alive(rover, now)
         if tick % 10 == 3:
-            flooded = {(r, r + 1): 2.5 for r in range(15, 25)}
+            flooded = {(r + ids, r + ids + 1): 2.5 for r in range(15, 25)}
             fast.set_forwarded(dict(flooded))
             plain.set_forwarded(dict(flooded))
         change, expected = fast.update(now), plain.update(now)
