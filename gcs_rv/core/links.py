@@ -26,8 +26,8 @@ from __future__ import annotations
 import math
 from bisect import bisect_right
 from collections.abc import Iterable, Sequence
-from itertools import accumulate, chain
-from operator import itemgetter
+from itertools import accumulate, chain, repeat
+from operator import is_, itemgetter
 from typing import Any
 
 import numpy as np
@@ -51,7 +51,7 @@ Columns = tuple[
     Sequence[RoverId], Sequence[float], Sequence[float], Sequence[float | None], Sequence[float]
 ]
 Entry = tuple[RoverId, float, Iterable[Row], Sequence[Neighbour] | None, Columns | None, int]
-_A, _T, _ROWS, _LEN = itemgetter(0), itemgetter(1), itemgetter(2), itemgetter(5)
+_A, _T, _ROWS, _LEN, _RANGE = (itemgetter(i) for i in (0, 1, 2, 5, 3))
 
 _FIELDS: tuple[tuple[str, Any, Any], ...] = (  # name, dtype, value of a fresh slot
     ("src", np.int64, 0),
@@ -260,10 +260,8 @@ class LinkStore:
         ok: Mask = np.isfinite(bearing) & np.isfinite(rssi)
         nan = np.isnan(rng)
         if nan.any():  # an unknown range (None) is fine, a NaN one is not
-            entries = list(chain.from_iterable(map(_rows, batch)))
-            at = np.flatnonzero(nan)
-            nan[at[[entries[i][3] is None for i in at.tolist()]]] = False
-            ok &= ~nan
+            ranges = chain.from_iterable(map(_ranges, batch))
+            ok &= ~nan | np.fromiter(map(is_, ranges, repeat(None)), np.bool_, e)
         ok &= ~(rng < 0.0) & ~np.isinf(rng)
         rep_ix = self.dense(rep_a)
         self.reported[rep_ix] = True
@@ -404,10 +402,10 @@ class LinkStore:
         return got
 
 
-def _rows(entry: Entry) -> Iterable[Row]:
-    """A list's entries, again (its columns' iterator was used up by the flush)."""
+def _ranges(entry: Entry) -> Iterable[float | None]:
+    """A list's ranges, again (its columns' iterator was used up by the flush)."""
     cols = entry[4]
-    return entry[2] if cols is None else zip(*cols[:4], strict=True)
+    return map(_RANGE, entry[2]) if cols is None else cols[3]
 
 
 class _Batch:

@@ -132,7 +132,8 @@ class Topology:
         qualities: Sequence[float],
     ) -> None:
         """`add_report` of a list given as columns, one entry per neighbour (a range None
-        where unknown), without a `Neighbour` per entry."""
+        where unknown), without a `Neighbour` per entry. The sequences are kept, not copied
+        (`sensed` makes its `Neighbour`s from them): they must not change afterwards."""
         k = len(rover_ids)
         if not (len(bearings_rad) == len(rssis_dbm) == len(ranges_m) == len(qualities) == k):
             raise ValueError("the columns of a neighbour list must have one length")
