@@ -24,10 +24,11 @@ in order of appearance, and a pair (a, b) is the key (index of a << 32) + index 
 from __future__ import annotations
 
 import math
+import struct
 from bisect import bisect_right
-from collections.abc import Iterable, Sequence
-from itertools import accumulate, chain, repeat
-from operator import is_, itemgetter
+from collections.abc import Sequence
+from itertools import accumulate
+from operator import itemgetter
 from typing import Any
 
 import numpy as np
@@ -43,15 +44,17 @@ I64 = npt.NDArray[np.int64]
 Mask = npt.NDArray[np.bool_]
 Objects = npt.NDArray[np.object_]
 
-# One list as kept until the flush: (rover, t_s, its entries as (id, bearing, rssi, range)
-# (a tuple, or an iterator over the columns), the Neighbours themselves or None, the columns
-# (ids, bearings, rssis, ranges, qualities) when the Neighbours are not there, its length).
-Row = tuple[RoverId, float, float, float | None]
+# One list as kept until the flush: (rover, t_s, its entries packed as doubles, four each
+# (id, bearing, rssi, range; see `packer`, `pack_with_nones`), the Neighbours themselves or
+# None, the columns (ids, bearings, rssis, ranges, qualities) when the Neighbours are not
+# there, its length, whether a NaN range in the packing stands for None).
 Columns = tuple[
     Sequence[RoverId], Sequence[float], Sequence[float], Sequence[float | None], Sequence[float]
 ]
-Entry = tuple[RoverId, float, Iterable[Row], Sequence[Neighbour] | None, Columns | None, int]
-_A, _T, _ROWS, _LEN, _RANGE = (itemgetter(i) for i in (0, 1, 2, 5, 3))
+Entry = tuple[
+    RoverId, float, bytes, Sequence[Neighbour] | None, Columns | None, int, bool
+]  # fmt: skip
+_A, _T, _PACKED, _LEN, _UNKNOWN = (itemgetter(i) for i in (0, 1, 2, 5, 6))
 
 _FIELDS: tuple[tuple[str, Any, Any], ...] = (  # name, dtype, value of a fresh slot
     ("src", np.int64, 0),
@@ -71,6 +74,7 @@ _FIELDS: tuple[tuple[str, Any, Any], ...] = (  # name, dtype, value of a fresh s
     ("edge", object, None),  # ... and that edge's attribute dict
     ("weight", np.float64, math.nan),  # ... and the weight last written into it (NaN: none)
 )
+_PACKERS: dict[int, struct.Struct] = {}
 _SMALL = 1 << 16  # rover ids below this are looked up in a table, not hashed
 _SWEEP_EVERY = 1  # flushes
 _GRID_MAX = 2048  # rovers: a grid of pairs -> slot takes 4 bytes * (this, rounded up) ** 2
@@ -254,14 +258,13 @@ class LinkStore:
         rep_t = np.fromiter(map(_T, batch), np.float64, r)
         counts = np.fromiter(map(_LEN, batch), np.int64, r)
         e = int(counts.sum())
-        rows = chain.from_iterable(chain.from_iterable(map(_ROWS, batch)))
-        flat = np.fromiter(rows, np.float64, 4 * e).reshape(e, 4)  # a None range: NaN
+        flat = np.frombuffer(b"".join(map(_PACKED, batch)), np.float64).reshape(e, 4)
         ids, bearing, rssi, rng = flat[:, 0].astype(np.int64), flat[:, 1], flat[:, 2], flat[:, 3]
         ok: Mask = np.isfinite(bearing) & np.isfinite(rssi)
         nan = np.isnan(rng)
         if nan.any():  # an unknown range (None) is fine, a NaN one is not
-            ranges = chain.from_iterable(map(_ranges, batch))
-            ok &= ~nan | np.fromiter(map(is_, ranges, repeat(None)), np.bool_, e)
+            unknown = np.fromiter(map(_UNKNOWN, batch), np.bool_, r)
+            ok &= ~nan | np.repeat(unknown, counts)
         ok &= ~(rng < 0.0) & ~np.isinf(rng)
         rep_ix = self.dense(rep_a)
         self.reported[rep_ix] = True
@@ -402,10 +405,33 @@ class LinkStore:
         return got
 
 
-def _ranges(entry: Entry) -> Iterable[float | None]:
-    """A list's ranges, again (its columns' iterator was used up by the flush)."""
-    cols = entry[4]
-    return map(_RANGE, entry[2]) if cols is None else cols[3]
+def packer(k: int) -> struct.Struct:
+    """Packs a list of k entries (id, bearing, rssi, range), end to end, as doubles; it raises
+    struct.error on a None (an unknown range: then `pack_with_nones`)."""
+    got = _PACKERS.get(k)
+    if got is None:
+        got = _PACKERS[k] = struct.Struct(f"={4 * k}d")
+    return got
+
+
+def pack_with_nones(values: list[Any]) -> bytes:
+    """`packer`'s packing where a range is None: None is packed as NaN, and a NaN range (which
+    makes its entry malformed) as -1 (malformed too), so that here a NaN range means None.
+    Anything else that is not a number raises TypeError, as the plain reading does."""
+    ranges = values[3::4]
+    if ranges.count(None) == len(ranges):  # no range sensor: the usual case here
+        values[3::4] = [math.nan] * len(ranges)
+    else:
+        for j in range(3, len(values), 4):
+            r = values[j]
+            if r is None:
+                values[j] = math.nan
+            elif r != r:
+                values[j] = -1.0
+    try:
+        return packer(len(ranges)).pack(*values)
+    except struct.error as e:
+        raise TypeError(f"a neighbour entry that is not numbers: {e}") from None
 
 
 class _Batch:

@@ -31,16 +31,17 @@ is the same machine written plainly, and the two must agree tick by tick.
 from __future__ import annotations
 
 import math
+import struct
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from itertools import repeat
+from itertools import chain, repeat
 from operator import attrgetter
 
 import networkx as nx
 import numpy as np
 
-from gcs_rv.core.links import F64, I64, PENDING, Entry, LinkStore
+from gcs_rv.core.links import F64, I64, PENDING, Entry, LinkStore, pack_with_nones, packer
 from gcs_rv.core.model import Neighbour, NeighbourReport, RoverId
 
 _COLUMNS = attrgetter("rover_id", "bearing_rad", "rssi_dbm", "range_m")
@@ -119,7 +120,16 @@ class Topology:
         reported = self._reported_t_s
         if t_s > reported.get(a, -math.inf):
             reported[a] = t_s
-        self._pending.append((a, t_s, tuple(map(_COLUMNS, ns)), ns, None, len(ns)))
+        k = len(ns)
+        if k and ns[0].range_m is None:  # no range sensor, most likely
+            packed, nones = pack_with_nones(list(chain.from_iterable(map(_COLUMNS, ns)))), True
+        else:
+            try:
+                packed, nones = packer(k).pack(*chain.from_iterable(map(_COLUMNS, ns))), False
+            except struct.error:  # a range None (a malformed entry raises TypeError there)
+                packed = pack_with_nones(list(chain.from_iterable(map(_COLUMNS, ns))))
+                nones = True
+        self._pending.append((a, t_s, packed, ns, None, k, nones))
 
     def add_columns(
         self,
@@ -142,7 +152,12 @@ class Topology:
             self._reported_t_s[rover_id] = t_s
         cols = (rover_ids, bearings_rad, rssis_dbm, ranges_m, qualities)
         rows = zip(rover_ids, bearings_rad, rssis_dbm, ranges_m, strict=True)
-        self._pending.append((rover_id, t_s, rows, None, cols, k))
+        try:
+            packed, nones = packer(k).pack(*chain.from_iterable(rows)), False
+        except struct.error:
+            rows = zip(rover_ids, bearings_rad, rssis_dbm, ranges_m, strict=True)
+            packed, nones = pack_with_nones(list(chain.from_iterable(rows))), True
+        self._pending.append((rover_id, t_s, packed, None, cols, k, nones))
 
     def coming_up(self) -> set[tuple[RoverId, RoverId]]:
         """Pairs (a < b) not in G of which one end has a fresh PENDING sense of the other:
