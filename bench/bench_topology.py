@@ -8,7 +8,8 @@ This times, on one seeded input, three implementations side by side:
 - "before": gcs_rv/core/topology.py as it was at commit af30fef (the Python loops made fast),
   taken from git when git has it (else the column is left out);
 - "arrays": gcs_rv/core/topology.py now (links in numpy arrays, lists applied in bulk), fed
-  `NeighbourReport`s as the station does, and "columns": the same fed `add_columns`.
+  `NeighbourReport`s as the station does, and "columns": the same fed `add_columns` (the row
+  "add_*" is add_report, or add_columns for "columns").
 
 The fleet is bench_station_tick.py's (a seeded random geometric graph of mean degree about 6,
 the simulation profile's R_m and RSSI law, ranges known), creeping at `--creep` m/s so that the
@@ -19,6 +20,7 @@ implementations take turns within each tick, so that a load on the machine falls
 them alike, and the collector is tuned as the station tunes it (gcs_rv/station/collector.py).
 
 Run: .venv/bin/python bench/bench_topology.py [--rovers 1000] [--ticks 20] [--seed 1]
+[--no-ranges]
 """
 
 from __future__ import annotations
@@ -70,7 +72,9 @@ def before_module(tmp: Path) -> ModuleType | None:
     return load("topology_before", path)
 
 
-def lists_per_tick(n: int, ticks: int, creep_m_s: float, seed: int) -> list[list[NeighbourReport]]:
+def lists_per_tick(
+    n: int, ticks: int, creep_m_s: float, seed: int, ranges: bool = True
+) -> list[list[NeighbourReport]]:
     fleet = Fleet.random(n, seed)
     rng = np.random.default_rng(seed + 1)
     plan = [0.0] * 5 + [creep_m_s] * ticks + [0.0] * ticks  # 5 ticks of warm-up, not timed
@@ -84,7 +88,13 @@ def lists_per_tick(n: int, ticks: int, creep_m_s: float, seed: int) -> list[list
                     a,
                     t_s,
                     tuple(
-                        Neighbour(e.system_id, e.bearing_rad, e.rssi_dbm, e.range_m, e.quality)
+                        Neighbour(
+                            e.system_id,
+                            e.bearing_rad,
+                            e.rssi_dbm,
+                            e.range_m if ranges else None,
+                            e.quality,
+                        )
                         for e in entries
                     ),
                 )
@@ -133,8 +143,9 @@ def main() -> None:
     p.add_argument("--ticks", type=int, default=20, help="creeping ticks, then as many still")
     p.add_argument("--creep", type=float, default=0.2, help="m/s")
     p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--no-ranges", action="store_true", help="rovers without range sensors")
     args = p.parse_args()
-    ticks = lists_per_tick(args.rovers, args.ticks, args.creep, args.seed)
+    ticks = lists_per_tick(args.rovers, args.ticks, args.creep, args.seed, not args.no_ranges)
     links = sum(len(r.neighbours) for r in ticks[-1])
     cfg = SIM.core_config().topology
     with tempfile.TemporaryDirectory() as tmp:
@@ -171,7 +182,8 @@ def main() -> None:
     print(
         f"{args.rovers} rovers, {links} directed links, {edges} edges in G, "
         f"{2 * args.ticks} ticks timed ({args.ticks} creeping at {args.creep} m/s, "
-        f"{args.ticks} still), seed {args.seed}; medians of CPU time"
+        f"{args.ticks} still), seed {args.seed}, ranges {'unknown' if args.no_ranges else 'known'}"
+        "; medians of CPU time"
     )
     base = "arrays"
     names = list(results)
@@ -180,17 +192,15 @@ def main() -> None:
         + "".join(f"{n:>12}" for n in names)
         + "".join(f"{n + '/' + base:>20}" for n in names if n != base)
     )
-    for col, label in ((0, "add_report (us/list)"), (1, "update (ms)")):
+    for col, label in ((0, "add_* (us/list)"), (1, "update (ms)")):
         med = {n: statistics.median(t[col] for t in results[n][0]) for n in names}
-        total = {n: med[n] for n in names}
         print(
             f"{label:24}"
             + "".join(f"{med[n]:12.2f}" for n in names)
-            + "".join(f"{total[n] / med[base]:20.2f}" for n in names if n != base)
+            + "".join(f"{med[n] / med[base]:20.2f}" for n in names if n != base)
         )
-    per_tick = {
-        n: statistics.median(t[0] * len(ticks[0]) / 1e3 + t[1] for t in results[n][0])
-        for n in names
+    per_tick = {  # all the lists of a tick, and its update
+        n: statistics.median(t[0] * args.rovers / 1e3 + t[1] for t in results[n][0]) for n in names
     }
     print(
         f"{'both, per tick (ms)':24}"

@@ -147,16 +147,22 @@ class Topology:
         k = len(rover_ids)
         if not (len(bearings_rad) == len(rssis_dbm) == len(ranges_m) == len(qualities) == k):
             raise ValueError("the columns of a neighbour list must have one length")
-        self.note_alive(rover_id, t_s)
-        if t_s > self._reported_t_s.get(rover_id, -math.inf):
-            self._reported_t_s[rover_id] = t_s
+        alive = self._alive_t_s
+        if t_s > alive.get(rover_id, -math.inf):
+            alive[rover_id] = t_s
+        reported = self._reported_t_s
+        if t_s > reported.get(rover_id, -math.inf):
+            reported[rover_id] = t_s
         cols = (rover_ids, bearings_rad, rssis_dbm, ranges_m, qualities)
-        rows = zip(rover_ids, bearings_rad, rssis_dbm, ranges_m, strict=True)
-        try:
-            packed, nones = packer(k).pack(*chain.from_iterable(rows)), False
-        except struct.error:
-            rows = zip(rover_ids, bearings_rad, rssis_dbm, ranges_m, strict=True)
-            packed, nones = pack_with_nones(list(chain.from_iterable(rows))), True
+        rows = chain.from_iterable(zip(rover_ids, bearings_rad, rssis_dbm, ranges_m, strict=True))
+        if k and ranges_m[0] is None:  # no range sensor, most likely
+            packed, nones = pack_with_nones(list(rows)), True
+        else:
+            try:
+                packed, nones = packer(k).pack(*rows), False
+            except struct.error:  # a range None (a malformed entry raises TypeError there)
+                again = zip(rover_ids, bearings_rad, rssis_dbm, ranges_m, strict=True)
+                packed, nones = pack_with_nones(list(chain.from_iterable(again))), True
         self._pending.append((rover_id, t_s, packed, None, cols, k, nones))
 
     def coming_up(self) -> set[tuple[RoverId, RoverId]]:

@@ -6,7 +6,8 @@ as bench/bench_station_tick.py does), with RSSI noisy enough to cross both thres
 known on some rovers only, groups of rovers falling silent for less than `stale_s`, between
 `stale_s` and `lost_s`, and beyond `lost_s` (some still sending heartbeats), late and doubled
 lists, malformed entries, and flooded edges. Half the rovers' lists reach the fast topology as
-columns (`add_columns`), the other half as reports; the reference gets reports.
+columns (`add_columns`), the other half as reports (which half changes every tick); the
+reference gets reports.
 """
 
 from __future__ import annotations
@@ -71,10 +72,10 @@ def lists_at(
     return out
 
 
-def feed(fast: Topology, plain: ref.Topology, report: NeighbourReport) -> None:
+def feed(fast: Topology, plain: ref.Topology, report: NeighbourReport, as_report: bool) -> None:
     plain.add_report(report)
     ns = report.neighbours
-    if report.rover_id % 2:
+    if as_report:
         fast.add_report(report)
     else:
         fast.add_columns(
@@ -116,9 +117,10 @@ def test_a_creeping_fleet_with_silences_agrees_with_the_reference(
             if rover in silent:
                 continue
             late = 0.25 if rng.random() < 0.03 else 0.0
-            feed(fast, plain, NeighbourReport(rover, now - late, tuple(seen)))
+            by_report = (rover // 2 + tick) % 2 == 0  # either way, ranges known or not
+            feed(fast, plain, NeighbourReport(rover, now - late, tuple(seen)), by_report)
             if rng.random() < 0.03:  # a second, newer list in the same tick
-                feed(fast, plain, NeighbourReport(rover, now + 0.01, tuple(seen[1:])))
+                feed(fast, plain, NeighbourReport(rover, now + 0.01, tuple(seen[1:])), by_report)
         for rover in sorted(beating):
             fast.note_alive(rover, now)
             plain.note_alive(rover, now)
