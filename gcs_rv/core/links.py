@@ -27,7 +27,7 @@ import math
 import struct
 from bisect import bisect_right
 from collections.abc import Sequence
-from itertools import accumulate
+from itertools import accumulate, chain
 from operator import itemgetter
 from typing import Any
 
@@ -45,16 +45,16 @@ Mask = npt.NDArray[np.bool_]
 Objects = npt.NDArray[np.object_]
 
 # One list as kept until the flush: (rover, t_s, its entries packed as doubles, four each
-# (id, bearing, rssi, range; see `packer`, `pack_with_nones`), the Neighbours themselves or
-# None, the columns (ids, bearings, rssis, ranges, qualities) when the Neighbours are not
-# there, its length, whether a NaN range in the packing stands for None).
+# (id, bearing, rssi, range; see `packer`, `pack_with_nones`), the Neighbours themselves (None
+# each where given as columns), the columns (ids, bearings, rssis, ranges, qualities) where
+# given so, its length, whether a NaN range in the packing stands for None).
 Columns = tuple[
     Sequence[RoverId], Sequence[float], Sequence[float], Sequence[float | None], Sequence[float]
 ]
 Entry = tuple[
-    RoverId, float, bytes, Sequence[Neighbour] | None, Columns | None, int, bool
+    RoverId, float, bytes, Sequence[Neighbour | None], Columns | None, int, bool
 ]  # fmt: skip
-_A, _T, _PACKED, _LEN, _UNKNOWN = (itemgetter(i) for i in (0, 1, 2, 5, 6))
+_A, _T, _PACKED, _OBJS, _LEN, _UNKNOWN = (itemgetter(i) for i in (0, 1, 2, 3, 5, 6))
 
 _FIELDS: tuple[tuple[str, Any, Any], ...] = (  # name, dtype, value of a fresh slot
     ("src", np.int64, 0),
@@ -131,7 +131,6 @@ class LinkStore:
         self.bases: list[int] = []  # their keys, ascending
         self.entries = 0  # entries flushed so far
         self.flushes = 0
-        self.built: dict[int, Neighbour] = {}  # samples made from columns, until the flush
 
     # -- slots ------------------------------------------------------------------------------
 
@@ -241,7 +240,6 @@ class LinkStore:
             self.grid[:] = -1
             self._fill_grid()
         self.rev[:m] = self.find(dst_ix, src_ix)
-        self.built.clear()
 
     # -- lists ------------------------------------------------------------------------------
 
@@ -252,7 +250,6 @@ class LinkStore:
             return
         batch = list(pend)
         pend.clear()
-        self.built.clear()
         r = len(batch)
         rep_a = np.fromiter(map(_A, batch), np.int64, r)
         rep_t = np.fromiter(map(_T, batch), np.float64, r)
@@ -389,19 +386,22 @@ class LinkStore:
 
     def sample(self, s: int) -> Neighbour:
         """Slot s's last sample, as it was reported."""
-        got = self.built.get(s)
-        if got is not None:
-            return got
         where = self.where.item(s)
-        base = self.bases[bisect_right(self.bases, where) - 1]
-        rec, i = self.batches[base].entry(where - base)
-        objs = rec[3]
-        if objs is not None:
-            return objs[i]
-        cols = rec[4]
-        assert cols is not None
-        ids, bearings, rssis, ranges, qualities = cols
-        got = self.built[s] = Neighbour(ids[i], bearings[i], rssis[i], ranges[i], qualities[i])
+        bases = self.bases
+        base = bases[bisect_right(bases, where) - 1]
+        batch = self.batches[base]
+        objs = batch.objs
+        if objs is None:
+            objs = batch.objs = list(chain.from_iterable(map(_OBJS, batch.lists)))
+        got = objs[where - base]
+        if got is None:  # given as columns
+            rec, i = batch.entry(where - base)
+            cols = rec[4]
+            assert cols is not None
+            ids, bearings, rssis, ranges, qualities = cols
+            got = objs[where - base] = Neighbour(
+                ids[i], bearings[i], rssis[i], ranges[i], qualities[i]
+            )
         return got
 
 
@@ -440,6 +440,7 @@ class _Batch:
     def __init__(self, lists: list[Entry]) -> None:
         self.lists = lists
         self.starts: list[int] | None = None  # each list's first entry, made when asked
+        self.objs: list[Neighbour | None] | None = None  # each entry's Neighbour, the same
 
     def entry(self, i: int) -> tuple[Entry, int]:
         """The list that holds entry i, and where in it."""

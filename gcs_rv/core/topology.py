@@ -163,7 +163,7 @@ class Topology:
             except struct.error:  # a range None (a malformed entry raises TypeError there)
                 again = zip(rover_ids, bearings_rad, rssis_dbm, ranges_m, strict=True)
                 packed, nones = pack_with_nones(list(chain.from_iterable(again))), True
-        self._pending.append((rover_id, t_s, packed, None, cols, k, nones))
+        self._pending.append((rover_id, t_s, packed, (None,) * k, cols, k, nones))
 
     def coming_up(self) -> set[tuple[RoverId, RoverId]]:
         """Pairs (a < b) not in G of which one end has a fresh PENDING sense of the other:
