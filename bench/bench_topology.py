@@ -17,10 +17,12 @@ lists change every tick, then holding still. Every implementation gets the same 
 before anything is timed, and each update's change is checked to agree with the reference's.
 Times are this process's CPU time (`time.process_time`), the median over the ticks; the
 implementations take turns within each tick, so that a load on the machine falls on all of
-them alike, and the collector is tuned as the station tunes it (gcs_rv/station/collector.py).
+them alike (`--sequential`: one after the other, so that none runs with the others' data in
+its caches and its collections), and the collector is tuned as the station tunes it
+(gcs_rv/station/collector.py).
 
 Run: .venv/bin/python bench/bench_topology.py [--rovers 1000] [--ticks 20] [--seed 1]
-[--no-ranges]
+[--no-ranges] [--sequential]
 """
 
 from __future__ import annotations
@@ -144,6 +146,7 @@ def main() -> None:
     p.add_argument("--creep", type=float, default=0.2, help="m/s")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--no-ranges", action="store_true", help="rovers without range sensors")
+    p.add_argument("--sequential", action="store_true", help="one implementation after the other")
     args = p.parse_args()
     ticks = lists_per_tick(args.rovers, args.ticks, args.creep, args.seed, not args.no_ranges)
     links = sum(len(r.neighbours) for r in ticks[-1])
@@ -163,13 +166,20 @@ def main() -> None:
             name: ([], []) for name, _, _ in variants
         }
         tune_collector()  # as the station does once it is up
-        for i, reports in enumerate(ticks):
-            cols = columns_of(reports)  # the station's to make: not timed
-            for name, topo, columns in variants:  # interleaved: the same load on each
-                us, ms, change = one_tick(topo, cols if columns else reports, columns, i * DT_S)
-                results[name][1].append(change)
-                if i >= 5:
-                    results[name][0].append((us, ms))
+        cols = [columns_of(reports) for reports in ticks]  # the station's to make: not timed
+        # interleaved (each tick, every implementation in turn: the same load on each), or
+        # one after the other (none's data in the others' caches and collections)
+        order = (
+            [(i, v) for v in variants for i in range(len(ticks))]
+            if args.sequential
+            else [(i, v) for i in range(len(ticks)) for v in variants]
+        )
+        for i, (name, topo, columns) in order:
+            lists = cols[i] if columns else ticks[i]
+            us, ms, change = one_tick(topo, lists, columns, i * DT_S)
+            results[name][1].append(change)
+            if i >= 5:
+                results[name][0].append((us, ms))
     _, expected = results["reference"]
     for name, (_, changes) in results.items():
         same = [
@@ -183,7 +193,7 @@ def main() -> None:
         f"{args.rovers} rovers, {links} directed links, {edges} edges in G, "
         f"{2 * args.ticks} ticks timed ({args.ticks} creeping at {args.creep} m/s, "
         f"{args.ticks} still), seed {args.seed}, ranges {'unknown' if args.no_ranges else 'known'}"
-        "; medians of CPU time"
+        f"; {'one after the other' if args.sequential else 'interleaved'}; medians of CPU time"
     )
     base = "arrays"
     names = list(results)
