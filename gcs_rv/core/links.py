@@ -15,7 +15,8 @@ were first heard decides which reverse of a forgotten link went first (`walk`), 
 in which edges enter G.
 
 A link's last sample is not copied out of its list: the slot points at it (its entry, counted
-over every list ever flushed), so that `sensed` returns what was reported, as reported.
+over every list ever flushed), so that `sensed` returns what was reported, as reported. Only
+the latest flushes' lists are kept: a slot whose sample is older keeps that sample itself.
 
 A rover id is an int below 2**53 in size (MAVLink's are 1-250); each rover has a dense index,
 in order of appearance, and a pair (a, b) is the key (index of a << 32) + index of b.
@@ -69,14 +70,15 @@ _FIELDS: tuple[tuple[str, Any, Any], ...] = (  # name, dtype, value of a fresh s
     ("omitted", np.bool_, False),
     ("rssi", np.float64, 0.0),
     ("range", np.float64, math.nan),  # NaN: unknown
-    ("where", np.int64, -1),  # the last sample's entry, counted over all flushed lists
+    ("where", np.int64, -1),  # the last sample's entry, counted over all flushed lists,
+    ("obj", object, None),  # ... or -1 where its batch is gone, and it is kept here
     ("in_g", np.bool_, False),  # a direct edge of G, this slot its forward (a < b) link
     ("edge", object, None),  # ... and that edge's attribute dict
     ("weight", np.float64, math.nan),  # ... and the weight last written into it (NaN: none)
 )
 _PACKERS: dict[int, struct.Struct] = {}
 _SMALL = 1 << 16  # rover ids below this are looked up in a table, not hashed
-_SWEEP_EVERY = 1  # flushes
+_BATCHES_KEPT = 2  # the latest flushes' lists; a slot keeps an older sample itself
 _GRID_MAX = 2048  # rovers: a grid of pairs -> slot takes 4 bytes * (this, rounded up) ** 2
 
 
@@ -113,6 +115,7 @@ class LinkStore:
         self.rssi: F64
         self.range: F64
         self.where: I64
+        self.obj: Objects
         self.in_g: Mask
         self.edge: Objects
         self.weight: F64
@@ -121,6 +124,8 @@ class LinkStore:
         # is quicker to look up
         self.gridded, self.cap, self.grid = True, 0, np.zeros(0, dtype=np.int32)
         self.slot_of: dict[tuple[RoverId, RoverId], int] = {}
+        # (last_seen_t_s, omitted, last sample) of the pairs asked for since the last flush
+        self.asked: dict[tuple[RoverId, RoverId], tuple[float, bool, Neighbour]] = {}
         self.rovers = KeyIndex()  # rover id -> dense index, in order of appearance
         self.by_id: I64 = np.full(256, -1, dtype=np.int64)  # the same, for ids < _SMALL
         self.rover_ids: list[RoverId] = []
@@ -240,6 +245,7 @@ class LinkStore:
             self.grid[:] = -1
             self._fill_grid()
         self.rev[:m] = self.find(dst_ix, src_ix)
+        self.asked.clear()
 
     # -- lists ------------------------------------------------------------------------------
 
@@ -250,6 +256,7 @@ class LinkStore:
             return
         batch = list(pend)
         pend.clear()
+        self.asked.clear()
         r = len(batch)
         rep_a = np.fromiter(map(_A, batch), np.int64, r)
         rep_t = np.fromiter(map(_T, batch), np.float64, r)
@@ -303,12 +310,20 @@ class LinkStore:
                     self._samples(slots[pick], t[pick], tuple(c[pick] for c in cols))
                 lists = np.flatnonzero(rep_round == k)
                 self._omissions(rep_ix[lists], rep_t[lists], slots[in_round])
-        if self.flushes % _SWEEP_EVERY == 0:  # let go of the lists no slot points into
-            bases = np.array(self.bases, dtype=np.int64)
-            held = np.maximum(np.searchsorted(bases, self.where[: self.n], side="right") - 1, 0)
-            keep = set(bases[np.flatnonzero(np.bincount(held, minlength=len(bases)))].tolist())
-            self.bases = [b for b in self.bases if b in keep]
-            self.batches = {b: self.batches[b] for b in self.bases}
+        if len(self.bases) > _BATCHES_KEPT:
+            self._let_go(self.bases[-_BATCHES_KEPT])
+
+    def _let_go(self, first: int) -> None:
+        """Keep only the batches from `first` on: a slot whose last sample is older (a link
+        its rover no longer lists, or whose rover is silent) keeps that sample itself."""
+        n = self.n
+        where = self.where[:n]
+        old = np.flatnonzero((where >= 0) & (where < first))
+        for s in old.tolist():
+            self.obj[s] = self._read(self.where.item(s))
+        where[old] = -1
+        self.bases = [b for b in self.bases if b >= first]
+        self.batches = {b: self.batches[b] for b in self.bases}
 
     def _samples(self, s: I64, t: F64, cols: tuple[npt.NDArray[Any], ...]) -> None:
         """One sample each for distinct slots `s`: the machine's sample step."""
@@ -387,6 +402,10 @@ class LinkStore:
     def sample(self, s: int) -> Neighbour:
         """Slot s's last sample, as it was reported."""
         where = self.where.item(s)
+        if where < 0:  # its batch is gone: the slot keeps it
+            kept = self.obj[s]
+            assert isinstance(kept, Neighbour)
+            return kept
         bases = self.bases
         base = bases[bisect_right(bases, where) - 1]
         batch = self.batches[base]
@@ -395,14 +414,18 @@ class LinkStore:
             objs = batch.objs = list(chain.from_iterable(map(_OBJS, batch.lists)))
         got = objs[where - base]
         if got is None:  # given as columns
-            rec, i = batch.entry(where - base)
-            cols = rec[4]
-            assert cols is not None
-            ids, bearings, rssis, ranges, qualities = cols
-            got = objs[where - base] = Neighbour(
-                ids[i], bearings[i], rssis[i], ranges[i], qualities[i]
-            )
+            got = objs[where - base] = batch.made(where - base)
         return got
+
+    def _read(self, where: int) -> Neighbour:
+        """The sample `where`, without making its batch's list of Neighbours."""
+        base = self.bases[bisect_right(self.bases, where) - 1]
+        batch = self.batches[base]
+        if batch.objs is not None and batch.objs[where - base] is not None:
+            got = batch.objs[where - base]
+            assert got is not None
+            return got
+        return batch.made(where - base)
 
 
 def packer(k: int) -> struct.Struct:
@@ -442,12 +465,18 @@ class _Batch:
         self.starts: list[int] | None = None  # each list's first entry, made when asked
         self.objs: list[Neighbour | None] | None = None  # each entry's Neighbour, the same
 
-    def entry(self, i: int) -> tuple[Entry, int]:
-        """The list that holds entry i, and where in it."""
+    def made(self, i: int) -> Neighbour:
+        """Entry i's Neighbour: the one reported, or one made from the columns given."""
         if self.starts is None:
             self.starts = list(accumulate(map(_LEN, self.lists), initial=0))
         j = bisect_right(self.starts, i) - 1
-        return self.lists[j], i - self.starts[j]
+        rec, k = self.lists[j], i - self.starts[j]
+        got, cols = rec[3][k], rec[4]
+        if got is not None:
+            return got
+        assert cols is not None
+        ids, bearings, rssis, ranges, qualities = cols
+        return Neighbour(ids[k], bearings[k], rssis[k], ranges[k], qualities[k])
 
 
 def _ranks_within(groups: I64, keys: I64) -> I64:

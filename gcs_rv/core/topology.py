@@ -185,10 +185,20 @@ class Topology:
         links = self._links
         if self._pending:
             links.flush()
-        s = links.slot_of.get((a, b))
-        if s is None or links.omitted.item(s) or now_s - links.seen.item(s) > self.config.stale_s:
+        asked = links.asked.get((a, b))
+        if asked is None:  # (the controller asks for the same pairs many times a tick)
+            s = links.slot_of.get((a, b))
+            if s is None:
+                return None
+            asked = links.asked[(a, b)] = (
+                links.seen.item(s),
+                links.omitted.item(s),
+                links.sample(s),
+            )
+        seen_t_s, omitted, sample = asked
+        if omitted or now_s - seen_t_s > self.config.stale_s:
             return None
-        return links.sample(s)
+        return sample
 
     def _link_states(self) -> dict[tuple[RoverId, RoverId], tuple[int, float, float, bool, float]]:
         """Each directed link's (state, since_t_s, last_seen_t_s, omitted, resume_by_t_s), as
