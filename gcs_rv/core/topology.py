@@ -22,19 +22,30 @@ Edges the rovers flooded among themselves (Algorithm 2, `set_forwarded`) fill in
 station hears no neighbour list of its own from an end: between two rovers it hears, the
 direct lists (and their hysteresis) decide; an edge with an end it does not hear comes from
 the forwarded graph, which the companions' own hysteresis already filtered.
+
+The machine runs over arrays (gcs_rv/core/links.py), and a list is applied lazily, at the next
+update or read, exactly as if it had been applied on arrival; tests/core/topology_reference.py
+is the same machine written plainly, and the two must agree tick by tick.
 """
 
 from __future__ import annotations
 
-import enum
 import math
+import struct
+from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from math import isfinite
+from itertools import chain, repeat
+from operator import attrgetter
 
 import networkx as nx
+import numpy as np
 
+from gcs_rv.core.links import F64, I64, PENDING, Entry, LinkStore, pack_with_nones, packer
 from gcs_rv.core.model import Neighbour, NeighbourReport, RoverId
+
+_COLUMNS = attrgetter("rover_id", "bearing_rad", "rssi_dbm", "range_m")
+_NO_EDGES: dict[tuple[RoverId, RoverId], float] = {}
 
 
 @dataclass(frozen=True, slots=True)
@@ -50,27 +61,6 @@ class TopologyConfig:
             raise ValueError("sense_down_dbm must not be above sense_up_dbm")
         if min(self.debounce_s, self.stale_s, self.lost_s) < 0:
             raise ValueError("debounce_s, stale_s and lost_s must be >= 0")
-
-
-class _Sense(enum.Enum):
-    DOWN = 0
-    PENDING = 1
-    UP = 2
-
-
-_DOWN, _PENDING, _UP = _Sense.DOWN, _Sense.PENDING, _Sense.UP
-
-
-@dataclass(slots=True)
-class _Directed:
-    """What rover a knows of rover b: the hysteresis state and the last sample."""
-
-    last: Neighbour
-    last_seen_t_s: float
-    state: _Sense = _Sense.DOWN
-    since_t_s: float = 0.0
-    omitted: bool = False  # a newer list of a's left b out
-    resume_by_t_s: float = -math.inf  # went DOWN by silence alone: a sample by then resumes
 
 
 @dataclass(frozen=True, slots=True)
@@ -93,19 +83,23 @@ class Topology:
 
     config: TopologyConfig = field(default_factory=TopologyConfig)
     graph: nx.Graph[RoverId] = field(default_factory=nx.Graph)
-    _links: dict[tuple[RoverId, RoverId], _Directed] = field(default_factory=dict)
     _alive_t_s: dict[RoverId, float] = field(default_factory=dict)
     now_s: float = -math.inf  # the time of the last update
     _forwarded: dict[tuple[RoverId, RoverId], float] = field(default_factory=dict)
     _reported_t_s: dict[RoverId, float] = field(default_factory=dict)
-    _heard: dict[RoverId, set[RoverId]] = field(default_factory=dict)  # a -> b's a has sensed
-    _edge_data: dict[tuple[RoverId, RoverId], dict[str, object]] = field(
-        default_factory=dict, init=False, repr=False
-    )
+    _links: LinkStore = field(init=False, repr=False)
+    _pending: list[Entry] = field(init=False, repr=False)  # the store's, appended to here
+    # G's edges that are not a direct edge of a slot (`LinkStore.in_g`): forwarded ones, and
+    # those G came with -> the edge's own attribute dict
+    _other: dict[tuple[RoverId, RoverId], dict[str, object]] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        for a, b in self.graph.edges:
-            self._edge_data[(min(a, b), max(a, b))] = self.graph.adj[a][b]
+        cfg = self.config
+        self._links = LinkStore(
+            cfg.sense_up_dbm, cfg.sense_down_dbm, cfg.debounce_s, cfg.stale_s, cfg.lost_s
+        )
+        self._pending = self._links.pending
+        self._other = {(min(a, b), max(a, b)): d for a, b, d in self.graph.edges(data=True)}
 
     def note_alive(self, rover_id: RoverId, t_s: float) -> None:
         """A sign of life that is not a neighbour list (a heartbeat)."""
@@ -117,49 +111,25 @@ class Topology:
         self._forwarded = edges
 
     def add_report(self, report: NeighbourReport) -> None:
-        a, t_s = report.rover_id, report.t_s
-        self.note_alive(a, t_s)
-        if t_s > self._reported_t_s.get(a, -math.inf):
-            self._reported_t_s[a] = t_s
-        listed = set()
-        links = self._links
-        up_dbm, down_dbm = self.config.sense_up_dbm, self.config.sense_down_dbm
-        for n in report.neighbours:  # runs for every entry of every list: kept inline
-            b, rssi, r = n.rover_id, n.rssi_dbm, n.range_m
-            if b == a or not (
-                isfinite(rssi)
-                and isfinite(n.bearing_rad)
-                and (r is None or (isfinite(r) and r >= 0.0))
-            ):
-                continue
-            listed.add(b)
-            link = links.get((a, b))
-            if link is None:
-                link = links[(a, b)] = _Directed(last=n, last_seen_t_s=t_s)
-            elif t_s < link.last_seen_t_s:
-                continue  # an older sample arriving late changes nothing
-            link.last, link.last_seen_t_s, link.omitted = n, t_s, False
-            resumes = t_s <= link.resume_by_t_s and rssi >= down_dbm
-            link.resume_by_t_s = -math.inf
-            if link.state is _DOWN and resumes:
-                link.state = _UP
-            elif rssi >= up_dbm:
-                if link.state is _DOWN:
-                    link.state, link.since_t_s = _PENDING, t_s
-            elif rssi < down_dbm or link.state is _PENDING:
-                link.state = _DOWN
-        # A list is whole (its pages are reassembled first): a neighbour left out of a newer
-        # list is not sensed any more, at once; silence is what `stale_s` is for.
-        before = self._heard.get(a)
-        if before is None:
-            self._heard[a] = listed
-            return
-        for b in before - listed:
-            link = links.get((a, b))
-            if link is not None and link.last_seen_t_s < t_s:
-                link.state, link.omitted = _DOWN, True
-                link.resume_by_t_s = -math.inf
-        self._heard[a] = listed | {b for b in before if (a, b) in links}
+        # Runs for every list: kept short. The entries are checked and applied at the next
+        # read (`LinkStore.flush`), as they would have been here.
+        a, t_s, ns = report.rover_id, report.t_s, report.neighbours
+        alive = self._alive_t_s
+        if t_s > alive.get(a, -math.inf):
+            alive[a] = t_s
+        reported = self._reported_t_s
+        if t_s > reported.get(a, -math.inf):
+            reported[a] = t_s
+        k = len(ns)
+        if k and ns[0].range_m is None:  # no range sensor, most likely
+            packed, nones = pack_with_nones(list(chain.from_iterable(map(_COLUMNS, ns)))), True
+        else:
+            try:
+                packed, nones = packer(k).pack(*chain.from_iterable(map(_COLUMNS, ns))), False
+            except struct.error:  # a range None (a malformed entry raises TypeError there)
+                packed = pack_with_nones(list(chain.from_iterable(map(_COLUMNS, ns))))
+                nones = True
+        self._pending.append((a, t_s, packed, ns, None, k, nones))
 
     def add_columns(
         self,
@@ -171,169 +141,206 @@ class Topology:
         ranges_m: Sequence[float | None],
         qualities: Sequence[float],
     ) -> None:
-        """`add_report` of a list given as columns (entry i of each)."""
-        n = tuple(map(Neighbour, rover_ids, bearings_rad, rssis_dbm, ranges_m, qualities))
-        self.add_report(NeighbourReport(rover_id, t_s, n))
-
-    def _direction_up(self, link: _Directed, now_s: float) -> bool:
-        """Advance one direction's machine to now_s (staleness, debounce); is it UP?
-
-        (`_advance` in `update` is the same, inlined: it runs for every directed link.)
-        """
-        cfg = self.config
-        if now_s - link.last_seen_t_s > cfg.stale_s:
-            if link.state is _UP:
-                link.resume_by_t_s = link.last_seen_t_s + cfg.lost_s
-            link.state = _DOWN
-        elif link.state is _PENDING and link.last_seen_t_s - link.since_t_s >= cfg.debounce_s:
-            link.state = _UP
-        return link.state is _UP
+        """`add_report` of a list given as columns, one entry per neighbour (a range None
+        where unknown), without a `Neighbour` per entry. The sequences are kept, not copied
+        (`sensed` makes its `Neighbour`s from them): they must not change afterwards."""
+        k = len(rover_ids)
+        if not (len(bearings_rad) == len(rssis_dbm) == len(ranges_m) == len(qualities) == k):
+            raise ValueError("the columns of a neighbour list must have one length")
+        alive = self._alive_t_s
+        if t_s > alive.get(rover_id, -math.inf):
+            alive[rover_id] = t_s
+        reported = self._reported_t_s
+        if t_s > reported.get(rover_id, -math.inf):
+            reported[rover_id] = t_s
+        cols = (rover_ids, bearings_rad, rssis_dbm, ranges_m, qualities)
+        rows = chain.from_iterable(zip(rover_ids, bearings_rad, rssis_dbm, ranges_m, strict=True))
+        if k and ranges_m[0] is None:  # no range sensor, most likely
+            packed, nones = pack_with_nones(list(rows)), True
+        else:
+            try:
+                packed, nones = packer(k).pack(*rows), False
+            except struct.error:  # a range None (a malformed entry raises TypeError there)
+                again = zip(rover_ids, bearings_rad, rssis_dbm, ranges_m, strict=True)
+                packed, nones = pack_with_nones(list(chain.from_iterable(again))), True
+        self._pending.append((rover_id, t_s, packed, (None,) * k, cols, k, nones))
 
     def coming_up(self) -> set[tuple[RoverId, RoverId]]:
         """Pairs (a < b) not in G of which one end has a fresh PENDING sense of the other:
         an edge that will be up within `debounce_s` if its samples hold (as of the last
         `update`)."""
-        now_s, stale_s, g = self.now_s, self.config.stale_s, self.graph
+        links, g = self._links, self.graph
+        links.flush()
+        n = links.n
+        fresh = self.now_s - links.seen[:n] <= self.config.stale_s
         found: set[tuple[RoverId, RoverId]] = set()
-        for (a, b), link in self._links.items():
-            if (
-                link.state is _PENDING
-                and now_s - link.last_seen_t_s <= stale_s
-                and not g.has_edge(a, b)
-            ):
+        for s in np.flatnonzero((links.state[:n] == PENDING) & fresh).tolist():
+            a, b = links.src.item(s), links.dst.item(s)
+            if not g.has_edge(a, b):
                 found.add((min(a, b), max(a, b)))
         return found
 
     def sensed(self, a: RoverId, b: RoverId, now_s: float) -> Neighbour | None:
         """What `a` last sensed of `b`, if that sample is younger than `stale_s`."""
-        link = self._links.get((a, b))
-        if link is None or link.omitted or now_s - link.last_seen_t_s > self.config.stale_s:
+        links = self._links
+        if self._pending:
+            links.flush()
+        asked = links.asked.get((a, b))
+        if asked is None:  # (the controller asks for the same pairs many times a tick)
+            s = links.slot_of.get((a, b))
+            if s is None:
+                return None
+            asked = links.asked[(a, b)] = (
+                links.seen.item(s),
+                links.omitted.item(s),
+                links.sample(s),
+            )
+        seen_t_s, omitted, sample = asked
+        if omitted or now_s - seen_t_s > self.config.stale_s:
             return None
-        return link.last
+        return sample
+
+    def _link_states(self) -> dict[tuple[RoverId, RoverId], tuple[int, float, float, bool, float]]:
+        """Each directed link's (state, since_t_s, last_seen_t_s, omitted, resume_by_t_s), as
+        the plain reference keeps them (for the differential tests)."""
+        links = self._links
+        links.flush()
+        n = links.n
+        return dict(
+            zip(
+                zip(links.src[:n].tolist(), links.dst[:n].tolist(), strict=True),
+                zip(
+                    links.state[:n].tolist(),
+                    links.since[:n].tolist(),
+                    links.seen[:n].tolist(),
+                    links.omitted[:n].tolist(),
+                    links.resume[:n].tolist(),
+                    strict=True,
+                ),
+                strict=True,
+            )
+        )
+
+    def _heard_sets(self) -> dict[RoverId, set[RoverId]]:
+        """Each rover that sent a list -> the rovers it has listed and not forgotten."""
+        links = self._links
+        links.flush()
+        ids = links.rover_ids
+        heard: dict[RoverId, set[RoverId]] = {
+            ids[i]: set() for i in np.flatnonzero(links.reported).tolist()
+        }
+        for a, b in zip(links.src[: links.n].tolist(), links.dst[: links.n].tolist(), strict=True):
+            heard[a].add(b)
+        return heard
 
     def update(self, now_s: float) -> TopologyChange:
         """Advance the hysteresis to `now_s`, rebuild G and say what changed."""
         self.now_s = now_s
         cfg = self.config
-        alive = {r for r, t in self._alive_t_s.items() if now_s - t <= cfg.lost_s}
-        for rover in [r for r in self._alive_t_s if r not in alive]:
-            del self._alive_t_s[rover]
-            self._reported_t_s.pop(rover, None)
-        # Every link's source has a `_heard` entry; with no silent source among them there is
-        # nothing to delete, and the links are walked in place (the usual tick).
-        if any(s and a not in alive for a, s in self._heard.items()):
-            edges = self._walk_deleting(alive, now_s)
-        else:
-            edges = self._walk(alive, now_s)
-        heard = {r for r, t in self._reported_t_s.items() if now_s - t <= cfg.stale_s}
+        times = self._alive_t_s
+        rovers = np.fromiter(times, np.int64, len(times))
+        fresh = now_s - np.fromiter(times.values(), np.float64, len(times)) <= cfg.lost_s
+        if not fresh.all():
+            for rover in rovers[~fresh].tolist():
+                del times[rover]
+                self._reported_t_s.pop(rover, None)
+            rovers = rovers[fresh]
+        alive = set(rovers.tolist())
+        links = self._links
+        links.flush()
+        alive_ix = np.zeros(len(links.rover_ids), dtype=np.bool_)
+        ix = links.known(rovers)
+        alive_ix[ix[ix >= 0]] = True
+        both, weight = links.walk(alive_ix, now_s)
+        extra = self._fill_in(alive, both) if self._forwarded else _NO_EDGES
+        change = self._apply(alive, both, weight, extra)
+        live = alive_ix[links.src_ix[: links.n]]
+        if not live.all():  # a silent rover's links are forgotten
+            links.forget(live)
+        return change
+
+    def _fill_in(
+        self, alive: set[RoverId], both: I64
+    ) -> dict[tuple[RoverId, RoverId], float]:  # fmt: skip
+        """The forwarded edges G takes: with an end not heard directly, and not direct."""
+        now_s, stale_s = self.now_s, self.config.stale_s
+        heard = {r for r, t in self._reported_t_s.items() if now_s - t <= stale_s}
+        links = self._links
+        direct = np.zeros(links.n, dtype=np.bool_)
+        direct[both] = True
+        slot_of = links.slot_of
+        extra: dict[tuple[RoverId, RoverId], float] = {}
         for (a, b), weight in self._forwarded.items():
             if a in alive and b in alive and not (a in heard and b in heard):
-                edges.setdefault((a, b), weight)
-        return self._apply(alive, edges)
-
-    def _walk(self, alive: set[RoverId], now_s: float) -> dict[tuple[RoverId, RoverId], float]:
-        """Each pair's edge: both directions UP. `_direction_up` inlined, called exactly
-        where `_walk_deleting` calls it (a direction whose reverse is not UP is not advanced:
-        the order of advances and samples decides the machine, so it must not change)."""
-        links = self._links
-        get = links.get
-        stale_s, debounce_s, lost_s = (
-            self.config.stale_s,
-            self.config.debounce_s,
-            self.config.lost_s,
-        )
-        up, pending, down = _UP, _PENDING, _DOWN
-        edges: dict[tuple[RoverId, RoverId], float] = {}
-        for key, link in links.items():
-            a, b = key
-            if a < b:
-                if b not in alive:
-                    continue
-                seen = link.last_seen_t_s
-                if now_s - seen > stale_s:
-                    if link.state is up:
-                        link.resume_by_t_s = seen + lost_s
-                    link.state = down
-                    continue
-                if link.state is pending and seen - link.since_t_s >= debounce_s:
-                    link.state = up
-                elif link.state is not up:
-                    continue
-                back = get((b, a))
-                if back is None:
-                    continue
-                seen = back.last_seen_t_s
-                if now_s - seen > stale_s:
-                    if back.state is up:
-                        back.resume_by_t_s = seen + lost_s
-                    back.state = down
-                    continue
-                if back.state is pending and seen - back.since_t_s >= debounce_s:
-                    back.state = up
-                elif back.state is not up:
-                    continue
-                r_ab, r_ba = link.last.range_m, back.last.range_m
-                edges[key] = 1.0 if r_ab is None or r_ba is None else (r_ab + r_ba) / 2.0
-            elif (b, a) not in links:  # keep its state current for `sensed`
-                seen = link.last_seen_t_s
-                if now_s - seen > stale_s:
-                    if link.state is up:
-                        link.resume_by_t_s = seen + lost_s
-                    link.state = down
-                elif link.state is pending and seen - link.since_t_s >= debounce_s:
-                    link.state = up
-        return edges
-
-    def _walk_deleting(
-        self, alive: set[RoverId], now_s: float
-    ) -> dict[tuple[RoverId, RoverId], float]:
-        """`_walk`, forgetting the links of silent rovers as it goes (in iteration order)."""
-        edges: dict[tuple[RoverId, RoverId], float] = {}
-        for (a, b), link in list(self._links.items()):
-            if a not in alive:
-                del self._links[(a, b)]
-                self._heard.get(a, set()).discard(b)
-                continue
-            if a < b and b in alive and self._direction_up(link, now_s):
-                back = self._links.get((b, a))
-                if back is not None and self._direction_up(back, now_s):
-                    edges[(a, b)] = _weight(link.last, back.last)
-            elif a > b and (b, a) not in self._links:
-                self._direction_up(link, now_s)  # keep its state current for `sensed`
-        return edges
+                s = slot_of.get((a, b))
+                if s is None or not direct[s]:
+                    extra[(a, b)] = weight
+        return extra
 
     def _apply(
-        self, alive: set[RoverId], edges: dict[tuple[RoverId, RoverId], float]
+        self,
+        alive: set[RoverId],
+        both: I64,
+        weight: F64,
+        extra: dict[tuple[RoverId, RoverId], float],
     ) -> TopologyChange:
-        """Bring G to `alive` and `edges`. G's edges are mirrored in `_edge_data` (a < b ->
-        the edge's own attribute dict), so that a tick touches networkx only for what changed
-        and writes the weights straight into the edges' dicts."""
-        g = self.graph
-        mirror = self._edge_data
-        nodes = g.nodes
-        joined = tuple(sorted(r for r in alive if r not in nodes))
-        lost = tuple(sorted(set(nodes) - alive)) if len(nodes) + len(joined) > len(alive) else ()
+        """Bring G to `alive` and its edges: the direct ones (their forward slots `both`, in
+        link order, with `weight`), then `extra`. G is touched only for what changed; the
+        weights are written straight into the edges' own dicts."""
+        g, links, other = self.graph, self._links, self._other
+        nodes = set(g)
+        joined = tuple(sorted(alive - nodes))
+        lost = tuple(sorted(nodes - alive)) if len(nodes) + len(joined) > len(alive) else ()
         g.remove_nodes_from(lost)
         g.add_nodes_from(joined)
-        up = tuple(sorted(e for e in edges if e not in mirror))
-        gone = [e for e in mirror if e not in edges]
+        n = links.n
+        was, now = links.in_g[:n], np.zeros(n, dtype=np.bool_)
+        now[both] = True
+        came, went = both[~was[both]], np.flatnonzero(was & ~now)
+        src, dst, edge = links.src, links.dst, links.edge
+        gone: list[tuple[RoverId, RoverId]] = []
+        for s in went.tolist():
+            e = (src.item(s), dst.item(s))
+            if e in extra:
+                other[e] = edge[s]  # direct no more, forwarded now
+            else:
+                gone.append(e)
+            edge[s] = None
+        for e in [e for e in other if e not in extra]:
+            slot = links.slot_of.get(e)
+            if slot is None or not now[slot]:
+                gone.append(e)
+                del other[e]
         down = tuple(sorted(e for e in gone if e[0] in alive and e[1] in alive))
         g.remove_edges_from(down)
         lost_edges = tuple(sorted(e for e in gone if not (e[0] in alive and e[1] in alive)))
-        for e in gone:
-            del mirror[e]
-        for e, w in edges.items():
-            data = mirror.get(e)
+        up: list[tuple[RoverId, RoverId]] = []
+        adj = g.adj
+        for s in came.tolist():  # in link order, as the edges were walked
+            a, b = src.item(s), dst.item(s)
+            data = other.pop((a, b), None)
             if data is None:
-                a, b = e
-                g.add_edge(a, b, weight=w)
-                mirror[e] = g.adj[a][b]
+                up.append((a, b))
+                g.add_edge(a, b)
+                data = adj[a][b]
+            edge[s] = data
+        links.in_g[:n] = now
+        links.weight[went] = math.nan
+        links.weight[came] = math.nan  # new, or forwarded before: written whatever it was
+        # what a tick costs per edge: only changed weights are written (compared bit for bit)
+        changed = both[links.weight[both].view(np.int64) != weight.view(np.int64)]
+        if len(changed):
+            w = weight[links.weight[both].view(np.int64) != weight.view(np.int64)]
+            deque(map(dict.__setitem__, edge[changed].tolist(), repeat("weight"), w.tolist()), 0)
+            links.weight[changed] = w
+        for e, w in extra.items():
+            data = other.get(e)
+            if data is None:
+                up.append(e)
+                g.add_edge(*e, weight=w)
+                other[e] = adj[e[0]][e[1]]
             else:
                 data["weight"] = w
-        return TopologyChange(edges_up=up, edges_down=down + lost_edges, joined=joined, lost=lost)
-
-
-def _weight(ab: Neighbour, ba: Neighbour) -> float:
-    if ab.range_m is not None and ba.range_m is not None:
-        return (ab.range_m + ba.range_m) / 2.0
-    return 1.0
+        return TopologyChange(
+            edges_up=tuple(sorted(up)), edges_down=down + lost_edges, joined=joined, lost=lost
+        )
