@@ -41,13 +41,19 @@ import os
 import resource
 import statistics
 import time
-from collections.abc import Callable, Hashable, Sequence
+from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from gcs_rv.core.model import Neighbour, NeighbourReport, ObstacleAdvice, Telemetry
+from gcs_rv.core.model import (
+    Neighbour,
+    NeighbourReport,
+    ObstacleAdvice,
+    ReportColumns,
+    Telemetry,
+)
 from gcs_rv.core.profile import SIM
 from gcs_rv.core.record import Record
 from gcs_rv.link import Link, LinkConfig, PeerCodec, Received
@@ -113,24 +119,12 @@ class IdMap:
         )
         self.feed.add_report(NeighbourReport(rover, report.t_s, neighbours, report.yaw_rad))
 
-    def add_columns(
-        self,
-        rover_id: int,
-        t_s: float,
-        rover_ids: Sequence[int],
-        bearings_rad: Sequence[float],
-        rssis_dbm: Sequence[float],
-        ranges_m: Sequence[float | None],
-        qualities: Sequence[float],
-        yaw_rad: float | None,
-    ) -> None:
-        rover = self.base + rover_id
+    def add_columns(self, columns: ReportColumns) -> None:
+        rover = self.base + columns.rover_id
         ids = self.sent[rover]
-        if len(ids) != len(rover_ids):
-            raise ValueError(f"rover {rover} listed {len(rover_ids)}, sent {len(ids)}")
-        self.feed.add_columns(
-            rover, t_s, ids, bearings_rad, rssis_dbm, ranges_m, qualities, yaw_rad
-        )
+        if len(ids) != len(columns.rover_ids):
+            raise ValueError(f"rover {rover} listed {len(columns.rover_ids)}, sent {len(ids)}")
+        self.feed.add_columns(columns._replace(rover_id=rover, rover_ids=ids))
 
     def add_telemetry(self, telemetry: Telemetry) -> None:
         tel = dataclasses.replace(telemetry, rover_id=self.base + telemetry.rover_id)

@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 from bench_station_tick import DT_S, Fleet, neighbour_lists
 
-from gcs_rv.core.model import Neighbour, NeighbourReport
+from gcs_rv.core.model import Neighbour, NeighbourReport, ReportColumns
 from gcs_rv.core.profile import SIM
 from gcs_rv.core.topology import Topology
 from gcs_rv.station.collector import tune_collector
@@ -106,20 +106,9 @@ def lists_per_tick(
     return out
 
 
-def columns_of(reports: list[NeighbourReport]) -> list[tuple[Any, ...]]:
-    """The lists as the station could hand them over without Neighbours."""
-    return [
-        (
-            r.rover_id,
-            r.t_s,
-            [n.rover_id for n in r.neighbours],
-            [n.bearing_rad for n in r.neighbours],
-            [n.rssi_dbm for n in r.neighbours],
-            [n.range_m for n in r.neighbours],
-            [n.quality for n in r.neighbours],
-        )
-        for r in reports
-    ]
+def columns_of(reports: list[NeighbourReport]) -> list[ReportColumns]:
+    """The lists as the station hands them over, without Neighbours."""
+    return [ReportColumns.of(r) for r in reports]
 
 
 def one_tick(
@@ -129,7 +118,7 @@ def one_tick(
     t0 = time.process_time()
     if columns:
         for c in reports:
-            topo.add_columns(*c)
+            topo.add_columns(c)
     else:
         for r in reports:
             topo.add_report(r)

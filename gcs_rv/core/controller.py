@@ -11,7 +11,6 @@ every input and the time. It never sees a position.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from itertools import repeat
 
@@ -28,6 +27,7 @@ from gcs_rv.core.model import (
     NeighbourReport,
     ObstacleAdvice,
     ObstacleScan,
+    ReportColumns,
     RoverId,
     RoverState,
     RoverView,
@@ -136,35 +136,16 @@ class RendezvousController:
     # -- inputs -----------------------------------------------------------------------------
 
     def add_report(self, report: NeighbourReport) -> None:
-        n = report.neighbours
-        self.add_columns(
-            report.rover_id,
-            report.t_s,
-            [x.rover_id for x in n],
-            [x.bearing_rad for x in n],
-            [x.rssi_dbm for x in n],
-            [x.range_m for x in n],
-            [x.quality for x in n],
-            report.yaw_rad,
-        )
+        self.topology.add_report(report)
+        rover, yaw = report.rover_id, report.yaw_rad
+        for n in report.neighbours:  # the yaw each pair was last sensed at (eq. 1's R(theta))
+            self._latest.scan_yaw_rad[(rover, n.rover_id)] = yaw
 
-    def add_columns(
-        self,
-        rover_id: RoverId,
-        t_s: float,
-        rover_ids: Sequence[RoverId],
-        bearings_rad: Sequence[float],
-        rssis_dbm: Sequence[float],
-        ranges_m: Sequence[float | None],
-        qualities: Sequence[float],
-        yaw_rad: float | None,
-    ) -> None:
-        """`add_report` of a list given as columns (entry i of each), no `Neighbour` built."""
-        self.topology.add_columns(
-            rover_id, t_s, rover_ids, bearings_rad, rssis_dbm, ranges_m, qualities
-        )
-        # the yaw each pair was last sensed at (the paper's R(theta_i) in eq. 1)
-        self._latest.scan_yaw_rad.update(zip(zip(repeat(rover_id), rover_ids), repeat(yaw_rad)))
+    def add_columns(self, columns: ReportColumns) -> None:
+        """`add_report` of a list given as columns (no `Neighbour` built)."""
+        self.topology.add_columns(columns)
+        pairs = zip(repeat(columns.rover_id), columns.rover_ids)
+        self._latest.scan_yaw_rad.update(zip(pairs, repeat(columns.yaw_rad)))
 
     def add_telemetry(self, telemetry: Telemetry) -> None:
         """The autopilot's own state; it does not keep a rover in G (its neighbour lists do:

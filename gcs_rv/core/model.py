@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import enum
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 RoverId = int
 
@@ -47,6 +47,50 @@ class NeighbourReport:
     t_s: float
     neighbours: tuple[Neighbour, ...]
     yaw_rad: float | None = None
+
+
+class ReportColumns(NamedTuple):
+    """A `NeighbourReport` as columns: entry i of each sequence is one neighbour (a range None
+    where unknown). What the station hands the core for every list it receives, with no
+    `Neighbour` built per entry (a named tuple: one is built for every list). The sequences
+    are kept as they are, not copied: they must not change afterwards."""
+
+    rover_id: RoverId
+    t_s: float
+    rover_ids: Sequence[RoverId]
+    bearings_rad: Sequence[float]
+    rssis_dbm: Sequence[float]
+    ranges_m: Sequence[float | None]
+    qualities: Sequence[float]
+    yaw_rad: float | None = None
+
+    @classmethod
+    def of(cls, report: NeighbourReport) -> ReportColumns:
+        n = report.neighbours
+        return cls(
+            report.rover_id,
+            report.t_s,
+            tuple(x.rover_id for x in n),
+            tuple(x.bearing_rad for x in n),
+            tuple(x.rssi_dbm for x in n),
+            tuple(x.range_m for x in n),
+            tuple(x.quality for x in n),
+            report.yaw_rad,
+        )
+
+    def report(self) -> NeighbourReport:
+        """The same list as a `NeighbourReport` (one `Neighbour` per entry)."""
+        neighbours = tuple(
+            map(
+                Neighbour,
+                self.rover_ids,
+                self.bearings_rad,
+                self.rssis_dbm,
+                self.ranges_m,
+                self.qualities,
+            )
+        )
+        return NeighbourReport(self.rover_id, self.t_s, neighbours, self.yaw_rad)
 
 
 @dataclass(frozen=True, slots=True)

@@ -33,7 +33,6 @@ from __future__ import annotations
 import math
 import struct
 from collections import deque
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from itertools import chain, repeat
 from operator import attrgetter
@@ -42,7 +41,7 @@ import networkx as nx
 import numpy as np
 
 from gcs_rv.core.links import F64, I64, PENDING, Entry, LinkStore, pack_with_nones, packer
-from gcs_rv.core.model import Neighbour, NeighbourReport, RoverId
+from gcs_rv.core.model import Neighbour, NeighbourReport, ReportColumns, RoverId
 
 _COLUMNS = attrgetter("rover_id", "bearing_rad", "rssi_dbm", "range_m")
 _NO_EDGES: dict[tuple[RoverId, RoverId], float] = {}
@@ -131,19 +130,10 @@ class Topology:
                 nones = True
         self._pending.append((a, t_s, packed, ns, None, k, nones))
 
-    def add_columns(
-        self,
-        rover_id: RoverId,
-        t_s: float,
-        rover_ids: Sequence[RoverId],
-        bearings_rad: Sequence[float],
-        rssis_dbm: Sequence[float],
-        ranges_m: Sequence[float | None],
-        qualities: Sequence[float],
-    ) -> None:
-        """`add_report` of a list given as columns, one entry per neighbour (a range None
-        where unknown), without a `Neighbour` per entry. The sequences are kept, not copied
-        (`sensed` makes its `Neighbour`s from them): they must not change afterwards."""
+    def add_columns(self, columns: ReportColumns) -> None:
+        """`add_report` of a list given as columns, without a `Neighbour` per entry (`sensed`
+        makes its `Neighbour`s from the columns, which are kept, not copied)."""
+        rover_id, t_s, rover_ids, bearings_rad, rssis_dbm, ranges_m, qualities, _ = columns
         k = len(rover_ids)
         if not (len(bearings_rad) == len(rssis_dbm) == len(ranges_m) == len(qualities) == k):
             raise ValueError("the columns of a neighbour list must have one length")

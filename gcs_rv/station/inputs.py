@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from gcs_rv.core.linkstate import LISTENER_ID, LinkStateAdvert, LinkStateDb
-from gcs_rv.core.model import Neighbour, ObstacleAdvice, Telemetry
+from gcs_rv.core.model import Neighbour, ObstacleAdvice, ReportColumns, Telemetry
 from gcs_rv.protocol import (
     FieldValueError,
     LinkStateAssembler,
@@ -116,14 +116,16 @@ class Inbound:
         inputs.last_list_s = now_s
         inputs.last_list = done
         self.controller.add_columns(
-            done.rover_id,
-            now_s,
-            done.system_ids,
-            done.bearings_rad,
-            done.rssis_dbm,
-            done.ranges_m,
-            done.qualities,
-            done.yaw_rad,
+            ReportColumns(
+                done.rover_id,
+                now_s,
+                done.system_ids,
+                done.bearings_rad,
+                done.rssis_dbm,
+                done.ranges_m,
+                done.qualities,
+                done.yaw_rad,
+            )
         )
 
     def _obstacle(self, msg: Any, now_s: float) -> None:

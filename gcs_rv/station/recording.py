@@ -10,11 +10,16 @@ same inputs to a fresh controller and check it decides the same (`gcs-rv replay 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
 from typing import Any, Protocol
 
 from gcs_rv.core.controller import RendezvousController, StepResult
-from gcs_rv.core.model import Neighbour, NeighbourReport, ObstacleAdvice, Telemetry
+from gcs_rv.core.model import (
+    Neighbour,
+    NeighbourReport,
+    ObstacleAdvice,
+    ReportColumns,
+    Telemetry,
+)
 
 
 class RunRecorder(Protocol):
@@ -127,27 +132,12 @@ class CoreFeed:
         self.recorder.core_report(report.t_s, report)
         self.controller.add_report(report)
 
-    def add_columns(
-        self,
-        rover_id: int,
-        t_s: float,
-        rover_ids: Sequence[int],
-        bearings_rad: Sequence[float],
-        rssis_dbm: Sequence[float],
-        ranges_m: Sequence[float | None],
-        qualities: Sequence[float],
-        yaw_rad: float | None,
-    ) -> None:
-        """`add_report` of a list given as columns (entry i of each): the report (one
-        `Neighbour` per entry) is built only for a recorder that keeps it."""
+    def add_columns(self, columns: ReportColumns) -> None:
+        """`add_report` of a list given as columns: the report (one `Neighbour` per entry) is
+        built only for a recorder that keeps it."""
         if self._records:
-            neighbours = tuple(
-                map(Neighbour, rover_ids, bearings_rad, rssis_dbm, ranges_m, qualities)
-            )
-            self.recorder.core_report(t_s, NeighbourReport(rover_id, t_s, neighbours, yaw_rad))
-        self.controller.add_columns(
-            rover_id, t_s, rover_ids, bearings_rad, rssis_dbm, ranges_m, qualities, yaw_rad
-        )
+            self.recorder.core_report(columns.t_s, columns.report())
+        self.controller.add_columns(columns)
 
     def add_telemetry(self, telemetry: Telemetry) -> None:
         payload = {

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from gcs_rv.core import links as link_store
-from gcs_rv.core.model import Neighbour, NeighbourReport
+from gcs_rv.core.model import Neighbour, NeighbourReport, ReportColumns
 from gcs_rv.core.profile import SIM
 from gcs_rv.core.topology import Topology, TopologyConfig
 from tests.core import topology_reference as ref
@@ -74,19 +74,10 @@ def lists_at(
 
 def feed(fast: Topology, plain: ref.Topology, report: NeighbourReport, as_report: bool) -> None:
     plain.add_report(report)
-    ns = report.neighbours
     if as_report:
         fast.add_report(report)
     else:
-        fast.add_columns(
-            report.rover_id,
-            report.t_s,
-            [n.rover_id for n in ns],
-            [n.bearing_rad for n in ns],
-            [n.rssi_dbm for n in ns],
-            [n.range_m for n in ns],
-            [n.quality for n in ns],
-        )
+        fast.add_columns(ReportColumns.of(report))
 
 
 @pytest.mark.parametrize(
