@@ -109,16 +109,18 @@ class Topology:
         """The graph flooded by Algorithm 2, as (a, b) with a < b -> weight."""
         self._forwarded = edges
 
+    def _listed(self, rover: RoverId, t_s: float) -> None:
+        """A list of `rover`'s, measured at `t_s`: a sign of life, and its latest report."""
+        if t_s > self._alive_t_s.get(rover, -math.inf):
+            self._alive_t_s[rover] = t_s
+        if t_s > self._reported_t_s.get(rover, -math.inf):
+            self._reported_t_s[rover] = t_s
+
     def add_report(self, report: NeighbourReport) -> None:
         # Runs for every list: kept short. The entries are checked and applied at the next
         # read (`LinkStore.flush`), as they would have been here.
         a, t_s, ns = report.rover_id, report.t_s, report.neighbours
-        alive = self._alive_t_s
-        if t_s > alive.get(a, -math.inf):
-            alive[a] = t_s
-        reported = self._reported_t_s
-        if t_s > reported.get(a, -math.inf):
-            reported[a] = t_s
+        self._listed(a, t_s)
         k = len(ns)
         if k and ns[0].range_m is None:  # no range sensor, most likely
             packed, nones = pack_with_nones(list(chain.from_iterable(map(_COLUMNS, ns)))), True
@@ -137,12 +139,7 @@ class Topology:
         k = len(rover_ids)
         if not (len(bearings_rad) == len(rssis_dbm) == len(ranges_m) == len(qualities) == k):
             raise ValueError("the columns of a neighbour list must have one length")
-        alive = self._alive_t_s
-        if t_s > alive.get(rover_id, -math.inf):
-            alive[rover_id] = t_s
-        reported = self._reported_t_s
-        if t_s > reported.get(rover_id, -math.inf):
-            reported[rover_id] = t_s
+        self._listed(rover_id, t_s)
         cols = (rover_ids, bearings_rad, rssis_dbm, ranges_m, qualities)
         rows = chain.from_iterable(zip(rover_ids, bearings_rad, rssis_dbm, ranges_m, strict=True))
         if k and ranges_m[0] is None:  # no range sensor, most likely
