@@ -94,7 +94,10 @@ class Inbound:
         return sum(self.drops.values())
 
     def rover(self, system_id: int) -> RoverInputs:
-        return self.rovers.setdefault(system_id, RoverInputs())
+        got = self.rovers.get(system_id)  # (setdefault would build one for every list)
+        if got is None:
+            got = self.rovers[system_id] = RoverInputs()
+        return got
 
     def _neighbour_page(self, msg: Any, now_s: float) -> None:
         sender = msg.get_srcSystem()
