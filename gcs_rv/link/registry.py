@@ -67,13 +67,7 @@ RegistryEvent = VehicleAppeared | VehicleLost | VehicleBack
 
 
 class _Track:
-    """Mutable per-vehicle state; published as frozen VehicleState snapshots.
-
-    `snapshot` is the last VehicleState published, kept until a field it shows changes:
-    whatever sets one of those fields sets `snapshot` to None (all of it is in this module).
-    The station asks for every vehicle on every tick, and building a frozen dataclass of 14
-    fields is ~2 us; most ticks nothing it shows has changed since the last.
-    """
+    """Mutable per-vehicle state; published as frozen VehicleState snapshots."""
 
     __slots__ = (
         "armed",
@@ -88,7 +82,6 @@ class _Track:
         "mav_type",
         "mode",
         "quality",
-        "snapshot",
         "speed",
         "win_gaps",
         "win_got",
@@ -109,7 +102,6 @@ class _Track:
         self.quality = LinkQuality(0.0, 0.0)
         self.lost = False
         self.conflict = False
-        self.snapshot: VehicleState | None = None
 
 
 def _finite_or_none(value: float) -> float | None:
@@ -159,13 +151,11 @@ class VehicleRegistry:
             self._on_heartbeat(track, msg, now_s)
             if track.lost:
                 track.lost = False
-                track.snapshot = None
                 return VehicleBack(key, self._state(key, track))
             return None
         handler = self._handlers.get(msg._type)
         if handler is not None:
             handler(track, msg)
-            track.snapshot = None
         return None
 
     def set_conflict(self, key: VehicleKey, conflict: bool) -> None:
@@ -173,7 +163,6 @@ class VehicleRegistry:
         track = self._tracks.get(key)
         if track is not None:
             track.conflict = conflict
-            track.snapshot = None
 
     def check(self, now_s: float) -> list[RegistryEvent]:
         """Mark vehicles silent for lost_after_s as lost; returns the VehicleLost events."""
@@ -182,7 +171,6 @@ class VehicleRegistry:
             silent_s = now_s - track.last_hb_s
             if not track.lost and silent_s >= self.lost_after_s:
                 track.lost = True
-                track.snapshot = None
                 events.append(VehicleLost(key, silent_s))
         return events
 
@@ -197,13 +185,11 @@ class VehicleRegistry:
         if elapsed_s >= self._window_s:
             got, gaps = track.win_got, track.win_gaps
             track.quality = LinkQuality(gaps / (got + gaps), got / elapsed_s)
-            track.snapshot = None
             track.win_start_s, track.win_got, track.win_gaps = now_s, 0, 0
 
     @staticmethod
     def _on_heartbeat(track: _Track, msg: Any, now_s: float) -> None:
         track.last_hb_s = now_s
-        track.snapshot = None
         track.mav_type, track.autopilot = msg.type, msg.autopilot
         track.custom_mode = msg.custom_mode
         track.mode = mode_name(msg.type, msg.autopilot, msg.custom_mode)
@@ -227,13 +213,6 @@ class VehicleRegistry:
 
     @staticmethod
     def _state(key: VehicleKey, t: _Track) -> VehicleState:
-        state = t.snapshot
-        if state is None:
-            state = t.snapshot = VehicleRegistry._build_state(key, t)
-        return state
-
-    @staticmethod
-    def _build_state(key: VehicleKey, t: _Track) -> VehicleState:
         return VehicleState(
             system_id=key[0],
             component_id=key[1],

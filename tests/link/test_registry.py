@@ -5,8 +5,6 @@ from __future__ import annotations
 from typing import Any
 
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 from gcs_rv.link import VehicleAppeared, VehicleBack, VehicleLost, VehicleRegistry
 from gcs_rv.link.modes import mode_name, rover_mode_number
@@ -80,58 +78,3 @@ def test_silence_makes_a_vehicle_lost_and_a_heartbeat_brings_it_back() -> None:
     back = reg.observe(received(rover, rover_heartbeat()), 7.0)
     assert isinstance(back, VehicleBack)
     assert not back.state.lost
-
-
-def _telemetry(kind: int, value: int) -> Any:
-    d = dialect()
-    if kind == 0:
-        return rover_heartbeat(value % 20, armed=bool(value & 1))
-    if kind == 1:
-        return d.MAVLink_sys_status_message(
-            0, 0, 0, 500, value * 7, -1, value % 120 - 10, 0, 0, 0, 0, 0, 0
-        )
-    if kind == 2:
-        return d.MAVLink_battery_status_message(
-            0, 0, 0, 2000, [3700] * 10, -1, -1, -1, value % 120 - 10
-        )
-    if kind == 3:
-        return d.MAVLink_vfr_hud_message(
-            0.0, value / 10 if value % 7 else float("nan"), 90, 10, 0.0, 0.0
-        )
-    return d.MAVLink_attitude_message(value, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # not handled
-
-
-@settings(max_examples=60, deadline=None)
-@given(
-    ops=st.lists(
-        st.tuples(
-            st.integers(0, 7),  # 0-4 a message of that kind, 5 check, 6 conflict on, 7 off
-            st.integers(1, 3),  # the vehicle's system id
-            st.integers(0, 255),  # a value, and the sequence number
-            st.floats(0.0, 4.0),  # time since the previous operation
-        ),
-        max_size=80,
-    )
-)
-def test_published_states_are_always_what_the_tracks_say(ops: list[Any]) -> None:
-    """The registry keeps each VehicleState until something it shows changes: after every
-    operation, what it publishes is a state built afresh from the track."""
-    reg, now_s = VehicleRegistry(lost_after_s=5.0, quality_window_s=2.0), 0.0
-    codecs = {s: packer(s, 1) for s in (1, 2, 3)}
-    for op, system_id, value, dt_s in ops:
-        now_s += dt_s
-        key = (system_id, 1)
-        if op <= 4:
-            codec = codecs[system_id]
-            codec._tx.seq = value
-            reg.observe(received(codec, _telemetry(op, value)), now_s)
-        elif op == 5:
-            reg.check(now_s)
-        else:
-            reg.set_conflict(key, op == 6)
-        for k in list(reg._tracks):
-            fresh = VehicleRegistry._build_state(k, reg._tracks[k])
-            assert reg.get(k) == fresh
-        assert reg.vehicles() == [
-            VehicleRegistry._build_state(k, t) for k, t in reg._tracks.items()
-        ]
