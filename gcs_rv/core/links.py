@@ -457,6 +457,17 @@ def pack_with_nones(values: list[Any]) -> bytes:
         raise TypeError(f"a neighbour entry that is not numbers: {e}") from None
 
 
+def pack_entries(values: list[Any]) -> tuple[bytes, bool]:
+    """A list's entries, (id, bearing, rssi, range) each end to end, packed as `packer` packs
+    them, and whether a NaN range in the packing stands for None (`pack_with_nones`)."""
+    if len(values) >= 4 and values[3] is None:  # no range sensor, most likely
+        return pack_with_nones(values), True
+    try:
+        return packer(len(values) // 4).pack(*values), False
+    except struct.error:  # a range None (a malformed entry raises TypeError there)
+        return pack_with_nones(values), True
+
+
 class _Batch:
     """The lists of one flush, end to end."""
 

@@ -31,7 +31,6 @@ is the same machine written plainly, and the two must agree tick by tick.
 from __future__ import annotations
 
 import math
-import struct
 from collections import deque
 from dataclasses import dataclass, field
 from itertools import chain, repeat
@@ -40,7 +39,7 @@ from operator import attrgetter
 import networkx as nx
 import numpy as np
 
-from gcs_rv.core.links import F64, I64, PENDING, Entry, LinkStore, pack_with_nones, packer
+from gcs_rv.core.links import F64, I64, PENDING, Entry, LinkStore, pack_entries
 from gcs_rv.core.model import Neighbour, NeighbourReport, ReportColumns, RoverId
 
 _COLUMNS = attrgetter("rover_id", "bearing_rad", "rssi_dbm", "range_m")
@@ -121,16 +120,8 @@ class Topology:
         # read (`LinkStore.flush`), as they would have been here.
         a, t_s, ns = report.rover_id, report.t_s, report.neighbours
         self._listed(a, t_s)
-        k = len(ns)
-        if k and ns[0].range_m is None:  # no range sensor, most likely
-            packed, nones = pack_with_nones(list(chain.from_iterable(map(_COLUMNS, ns)))), True
-        else:
-            try:
-                packed, nones = packer(k).pack(*chain.from_iterable(map(_COLUMNS, ns))), False
-            except struct.error:  # a range None (a malformed entry raises TypeError there)
-                packed = pack_with_nones(list(chain.from_iterable(map(_COLUMNS, ns))))
-                nones = True
-        self._pending.append((a, t_s, packed, ns, None, k, nones))
+        packed, nones = pack_entries(list(chain.from_iterable(map(_COLUMNS, ns))))
+        self._pending.append((a, t_s, packed, ns, None, len(ns), nones))
 
     def add_columns(self, columns: ReportColumns) -> None:
         """`add_report` of a list given as columns, without a `Neighbour` per entry (`sensed`
@@ -141,15 +132,8 @@ class Topology:
             raise ValueError("the columns of a neighbour list must have one length")
         self._listed(rover_id, t_s)
         cols = (rover_ids, bearings_rad, rssis_dbm, ranges_m, qualities)
-        rows = chain.from_iterable(zip(rover_ids, bearings_rad, rssis_dbm, ranges_m, strict=True))
-        if k and ranges_m[0] is None:  # no range sensor, most likely
-            packed, nones = pack_with_nones(list(rows)), True
-        else:
-            try:
-                packed, nones = packer(k).pack(*rows), False
-            except struct.error:  # a range None (a malformed entry raises TypeError there)
-                again = zip(rover_ids, bearings_rad, rssis_dbm, ranges_m, strict=True)
-                packed, nones = pack_with_nones(list(chain.from_iterable(again))), True
+        rows = zip(rover_ids, bearings_rad, rssis_dbm, ranges_m, strict=True)
+        packed, nones = pack_entries(list(chain.from_iterable(rows)))
         self._pending.append((rover_id, t_s, packed, (None,) * k, cols, k, nones))
 
     def coming_up(self) -> set[tuple[RoverId, RoverId]]:
@@ -315,9 +299,10 @@ class Topology:
         links.weight[went] = math.nan
         links.weight[came] = math.nan  # new, or forwarded before: written whatever it was
         # what a tick costs per edge: only changed weights are written (compared bit for bit)
-        changed = both[links.weight[both].view(np.int64) != weight.view(np.int64)]
+        differs = links.weight[both].view(np.int64) != weight.view(np.int64)
+        changed = both[differs]
         if len(changed):
-            w = weight[links.weight[both].view(np.int64) != weight.view(np.int64)]
+            w = weight[differs]
             deque(map(dict.__setitem__, edge[changed].tolist(), repeat("weight"), w.tolist()), 0)
             links.weight[changed] = w
         for e, w in extra.items():
