@@ -47,13 +47,7 @@ from typing import Any
 
 import numpy as np
 
-from gcs_rv.core.model import (
-    Neighbour,
-    NeighbourReport,
-    ObstacleAdvice,
-    ReportColumns,
-    Telemetry,
-)
+from gcs_rv.core.model import ObstacleAdvice, ReportColumns, Telemetry
 from gcs_rv.core.profile import SIM
 from gcs_rv.core.record import Record
 from gcs_rv.link import Link, LinkConfig, PeerCodec, Received
@@ -109,15 +103,6 @@ class IdMap:
 
     def __init__(self, feed: CoreFeed, base: int, sent: dict[int, list[int]]) -> None:
         self.feed, self.base, self.sent = feed, base, sent
-
-    def add_report(self, report: NeighbourReport) -> None:
-        rover = self.base + report.rover_id
-        ids = self.sent[rover]
-        neighbours = tuple(
-            Neighbour(i, n.bearing_rad, n.rssi_dbm, n.range_m, n.quality)
-            for i, n in zip(ids, report.neighbours, strict=True)
-        )
-        self.feed.add_report(NeighbourReport(rover, report.t_s, neighbours, report.yaw_rad))
 
     def add_columns(self, columns: ReportColumns) -> None:
         rover = self.base + columns.rover_id

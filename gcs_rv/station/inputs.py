@@ -21,7 +21,6 @@ from gcs_rv.protocol import (
     NeighbourListAssembler,
     decode_obstacle_state,
 )
-from gcs_rv.protocol.neighbour_list import NeighbourColumns
 from gcs_rv.station import screening
 from gcs_rv.station.recording import CoreFeed
 from gcs_rv.station.screening import Drops
@@ -38,17 +37,15 @@ class RoverInputs:
     ground_speed_m_s: float | None = None
     lists: int = 0
     last_list_s: float | None = None
-    last_list: NeighbourColumns | None = None
+    last_list: ReportColumns | None = None  # as the core got it
 
     @property
     def neighbours(self) -> dict[int, Neighbour]:
         """The last list's neighbours by id (built when asked: the display asks, not the
         tick)."""
-        c = self.last_list
-        if c is None:
+        if self.last_list is None:
             return {}
-        n = map(Neighbour, c.system_ids, c.bearings_rad, c.rssis_dbm, c.ranges_m, c.qualities)
-        return dict(zip(c.system_ids, n, strict=True))
+        return {n.rover_id: n for n in self.last_list.report().neighbours}
 
 
 class Inbound:
@@ -114,22 +111,21 @@ class Inbound:
         if fault is not None:
             self.drops[fault] += 1
             return
+        columns = ReportColumns(
+            done.rover_id,
+            now_s,
+            done.system_ids,
+            done.bearings_rad,
+            done.rssis_dbm,
+            done.ranges_m,
+            done.qualities,
+            done.yaw_rad,
+        )
         inputs = self.rover(done.rover_id)
         inputs.lists += 1
         inputs.last_list_s = now_s
-        inputs.last_list = done
-        self.controller.add_columns(
-            ReportColumns(
-                done.rover_id,
-                now_s,
-                done.system_ids,
-                done.bearings_rad,
-                done.rssis_dbm,
-                done.ranges_m,
-                done.qualities,
-                done.yaw_rad,
-            )
-        )
+        inputs.last_list = columns
+        self.controller.add_columns(columns)
 
     def _obstacle(self, msg: Any, now_s: float) -> None:
         sender = msg.get_srcSystem()
