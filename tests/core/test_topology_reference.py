@@ -16,7 +16,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gcs_rv.core.model import Neighbour, NeighbourReport
-from gcs_rv.core.topology import Topology, TopologyConfig
+from gcs_rv.core.topology import Topology, TopologyChange, TopologyConfig
 from tests.core import topology_reference as ref
 
 CFG = dict(sense_up_dbm=-70.0, sense_down_dbm=-80.0, debounce_s=0.3, stale_s=0.5, lost_s=0.8)
@@ -46,22 +46,23 @@ tick = st.tuples(
 
 def state(topo: Topology | ref.Topology, now_s: float) -> object:
     g = topo.graph
-    if isinstance(topo, Topology):  # the fast one keeps its links in arrays
-        links, heard = topo._link_states(), topo._heard_sets()
-    else:
-        links = {
-            k: (v.state.value, v.since_t_s, v.last_seen_t_s, v.omitted, v.resume_by_t_s)
-            for k, v in topo._links.items()
-        }
-        heard = topo._heard
     return (
         sorted(g.nodes),
         sorted((min(a, b), max(a, b), d["weight"]) for a, b, d in g.edges(data=True)),
-        links,
+        topo._link_states(),
         {(a, b): topo.sensed(a, b, now_s) for a in ROVERS for b in ROVERS},
-        {a: sorted(s) for a, s in heard.items()},
+        {a: sorted(s) for a, s in topo._heard_sets().items()},
         dict(topo._alive_t_s),
         dict(topo._reported_t_s),
+    )
+
+
+def same_change(change: TopologyChange, expected: ref.TopologyChange) -> bool:
+    return (change.edges_up, change.edges_down, change.joined, change.lost) == (
+        expected.edges_up,
+        expected.edges_down,
+        expected.joined,
+        expected.lost,
     )
 
 
@@ -88,12 +89,7 @@ def run_both(ticks: list[Tick], period: float) -> None:
             fast.set_forwarded(dict(flooded))
             plain.set_forwarded(dict(flooded))
         change, expected = fast.update(now), plain.update(now)
-        assert (change.edges_up, change.edges_down, change.joined, change.lost) == (
-            expected.edges_up,
-            expected.edges_down,
-            expected.joined,
-            expected.lost,
-        ), f"tick {i}"
+        assert same_change(change, expected), f"tick {i}"
         assert state(fast, now) == state(plain, now), f"tick {i}"
 
 

@@ -22,6 +22,7 @@ from gcs_rv.core.model import Neighbour, NeighbourReport, ReportColumns
 from gcs_rv.core.profile import SIM
 from gcs_rv.core.topology import Topology, TopologyConfig
 from tests.core import topology_reference as ref
+from tests.core.test_topology_reference import same_change
 
 N = 200
 TICKS = 60
@@ -120,23 +121,15 @@ def test_a_creeping_fleet_with_silences_agrees_with_the_reference(
             fast.set_forwarded(dict(flooded))
             plain.set_forwarded(dict(flooded))
         change, expected = fast.update(now), plain.update(now)
-        assert (change.edges_up, change.edges_down, change.joined, change.lost) == (
-            expected.edges_up,
-            expected.edges_down,
-            expected.joined,
-            expected.lost,
-        ), f"tick {tick}"
+        assert same_change(change, expected), f"tick {tick}"
         assert sorted(fast.graph.nodes) == sorted(plain.graph.nodes), f"tick {tick}"
         assert sorted(fast.graph.edges(data="weight")) == sorted(
             plain.graph.edges(data="weight")
         ), f"tick {tick}"
         assert list(fast.graph.edges) == list(plain.graph.edges), f"tick {tick}: edge order"
-        links = {
-            k: (v.state.value, v.since_t_s, v.last_seen_t_s, v.omitted, v.resume_by_t_s)
-            for k, v in plain._links.items()
-        }
+        links = plain._link_states()
         assert fast._link_states() == links, f"tick {tick}"
-        assert fast._heard_sets() == plain._heard, f"tick {tick}"
+        assert fast._heard_sets() == plain._heard_sets(), f"tick {tick}"
         for a, b in links:
             assert fast.sensed(a, b, now) == plain.sensed(a, b, now), f"tick {tick}: {a}->{b}"
         assert fast.coming_up() == _coming_up(plain), f"tick {tick}"

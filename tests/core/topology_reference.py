@@ -150,6 +150,17 @@ class Topology:
             return None
         return link.last
 
+    def _link_states(self) -> dict[tuple[RoverId, RoverId], tuple[int, float, float, bool, float]]:
+        """Each directed link's (state, since_t_s, last_seen_t_s, omitted, resume_by_t_s): the
+        facts the fast topology's own `_link_states` must agree on."""
+        return {
+            k: (v.state.value, v.since_t_s, v.last_seen_t_s, v.omitted, v.resume_by_t_s)
+            for k, v in self._links.items()
+        }
+
+    def _heard_sets(self) -> dict[RoverId, set[RoverId]]:
+        return self._heard
+
     def update(self, now_s: float) -> TopologyChange:
         """Advance the hysteresis to `now_s`, rebuild G and say what changed."""
         self.now_s = now_s
