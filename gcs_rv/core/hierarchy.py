@@ -14,8 +14,10 @@ Each rover other than the leader D has a *target*: at first its parent p(u) in t
 - A rover of the plan that drops out of T (UNREACHABLE: a link of G went down, the rover still
   talks) keeps its former target holding for it for `hold_s`, as if it were still a child on
   its way: a parent that drove off the moment a child's link flickered would leave it behind
-  for good, and "gathered" is not declared while such a rover may come back. After `hold_s`
-  (or once it is LOST or FAULTY) it no longer counts.
+  for good, and "gathered" is not declared while such a rover may come back. When its former
+  target can hold no more (it dropped out too, or is lost), a rover of T that it senses, or
+  that senses it, holds instead. After `hold_s` (or once it is LOST or FAULTY) it no longer
+  counts.
 
 A replan (new graph, new leader, a rover excluded) assigns each rover its new tree parent,
 except that a rover keeps what it had when that is still sound: a rover merged beside another
@@ -88,9 +90,7 @@ class Hierarchy:
         return {
             rover: target
             for rover, (since_s, target) in self.dropped.items()
-            if t_s - since_s < self.hold_s
-            and target in self.roles
-            and self.roles[target].state not in EXCLUDED | {RoverState.UNREACHABLE}
+            if t_s - since_s < self.hold_s and self._can_hold(target)
         }
 
     # -- replanning -------------------------------------------------------------------------
@@ -119,7 +119,31 @@ class Hierarchy:
             gone = rover not in tree.members and rover not in tree.unreachable
             if gone and role.state not in EXCLUDED:
                 role.state, role.target = RoverState.LOST, None
+        self._rehome_holds(tree, senses)
         return events
+
+    def _can_hold(self, rover: RoverId) -> bool:
+        role = self.roles.get(rover)
+        return role is not None and role.state not in EXCLUDED | {RoverState.UNREACHABLE}
+
+    def _rehome_holds(self, tree: Tree, senses: Pairwise) -> None:
+        """A dropped rover whose holder can hold no more (it dropped out of T too, or is lost
+        or faulty) is held for by a rover of T it senses, or that senses it, the lowest id
+        first: that rover is the one whose driving off would leave it behind (the paper's
+        Scenario 3 when R1 powers off just as R2's marginal link to R3 flickers). The hold
+        keeps its start: a rover is held for `hold_s` in all, however often it is rehomed."""
+        homeless = sorted(
+            r for r, (_, holder) in self.dropped.items() if not self._can_hold(holder)
+        )
+        if not homeless:
+            return
+        able = [m for m in sorted(tree.members) if self._can_hold(m)]
+        for rover in homeless:
+            since_s = self.dropped[rover][0]
+            for other in able:
+                if other != rover and (senses(rover, other) or senses(other, rover)):
+                    self.dropped[rover] = (since_s, other)
+                    break
 
     def _carry_over(
         self, rover: RoverId, tree: Tree, senses: Pairwise

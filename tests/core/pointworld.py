@@ -50,6 +50,9 @@ class PointWorld:
     bearing_noise_rad: float = 0.0
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
     silent: set[RoverId] = field(default_factory=set)
+    # (a, b): a's lists leave b out though a senses it (a marginal link read low), G's truth
+    # unchanged
+    deaf: set[tuple[RoverId, RoverId]] = field(default_factory=set)
     misbehave: dict[RoverId, Misbehaviour] = field(default_factory=dict)
 
     def distance(self, a: RoverId, b: RoverId) -> float:
@@ -94,6 +97,7 @@ class PointWorld:
                     range_m=float(dist[i, j]) if self.with_range else None,
                 )
                 for j in np.nonzero(sense[i])[0]
+                if (a, live[j]) not in self.deaf
             )
             out.append(NeighbourReport(a, t_s, neighbours, yaw_rad=self.yaw_rad[a]))
         return out

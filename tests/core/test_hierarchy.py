@@ -273,3 +273,55 @@ def test_a_dropped_rover_lost_for_good_is_not_held_for() -> None:
     h2.replan(tree_of([(1, 2)]), 1.0, sensing.senses)
     h2.step(1.0, sensing.met, sensing.senses)
     assert h2.gathered
+
+
+def only_sensing(*pairs: Pair) -> Sensing:
+    """Sensing where only `pairs` (a senses b) hold, among rovers 1-9."""
+    sensing = Sensing()
+    sensing.blind = {(a, b) for a in range(1, 10) for b in range(1, 10)} - set(pairs)
+    return sensing
+
+
+def test_a_dropped_rover_whose_target_dropped_too_is_held_for_by_a_rover_it_senses() -> None:
+    """The paper's Scenario 3 when R2's marginal link to R3 flickers just as R1 powers off:
+    3 heads for 2, 4 for 1; 2 and 3 drop out of T together. 3 still senses 4 (one way), so 4
+    must hold for it, not drive off and leave it out of range for good."""
+    sensing = Sensing()
+    h, _ = Hierarchy.start(tree_of(CHAIN), 0.0, hold_s=10.0)
+    h.step(0.0, sensing.met, sensing.senses)
+    assert (h.target(3), states(h)[4]) == (2, S.MOVING)
+    one_way = only_sensing((3, 4), (4, 1), (1, 4))
+    h.replan(tree_with_isolated([(1, 4)], [2, 3]), 5.0, one_way.senses)
+    h.step(5.0, one_way.met, one_way.senses)
+    assert states(h)[2] is S.UNREACHABLE and states(h)[3] is S.UNREACHABLE
+    assert h.held_for(5.0) == {2: 1, 3: 4}  # 2's own target, the leader, holds for it
+    assert states(h)[4] is S.WAITING, "4 drove off from a rover that still senses it"
+    h.mark([2], S.LOST)  # 2 silent for good: the hold for 3 stays with 4
+    h.replan(tree_with_isolated([(1, 4)], [3]), 6.0, one_way.senses)
+    h.step(6.0, one_way.met, one_way.senses)
+    assert h.held_for(6.0) == {3: 4} and states(h)[4] is S.WAITING
+    h.replan(tree_of([(1, 4), (3, 4)]), 8.0, one_way.senses)  # the link is back
+    h.step(8.0, one_way.met, one_way.senses)
+    assert h.target(3) == 4 and states(h)[4] is S.WAITING and h.held_for(8.0) == {}
+
+
+def test_a_rehomed_hold_ends_when_the_first_one_would_have() -> None:
+    sensing = Sensing()
+    h, _ = Hierarchy.start(tree_of(CHAIN), 0.0, hold_s=10.0)
+    h.step(0.0, sensing.met, sensing.senses)
+    one_way = only_sensing((3, 4))
+    h.replan(tree_with_isolated([(1, 4)], [2, 3]), 5.0, one_way.senses)
+    h.step(14.9, one_way.met, one_way.senses)
+    assert states(h)[4] is S.WAITING
+    h.step(15.0, one_way.met, one_way.senses)
+    assert states(h)[4] is S.MOVING and h.held_for(15.0) == {}
+
+
+def test_a_dropped_rover_nobody_senses_is_not_held_for_once_its_target_dropped() -> None:
+    sensing = Sensing()
+    h, _ = Hierarchy.start(tree_of(CHAIN), 0.0, hold_s=10.0)
+    h.step(0.0, sensing.met, sensing.senses)
+    blind = only_sensing()
+    h.replan(tree_with_isolated([(1, 4)], [2, 3]), 5.0, blind.senses)
+    h.step(5.0, blind.met, blind.senses)
+    assert h.held_for(5.0) == {2: 1} and states(h)[4] is S.MOVING

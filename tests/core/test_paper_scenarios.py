@@ -151,6 +151,34 @@ def test_scenario_3_r1_powered_off_r2_reparents_to_r3_which_waits() -> None:
     assert trace.distance_increases == []
 
 
+def test_scenario_3_when_r3_stops_hearing_r2_just_as_r1_goes_off() -> None:
+    """R2-R3 is a marginal link (36.5 m of 40): in the demo, R3's lists sometimes leave R2
+    out. When that happens as R1 powers off, R2 drops out of T together with its target R1,
+    and no edge leads R3 to wait for it. R2 still senses R3, so R3 must hold for it: had R3
+    driven on to R0 it would have left R2 out of range for good (CI, 2026-12-14)."""
+    world = field_world()
+    off_s, heard_s = 20.0, 45.0  # R3 hears R2 again 25 s on: within the 30 s hold
+
+    def off(w: PointWorld) -> None:
+        w.silent.add(R1)
+        w.deaf.add((R3, R2))
+
+    hooks = {off_s: off, heard_s: lambda w: w.deaf.discard((R3, R2))}
+    controller = RendezvousController(R0, field_config())
+    trace = run(world, controller, 0.5, 1500.0, hooks=hooks)
+
+    waits = [t for t, s in trace.state_times[R3] if s is RoverState.WAITING]
+    assert waits, "R3 drove on with R2 left behind"
+    waits_at = waits[0]
+    assert off_s <= waits_at <= off_s + 5.0
+    assert first_time(trace, R3, RoverState.MOVING, after_s=waits_at) > heard_s
+    assert trace.targets[R2] == [R1, R3, R0]
+    assert trace.disconnected_at_s == []
+    assert trace.gathered_at_s is not None
+    for rover in (R2, R3):
+        assert trace.final_state(rover) is RoverState.ARRIVED
+
+
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_scenarios_hold_whatever_way_the_rovers_face(seed: int) -> None:
     """Bearings are body-frame: the outcome must not depend on the rovers' headings."""
