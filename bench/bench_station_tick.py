@@ -41,21 +41,24 @@ import os
 import resource
 import statistics
 import time
-from collections.abc import Callable, Hashable
+from collections.abc import Hashable
 from dataclasses import dataclass, field
+from itertools import chain
 from typing import Any
 
 import numpy as np
 
+from gcs_rv.core.blocks import ListBlock
 from gcs_rv.core.model import ObstacleAdvice, ReportColumns, Telemetry
 from gcs_rv.core.profile import SIM
 from gcs_rv.core.record import Record
-from gcs_rv.link import Link, LinkConfig, PeerCodec, Received
+from gcs_rv.link import Link, LinkConfig, PeerCodec
 from gcs_rv.protocol import NeighbourEntry, encode_neighbour_list, load_dialect
 from gcs_rv.station.collector import tune_collector
 from gcs_rv.station.inputs import AUTOPILOT, COMPANION, Inbound
 from gcs_rv.station.recording import CoreFeed, NoRecorder
-from gcs_rv.station.station import INBOUND, _from_core
+from gcs_rv.station.station import _from_core
+from gcs_rv.station.wiring import wire_inbound
 
 D = load_dialect()
 PER_LINK = 250  # vehicle system ids 1-250
@@ -110,6 +113,14 @@ class IdMap:
         if len(ids) != len(columns.rover_ids):
             raise ValueError(f"rover {rover} listed {len(columns.rover_ids)}, sent {len(ids)}")
         self.feed.add_columns(columns._replace(rover_id=rover, rover_ids=ids))
+
+    def add_block(self, block: ListBlock) -> None:
+        rovers = self.base + block.rover_ids
+        sent = [self.sent[r] for r in rovers.tolist()]
+        if [len(ids) for ids in sent] != np.diff(block.starts).tolist():
+            raise ValueError("a block's lists are not what was sent")
+        ids = np.fromiter(chain.from_iterable(sent), np.int64, block.entries)
+        self.feed.add_block(block._replace(rover_ids=rovers, ids=ids))
 
     def add_telemetry(self, telemetry: Telemetry) -> None:
         tel = dataclasses.replace(telemetry, rover_id=self.base + telemetry.rover_id)
@@ -194,7 +205,7 @@ def neighbour_lists(
 class StationTick:
     """The station's receive path and tick over `links` links, as Station runs them."""
 
-    def __init__(self, n: int) -> None:
+    def __init__(self, n: int, lane: bool = True) -> None:
         self.n = n
         self.controller_feed = self._feed()
         nets = (n + PER_LINK - 1) // PER_LINK
@@ -212,8 +223,7 @@ class StationTick:
                 else IdMap(self.controller_feed, k * PER_LINK, self.sent)
             )
             inbound = Inbound(feed)
-            for name in INBOUND:
-                link.on(name, self._handler(inbound))
+            wire_inbound(link, inbound, self.clock, raw=lane)  # as Station.__aenter__
             self.links.append(link)
             self.inbounds.append(inbound)
         self.record = Record()
@@ -227,9 +237,6 @@ class StationTick:
         for r, codec in autopilots.items():
             beat = D.MAVLink_heartbeat_message(10, 3, 129, 15, 4, 3)  # GROUND_ROVER, GUIDED
             self.links[split(r)[0]].on_data(("autopilot", r), codec.pack(beat))
-
-    def _handler(self, inbound: Inbound) -> Callable[[Received], None]:
-        return lambda item: inbound.handle(item.msg, self.now_s)  # as Station.__aenter__
 
     @staticmethod
     def _feed() -> CoreFeed:
@@ -269,9 +276,11 @@ class StationTick:
         links = self.links
         for k, peer, data in datagrams:
             links[k].on_data(peer, data)
+        for inbound in self.inbounds:  # the raw lane's lists: taken by the tick's `expire`
+            inbound.drain()  # below, here so that they count as the receive they are
         now = self.now_s
         t1 = cpu_s()
-        for inbound in self.inbounds:  # Station.tick from here on
+        for inbound in self.inbounds:  # Station.tick from here on (the lane drained first)
             inbound.expire(now)
         result = self.controller_feed.step(now)
         t2 = cpu_s()
@@ -312,11 +321,17 @@ class Timing:
 
 
 def run(
-    n: int, ticks: int, creep_m_s: float, seed: int, station_gc: bool = True, settle: int = 0
+    n: int,
+    ticks: int,
+    creep_m_s: float,
+    seed: int,
+    station_gc: bool = True,
+    settle: int = 0,
+    lane: bool = True,
 ) -> tuple[list[Timing], int]:
     fleet = Fleet.random(n, seed)
     rng = np.random.default_rng(seed + 1)
-    station = StationTick(n)
+    station = StationTick(n, lane)
     if station_gc:  # as `gcs-rv run` does once the station is up
         tune_collector()
     mav = D.MAVLink(None)
@@ -382,6 +397,12 @@ def main() -> None:
         action="store_true",
         help="leave the garbage collector as CPython sets it, not as the station tunes it",
     )
+    parser.add_argument(
+        "--no-lane",
+        action="store_true",
+        help="lists as messages, one by one (as a recording station takes them), not by the "
+        "raw lane",
+    )
     args = parser.parse_args()
     sizes = [int(s) for s in args.rovers.split(",")]
     print(
@@ -390,7 +411,8 @@ def main() -> None:
         f"{args.ticks} creeping + {args.ticks} still; CPU ms per tick (median); % core = "
         f"share of one core at {RATE_HZ:.0f} Hz; load average {os.getloadavg()[0]:.1f} on "
         f"{os.cpu_count()} cores; "
-        f"garbage collector {'default' if args.default_gc else 'tuned (tune_collector)'}"
+        f"garbage collector {'default' if args.default_gc else 'tuned (tune_collector)'}; "
+        f"lists {'as messages' if args.no_lane else 'by the raw lane'}"
     )
     header = (
         f"{'N':>5} {'E':>5} {'rebuilt':>8}  {'ours creep':>10} {'ours still':>10} "
@@ -400,7 +422,9 @@ def main() -> None:
     rows = []
     split_rows = []
     for n in sizes:
-        timings, _ = run(n, args.ticks, args.creep, args.seed, not args.default_gc, args.settle)
+        timings, _ = run(
+            n, args.ticks, args.creep, args.seed, not args.default_gc, args.settle, not args.no_lane
+        )
         creep = [t for t in timings if t.phase == "creep"]
         still = [t.ours_s for t in timings if t.phase == "still" and not t.rebuilt]
         rebuild = [t.ours_s for t in timings if t.rebuilt]

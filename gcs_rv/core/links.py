@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from gcs_rv.core.blocks import ListBlock
 from gcs_rv.core.keyindex import KeyIndex
 from gcs_rv.core.model import Neighbour, RoverId
 
@@ -55,7 +56,9 @@ Columns = tuple[
 Entry = tuple[
     RoverId, float, bytes, Sequence[Neighbour | None], Columns | None, int, bool
 ]  # fmt: skip
-_A, _T, _PACKED, _OBJS, _LEN, _UNKNOWN = (itemgetter(i) for i in (0, 1, 2, 3, 5, 6))
+_A, _T, _PACKED, _LEN, _UNKNOWN = (itemgetter(i) for i in (0, 1, 2, 5, 6))
+# ... or many lists as one `ListBlock` (the station's raw lane), kept in order with the rest
+Pending = Entry | ListBlock
 
 _FIELDS: tuple[tuple[str, Any, Any], ...] = (  # name, dtype, value of a fresh slot
     ("src", np.int64, 0),
@@ -130,7 +133,7 @@ class LinkStore:
         self.by_id: I64 = np.full(256, -1, dtype=np.int64)  # the same, for ids < _SMALL
         self.rover_ids: list[RoverId] = []
         self.reported: Mask = np.zeros(0, dtype=np.bool_)  # by dense index: sent a list
-        self.pending: list[Entry] = []  # kept in place: the topology appends to it
+        self.pending: list[Pending] = []  # kept in place: the topology appends to it
         # the lists that hold the slots' samples, by the count of entries flushed before them
         self.batches: dict[int, _Batch] = {}
         self.bases: list[int] = []  # their keys, ascending
@@ -257,17 +260,12 @@ class LinkStore:
         batch = list(pend)
         pend.clear()
         self.asked.clear()
-        r = len(batch)
-        rep_a = np.fromiter(map(_A, batch), np.int64, r)
-        rep_t = np.fromiter(map(_T, batch), np.float64, r)
-        counts = np.fromiter(map(_LEN, batch), np.int64, r)
-        e = int(counts.sum())
-        flat = np.frombuffer(b"".join(map(_PACKED, batch)), np.float64).reshape(e, 4)
+        rep_a, rep_t, counts, flat, unknown = _gathered(batch)
+        r, e = len(rep_a), len(flat)
         ids, bearing, rssi, rng = flat[:, 0].astype(np.int64), flat[:, 1], flat[:, 2], flat[:, 3]
         ok: Mask = np.isfinite(bearing) & np.isfinite(rssi)
         nan = np.isnan(rng)
         if nan.any():  # an unknown range (None) is fine, a NaN one is not
-            unknown = np.fromiter(map(_UNKNOWN, batch), np.bool_, r)
             ok &= ~nan | np.repeat(unknown, counts)
         ok &= ~(rng < 0.0) & ~np.isinf(rng)
         rep_ix = self.dense(rep_a)
@@ -411,7 +409,7 @@ class LinkStore:
         batch = self.batches[base]
         objs = batch.objs
         if objs is None:
-            objs = batch.objs = list(chain.from_iterable(map(_OBJS, batch.lists)))
+            objs = batch.objs = list(chain.from_iterable(map(_objs, batch.lists)))
         got = objs[where - base]
         if got is None:  # given as columns
             got = objs[where - base] = batch.made(where - base)
@@ -468,20 +466,77 @@ def pack_entries(values: list[Any]) -> tuple[bytes, bool]:
         return pack_with_nones(values), True
 
 
+def _gathered(batch: list[Pending]) -> tuple[I64, F64, I64, F64, Mask]:
+    """The pending lists' rovers, times, lengths, entries (id, bearing, rssi, range; one row
+    each) and whether a NaN range stands for None, in order."""
+    if not any(type(item) is ListBlock for item in batch):
+        entries: list[Entry] = batch  # type: ignore[assignment]
+        return _gathered_entries(entries)
+    parts: list[tuple[I64, F64, I64, F64, Mask]] = []
+    run: list[Entry] = []
+    for item in batch:
+        if type(item) is ListBlock:
+            if run:
+                parts.append(_gathered_entries(run))
+                run = []
+            flat: F64 = np.column_stack(
+                (item.ids, item.bearings_rad, item.rssis_dbm, item.ranges_m)
+            ).astype(np.float64)
+            lists = item.lists
+            parts.append(  # a block's NaN ranges are all None (its wire has no NaN)
+                (item.rover_ids, item.t_s, np.diff(item.starts), flat, np.ones(lists, np.bool_))
+            )
+        else:
+            run.append(item)  # type: ignore[arg-type]
+    if run:
+        parts.append(_gathered_entries(run))
+    a, t, counts, flats, unknown = zip(*parts, strict=True)
+    return (
+        np.concatenate(a).astype(np.int64, copy=False),
+        np.concatenate(t).astype(np.float64, copy=False),
+        np.concatenate(counts).astype(np.int64, copy=False),
+        np.concatenate(flats).reshape(-1, 4),
+        np.concatenate(unknown),
+    )
+
+
+def _gathered_entries(batch: list[Entry]) -> tuple[I64, F64, I64, F64, Mask]:
+    r = len(batch)
+    counts = np.fromiter(map(_LEN, batch), np.int64, r)
+    flat = np.frombuffer(b"".join(map(_PACKED, batch)), np.float64).reshape(-1, 4)
+    return (
+        np.fromiter(map(_A, batch), np.int64, r),
+        np.fromiter(map(_T, batch), np.float64, r),
+        counts,
+        flat,
+        np.fromiter(map(_UNKNOWN, batch), np.bool_, r),
+    )
+
+
+def _size(item: Pending) -> int:
+    return item.entries if type(item) is ListBlock else item[5]  # type: ignore[return-value]
+
+
+def _objs(item: Pending) -> Sequence[Neighbour | None]:
+    return [None] * item.entries if type(item) is ListBlock else item[3]  # type: ignore[return-value]
+
+
 class _Batch:
     """The lists of one flush, end to end."""
 
-    def __init__(self, lists: list[Entry]) -> None:
+    def __init__(self, lists: list[Pending]) -> None:
         self.lists = lists
-        self.starts: list[int] | None = None  # each list's first entry, made when asked
+        self.starts: list[int] | None = None  # each item's first entry, made when asked
         self.objs: list[Neighbour | None] | None = None  # each entry's Neighbour, the same
 
     def made(self, i: int) -> Neighbour:
         """Entry i's Neighbour: the one reported, or one made from the columns given."""
         if self.starts is None:
-            self.starts = list(accumulate(map(_LEN, self.lists), initial=0))
+            self.starts = list(accumulate(map(_size, self.lists), initial=0))
         j = bisect_right(self.starts, i) - 1
         rec, k = self.lists[j], i - self.starts[j]
+        if type(rec) is ListBlock:
+            return rec.neighbour(k)
         got, cols = rec[3][k], rec[4]
         if got is not None:
             return got

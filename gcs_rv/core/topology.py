@@ -39,7 +39,8 @@ from operator import attrgetter
 import networkx as nx
 import numpy as np
 
-from gcs_rv.core.links import F64, I64, PENDING, Entry, LinkStore, pack_entries
+from gcs_rv.core.blocks import ListBlock
+from gcs_rv.core.links import F64, I64, PENDING, LinkStore, Pending, pack_entries
 from gcs_rv.core.model import Neighbour, NeighbourReport, ReportColumns, RoverId
 
 _COLUMNS = attrgetter("rover_id", "bearing_rad", "rssi_dbm", "range_m")
@@ -86,7 +87,7 @@ class Topology:
     _forwarded: dict[tuple[RoverId, RoverId], float] = field(default_factory=dict)
     _reported_t_s: dict[RoverId, float] = field(default_factory=dict)
     _links: LinkStore = field(init=False, repr=False)
-    _pending: list[Entry] = field(init=False, repr=False)  # the store's, appended to here
+    _pending: list[Pending] = field(init=False, repr=False)  # the store's, appended to here
     # G's edges that are not a direct edge of a slot (`LinkStore.in_g`): forwarded ones, and
     # those G came with -> the edge's own attribute dict
     _other: dict[tuple[RoverId, RoverId], dict[str, object]] = field(init=False, repr=False)
@@ -135,6 +136,15 @@ class Topology:
         rows = zip(rover_ids, bearings_rad, rssis_dbm, ranges_m, strict=True)
         packed, nones = pack_entries(list(chain.from_iterable(rows)))
         self._pending.append((rover_id, t_s, packed, (None,) * k, cols, k, nones))
+
+    def add_block(self, block: ListBlock) -> None:
+        """`add_columns` of each list of a block, in its order, with no tuple per list: the
+        block goes to the pending lists as it is."""
+        listed = self._listed
+        for rover_id, t_s in zip(block.rover_ids.tolist(), block.t_s.tolist(), strict=True):
+            listed(rover_id, t_s)
+        if block.lists:
+            self._pending.append(block)
 
     def coming_up(self) -> set[tuple[RoverId, RoverId]]:
         """Pairs (a < b) not in G of which one end has a fresh PENDING sense of the other:

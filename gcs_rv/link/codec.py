@@ -11,6 +11,11 @@ signing and for absurd dialect fields.
 Nothing raises: what is dropped is counted in `PeerCounters`. Sans-IO: no sockets, no clock
 but the injected wall clock used for signing timestamps.
 
+A frame of a type given in `feed`'s `raw` (the link's raw lane: no one wants its message
+object) is not decoded: its CRC is checked on the bytes (fastcrc), its signing as for any
+frame, its fields by the type's check on the payload (validate.RAW_VALIDATORS, the same
+outcome as the message's), and it comes out as a `RawFrame` tuple, in order with the messages.
+
 Sequence numbers and the partial-frame buffer are per codec, and there is one codec per
 remote peer. `datagram=True` (UDP) treats each feed as whole frames: a partial frame at the
 end of a datagram is dropped instead of waiting for bytes that belong to no frame.
@@ -29,6 +34,12 @@ from gcs_rv.link.signing import SignatureChecker, SigningConfig, Verdict, timest
 from gcs_rv.protocol import FieldValueError
 from gcs_rv.protocol.fastcodec import FramePacker, fast_decoder
 from gcs_rv.protocol.validate import VALIDATORS
+
+# A frame kept as bytes: (source system, source component, sequence number, message id,
+# payload). A plain tuple: one is built for every such frame.
+RawFrame = tuple[int, int, int, int, bytearray]
+# what the raw lane checks a type by: its CRC extra byte and its payload check
+RawCheck = tuple[bytes, Callable[[bytes | bytearray], bool]]
 
 _MAGIC = re.compile(b"[\xfd\xfe]")
 _V2, _V1 = 0xFD, 0xFE
@@ -114,6 +125,7 @@ class PeerCodec:
         self._tx = dialect.MAVLink(None, src_system, src_component)
         self._decode = fast_decoder(dialect, self._rx.decode) if fast_decode else self._rx.decode
         self._known = dialect.mavlink_map
+        self._crc = dialect.mcrf4xx  # (None without fastcrc: then the link keeps no raw lane)
         self._datagram = datagram
         self._validators = validators
         self._wall_clock = wall_clock
@@ -159,8 +171,9 @@ class PeerCodec:
         self.counters.bytes_out += len(data)
         return data
 
-    def feed(self, data: bytes | bytearray) -> list[Any]:
-        """Add received bytes; return the messages they complete, in order."""
+    def feed(self, data: bytes | bytearray, raw: Mapping[int, RawCheck] | None = None) -> list[Any]:
+        """Add received bytes; return the messages they complete, in order (as `RawFrame`
+        tuples for the MAVLink 2 frames of the types in `raw`)."""
         c = self.counters
         c.bytes_in += len(data)
         buf = self._buf
@@ -203,6 +216,26 @@ class PeerCodec:
                 c.unknown_id += 1
                 i += 1
                 continue
+            if raw is not None and magic == _V2 and msg_id in raw:
+                crc_extra, check_payload = raw[msg_id]
+                body = i + 10 + buf[i + 1]
+                if self._crc(buf[i + 1 : body] + crc_extra, 0xFFFF) != (
+                    buf[body] | buf[body + 1] << 8
+                ):
+                    c.bad_crc += 1  # as the decoder's failure: not a frame here
+                    i += 1
+                    continue
+                start, i = i, end
+                if self._checker is not None and not self._accept_signing(
+                    buf[start:end], magic, buf[start + 5], buf[start + 6], msg_id
+                ):
+                    continue
+                payload = buf[start + 10 : body]
+                if not check_payload(payload):
+                    c.bad_value += 1
+                    continue
+                out.append((buf[start + 5], buf[start + 6], buf[start + 4], msg_id, payload))
+                continue
             # a datagram that is exactly one frame (the usual case) is decoded without a copy;
             # the buffer is then replaced, never appended to, so the message may keep it
             frame = buf if i == 0 and end == n else buf[i:end]
@@ -213,8 +246,14 @@ class PeerCodec:
                 i += 1
                 continue
             i = end
-            if self._checker is not None and not self._accept_signing(frame, magic, msg):
-                continue
+            if self._checker is not None:
+                header = msg._header
+                if not self._accept_signing(
+                    frame, magic, header.srcSystem, header.srcComponent, header.msgId
+                ):
+                    continue
+                if magic == _V2 and frame[2] & 1:  # as pymavlink's own check marks it
+                    msg._signed, msg._link_id = True, frame[-13]
             check = validators.get(msg_id)
             if check is not None:
                 try:
@@ -227,16 +266,16 @@ class PeerCodec:
         self._buf = buf[i:] if i < n else bytearray()
         return out
 
-    def _accept_signing(self, frame: bytearray, magic: int, msg: Any) -> bool:
+    def _accept_signing(
+        self, frame: bytearray, magic: int, src_system: int, src_component: int, msg_id: int
+    ) -> bool:
         assert self._checker is not None
         assert self._signing is not None
         c = self.counters
-        header = msg._header
         if magic == _V2 and frame[2] & 1:
             self._checker.advance(timestamp_from_unix(self._wall_clock()))
-            verdict = self._checker.check(frame, header.srcSystem, header.srcComponent)
+            verdict = self._checker.check(frame, src_system, src_component)
             if verdict is Verdict.OK:
-                msg._signed, msg._link_id = True, frame[-13]  # as pymavlink's own check does
                 return True
             if verdict is Verdict.REPLAY:
                 c.replayed += 1
@@ -248,8 +287,8 @@ class PeerCodec:
         policy = self._signing
         if (
             not policy.require_signed
-            or header.srcSystem in policy.allow_unsigned_systems
-            or header.msgId in policy.allow_unsigned_msg_ids
+            or src_system in policy.allow_unsigned_systems
+            or msg_id in policy.allow_unsigned_msg_ids
         ):
             c.unsigned_accepted += 1
             return True

@@ -8,6 +8,12 @@ and run commands with ack, timeout and retry. `Link.open` owns its three backgro
 the first that crashed; nothing is fire-and-forget. Decoding happens in the transport
 callback and never raises: bad input is counted per peer (see codec.py), a failing handler
 is counted too, and a new peer beyond `max_peers` is ignored.
+
+The raw lane (`on_raw`): a type whose frames someone takes as bytes is not decoded into a
+message while no one wants the message (no tap, no subscription for it, no handler of its
+type): its frames are framed, CRC- and signing-checked, validated on the bytes and accounted
+(conflicts, routes, registry, counters) one by one as any message, then handed over as their
+payload. When a message is built for such a frame anyway, its payload is handed over too.
 """
 
 from __future__ import annotations
@@ -21,7 +27,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from gcs_rv.link import outbound
-from gcs_rv.link.codec import PeerCodec, PeerCounters
+from gcs_rv.link.codec import PeerCodec, PeerCounters, RawCheck
 from gcs_rv.link.commands import (
     CommandAck,
     CommandRejectedError,
@@ -38,9 +44,13 @@ from gcs_rv.link.signing import SignatureChecker, SigningConfig
 from gcs_rv.link.subscription import Subscription
 from gcs_rv.link.transport import PeerId, Transport, open_transport
 from gcs_rv.protocol import load_dialect
+from gcs_rv.protocol.fastcodec import crc_available
+from gcs_rv.protocol.validate import RAW_VALIDATORS, VALIDATORS
 
 log = logging.getLogger(__name__)
 Handler = Callable[["Received"], None]
+# a raw lane's taker: (source system, source component, payload), in arrival order
+RawSink = Callable[[int, int, bytearray], None]
 
 
 @dataclass(frozen=True, slots=True)
@@ -63,6 +73,10 @@ class Received:
     peer: PeerId
     t_s: float
     msg: Any
+
+
+def _any_payload(payload: bytes | bytearray) -> bool:
+    return True
 
 
 def _log_crash(task: asyncio.Task[None]) -> None:
@@ -107,6 +121,8 @@ class Link:
         signing = config.signing
         self._checker = None if signing is None else SignatureChecker(signing.key)
         self._conflict_listeners: list[Callable[[SourceConflict], None]] = []
+        self._raw_sinks: dict[int, tuple[str, RawSink]] = {}  # message id -> (type, taker)
+        self._lane: dict[int, RawCheck] | None = None  # the ids kept as bytes now
         # velocity setpoints are framed without pymavlink where that gives the same bytes:
         # not when signing (the signature is pymavlink's), not without fastcrc
         packer = outbound.velocity_packer()
@@ -178,16 +194,19 @@ class Link:
         p = self._peer(peer)
         if p is None:
             return
-        msgs = p.codec.feed(data)
+        msgs = p.codec.feed(data, self._lane)
         if not msgs:
             return
         now_s = self._clock()
         sources_observe, registry_observe = self.sources.observe, self.registry.observe
         component_routes = self._component_routes
         for msg in msgs:
-            header = msg._header
-            src = header.srcSystem
-            comp_key = (src, header.srcComponent)
+            if type(msg) is tuple:  # a RawFrame of the raw lane
+                src, comp, seq, msg_id, payload = msg
+            else:
+                header = msg._header
+                src, comp = header.srcSystem, header.srcComponent
+            comp_key = (src, comp)
             verdict = sources_observe(comp_key, peer)
             if verdict is not Verdict.OK and not self._on_conflict(verdict, comp_key, p):
                 continue
@@ -196,6 +215,10 @@ class Link:
                 self._routes[src] = peer
             if component_routes.get(comp_key) != peer:
                 component_routes[comp_key] = peer
+            if type(msg) is tuple:
+                self.registry.observe_frame(comp_key, seq, now_s)  # (never a heartbeat)
+                self._hand_raw(self._raw_sinks[msg_id][1], src, comp, payload)
+                continue
             event = registry_observe(msg, now_s)
             if event is not None:
                 if isinstance(event, VehicleAppeared) and self.sources.key_conflicted(comp_key):
@@ -207,6 +230,49 @@ class Link:
                 tap("in", msg)
             if self._subs or self._handlers.get(msg._type):  # else no one to build it for
                 self._dispatch(Received(peer, now_s, msg))
+            if self._raw_sinks:
+                taker = self._raw_sinks.get(header.msgId)
+                if taker is not None:  # built for someone else: the bytes go their way too
+                    payload = msg._msgbuf[10 : 10 + header.mlen]
+                    self._hand_raw(taker[1], src, comp, payload)
+
+    def _hand_raw(self, sink: RawSink, src: int, comp: int, payload: bytearray) -> None:
+        try:
+            sink(src, comp, payload)
+        except Exception:
+            self.handler_errors += 1
+            log.exception("raw taker failed")
+
+    def on_raw(self, msg_type: str, sink: RawSink) -> Callable[[], None]:
+        """Hand `sink` the payload of every frame of this type (one taker per type), and keep
+        its frames as bytes while no one wants their message (see the module docstring).
+        The type must be a MAVLink 2 one whose fields the link can check on the bytes."""
+        msg_id: int = getattr(self._dialect, f"MAVLINK_MSG_ID_{msg_type}")
+        if msg_id in VALIDATORS and msg_id not in RAW_VALIDATORS:
+            raise ValueError(f"{msg_type}: no check on the bytes for a raw lane")
+        if msg_id in self._raw_sinks:
+            raise ValueError(f"{msg_type} has a raw taker already")
+        self._raw_sinks[msg_id] = (msg_type, sink)
+        self._refresh_lane()
+
+        def remove() -> None:
+            del self._raw_sinks[msg_id]
+            self._refresh_lane()
+
+        return remove
+
+    def _refresh_lane(self) -> None:
+        """The ids kept as bytes: those taken raw that no tap, subscription or handler wants
+        as messages (and none without fastcrc, which the lane checks CRCs by)."""
+        lane: dict[int, RawCheck] = {}
+        if not self._taps and crc_available(self._dialect):
+            wanted = [names for names, _ in self._subs]
+            for msg_id, (name, _) in self._raw_sinks.items():
+                if self._handlers.get(name) or any(w is None or name in w for w in wanted):
+                    continue
+                extra = bytes([self._dialect.mavlink_map[msg_id].crc_extra])
+                lane[msg_id] = (extra, RAW_VALIDATORS.get(msg_id, _any_payload))
+        self._lane = lane or None
 
     def _on_conflict(self, verdict: Verdict, key: tuple[int, int], p: _Peer) -> bool:
         """Account for a message that is not plainly OK; True if it is still delivered."""
@@ -276,19 +342,37 @@ class Link:
         """Call `tap("in"|"out", msg)` for every message received or sent (a recorder);
         returns the remover. A tap must be quick and must not raise."""
         self._taps.append(tap)
-        return lambda: self._taps.remove(tap)
+        self._refresh_lane()
+
+        def remove() -> None:
+            self._taps.remove(tap)
+            self._refresh_lane()
+
+        return remove
 
     def on(self, msg_type: str, handler: Handler) -> Callable[[], None]:
         """Call `handler` inline for every message of a type; returns the remover."""
         self._handlers.setdefault(msg_type, []).append(handler)
-        return lambda: self._handlers[msg_type].remove(handler)
+        self._refresh_lane()
+
+        def remove() -> None:
+            self._handlers[msg_type].remove(handler)
+            self._refresh_lane()
+
+        return remove
 
     def subscribe(self, *msg_types: str, maxsize: int = 1024) -> Subscription[Received]:
         """A bounded queue of received messages of these types (all types if none given)."""
         entry: tuple[frozenset[str] | None, Subscription[Received]]
-        sub: Subscription[Received] = Subscription(maxsize, lambda s: self._subs.remove(entry))
+
+        def remove(_: Subscription[Received]) -> None:
+            self._subs.remove(entry)
+            self._refresh_lane()
+
+        sub: Subscription[Received] = Subscription(maxsize, remove)
         entry = (frozenset(msg_types) or None, sub)
         self._subs.append(entry)
+        self._refresh_lane()
         return sub
 
     def events(self, maxsize: int = 256) -> Subscription[RegistryEvent | SourceConflict]:

@@ -158,6 +158,13 @@ class VehicleRegistry:
             handler(track, msg)
         return None
 
+    def observe_frame(self, key: VehicleKey, seq: int, now_s: float) -> None:
+        """`observe` of a message kept as bytes, of a type that is not a heartbeat and that
+        the registry reads nothing of: its sequence number alone is accounted."""
+        track = self._tracks.get(key)
+        if track is not None:
+            self._count(track, seq, now_s)
+
     def set_conflict(self, key: VehicleKey, conflict: bool) -> None:
         """Flag (or clear) a vehicle that two sources claim (no-op if not a vehicle yet)."""
         track = self._tracks.get(key)

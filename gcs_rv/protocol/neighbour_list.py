@@ -237,6 +237,15 @@ class NeighbourListAssembler:
         """`add`, the list given as columns (no `NeighbourEntry` built)."""
         return self._add(decode_page_columns(msg), now_s)
 
+    def add_page_columns(self, page: PageColumns, now_s: float) -> NeighbourColumns | None:
+        """`add_columns` of a page already decoded (and checked) as columns."""
+        return self._add(page, now_s)
+
+    def add_whole(self, rover_id: int, list_seq: int, now_s: float) -> bool:
+        """The assembler's bookkeeping of a one-page list, the page kept by the caller: is
+        it delivered (`_add` of page 0 of 1)?"""
+        return self._pages.add_whole(rover_id, list_seq, now_s)
+
     def add_page(self, page: NeighbourListPage, now_s: float) -> NeighbourList | None:
         done = self._add(_page_columns(page), now_s)
         return None if done is None else done.to_list()

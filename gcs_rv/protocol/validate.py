@@ -12,7 +12,7 @@ import math
 from collections.abc import Callable
 from typing import Any
 
-from gcs_rv.protocol import link_state, neighbour_list
+from gcs_rv.protocol import link_state, neighbour_list, neighbour_raw
 from gcs_rv.protocol.errors import FieldValueError
 from gcs_rv.protocol.status import (
     OBSTACLE_MSG_ID,
@@ -68,3 +68,10 @@ def validate(msg: Any) -> None:
     check = VALIDATORS.get(msg.get_msgId())
     if check is not None:
         check(msg)
+
+
+# The same checks on a frame's payload, for the types the link may keep as bytes (its raw
+# lane): True where the message's check above would pass.
+RAW_VALIDATORS: dict[int, Callable[[neighbour_raw.Payload], bool]] = {
+    neighbour_list.MSG_ID: neighbour_raw.check_payload,
+}

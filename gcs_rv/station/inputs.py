@@ -13,6 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from gcs_rv.core.blocks import ListBlock
 from gcs_rv.core.linkstate import LISTENER_ID, LinkStateAdvert, LinkStateDb
 from gcs_rv.core.model import Neighbour, ObstacleAdvice, ReportColumns, Telemetry
 from gcs_rv.protocol import (
@@ -21,7 +22,9 @@ from gcs_rv.protocol import (
     NeighbourListAssembler,
     decode_obstacle_state,
 )
-from gcs_rv.station import screening
+from gcs_rv.protocol.neighbour_list import NeighbourColumns
+from gcs_rv.protocol.neighbour_raw import ROVER_ID_AT
+from gcs_rv.station import lane, screening
 from gcs_rv.station.recording import CoreFeed
 from gcs_rv.station.screening import Drops
 
@@ -37,15 +40,30 @@ class RoverInputs:
     ground_speed_m_s: float | None = None
     lists: int = 0
     last_list_s: float | None = None
-    last_list: ReportColumns | None = None  # as the core got it
+    # the last list as the core got it: its columns, or the block and index it came in
+    # (made into columns when asked: the display asks, not the tick)
+    _last: ReportColumns | tuple[ListBlock, int] | None = None
+
+    @property
+    def last_list(self) -> ReportColumns | None:
+        got = self._last
+        if isinstance(got, tuple) and isinstance(got[0], ListBlock):
+            got = self._last = got[0].columns(got[1])
+        assert got is None or isinstance(got, ReportColumns)
+        return got
+
+    @last_list.setter
+    def last_list(self, columns: ReportColumns | None) -> None:
+        self._last = columns
 
     @property
     def neighbours(self) -> dict[int, Neighbour]:
         """The last list's neighbours by id (built when asked: the display asks, not the
         tick)."""
-        if self.last_list is None:
+        last = self.last_list
+        if last is None:
             return {}
-        return {n.rover_id: n for n in self.last_list.report().neighbours}
+        return {n.rover_id: n for n in last.report().neighbours}
 
 
 class Inbound:
@@ -54,6 +72,11 @@ class Inbound:
     `trusted(system_id)` says whether lists sent from that system id may be believed (the
     link says no while two sources claim it); what is dropped is counted in `drops` by reason
     (see screening.py), pages the assembler dropped in `lists.stats` and `adverts.stats`.
+
+    Pages handed over as bytes (`keep`, the link's raw lane; see lane.py) are taken in bulk
+    at the next `drain`: `expire` (the tick's first call) and every read of `drops`,
+    `rovers` and `lists` drain first, so what they say, and what the core has been given,
+    is what the per-page way would have made of the same pages.
     """
 
     def __init__(
@@ -64,11 +87,12 @@ class Inbound:
     ) -> None:
         self.controller = feed
         self.trusted = trusted
-        self.drops = Drops()
-        self.lists = NeighbourListAssembler()
+        self.counted_drops = Drops()
+        self.assembler = NeighbourListAssembler()
+        self._kept: list[lane.Kept] = []
         self.adverts = LinkStateAssembler()
         self.flooded = LinkStateDb(LISTENER_ID, max_age_s=max_age_s, refresh_s=max_age_s / 3)
-        self.rovers: dict[int, RoverInputs] = {}
+        self._rovers: dict[int, RoverInputs] = {}
         self._handlers: dict[str, Callable[[Any, float], None]] = {
             "GCSRV_NEIGHBOUR_LIST": self._neighbour_page,
             "GCSRV_OBSTACLE_STATE": self._obstacle,
@@ -77,39 +101,44 @@ class Inbound:
             "VFR_HUD": self._vfr_hud,
         }
 
-    def handle(self, msg: Any, now_s: float) -> None:
-        handler = self._handlers.get(msg.get_type())
-        if handler is None:
-            return
-        try:
-            handler(msg, now_s)
-        except (FieldValueError, ValueError):
-            self.drops[screening.BAD_PAGE] += 1
+    @property
+    def drops(self) -> Drops:
+        self.drain()
+        return self.counted_drops
 
     @property
-    def dropped(self) -> int:
-        return sum(self.drops.values())
+    def lists(self) -> NeighbourListAssembler:
+        self.drain()
+        return self.assembler
 
-    def rover(self, system_id: int) -> RoverInputs:
-        got = self.rovers.get(system_id)  # (setdefault would build one for every list)
-        if got is None:
-            got = self.rovers[system_id] = RoverInputs()
-        return got
+    @property
+    def rovers(self) -> dict[int, RoverInputs]:
+        self.drain()
+        return self._rovers
 
-    def _neighbour_page(self, msg: Any, now_s: float) -> None:
-        sender = msg.get_srcSystem()
-        if msg.rover_id != sender:
-            self.drops[screening.WRONG_SOURCE] += 1
-            return
-        if not self.trusted(sender):
-            self.drops[screening.UNTRUSTED_SOURCE] += 1
-            return
-        done = self.lists.add_columns(msg, now_s)  # columns: no NeighbourEntry built
-        if done is None:
-            return
+    def keep(self, sender: int, payload: bytes | bytearray, now_s: float) -> None:
+        """A GCSRV_NEIGHBOUR_LIST page as its payload (checked by the link as the message
+        would be): what `_neighbour_page` checks at once is checked here, the rest at the next
+        `drain`."""
+        rover_id = payload[ROVER_ID_AT] if len(payload) > ROVER_ID_AT else 0
+        if rover_id != sender:
+            self.counted_drops[screening.WRONG_SOURCE] += 1
+        elif not self.trusted(sender):
+            self.counted_drops[screening.UNTRUSTED_SOURCE] += 1
+        else:
+            self._kept.append((payload, now_s))
+
+    def drain(self) -> None:
+        """Take the pages kept since the last drain (see lane.py)."""
+        if self._kept:
+            kept, self._kept = self._kept, []
+            lane.drain(self, kept)
+
+    def take_list(self, done: NeighbourColumns, now_s: float) -> None:
+        """A complete list, screened, to the core and the rover's inputs."""
         fault = screening.columns_fault(done)
         if fault is not None:
-            self.drops[fault] += 1
+            self.counted_drops[fault] += 1
             return
         columns = ReportColumns(
             done.rover_id,
@@ -127,13 +156,56 @@ class Inbound:
         inputs.last_list = columns
         self.controller.add_columns(columns)
 
+    def take_block(self, block: ListBlock) -> None:
+        """Screened one-page lists, to the core as one block and to the rovers' inputs."""
+        rover = self.rover
+        for j, (rover_id, t_s) in enumerate(
+            zip(block.rover_ids.tolist(), block.t_s.tolist(), strict=True)
+        ):
+            inputs = rover(rover_id)
+            inputs.lists += 1
+            inputs.last_list_s = t_s
+            inputs._last = (block, j)
+        self.controller.add_block(block)
+
+    def handle(self, msg: Any, now_s: float) -> None:
+        handler = self._handlers.get(msg.get_type())
+        if handler is None:
+            return
+        try:
+            handler(msg, now_s)
+        except (FieldValueError, ValueError):
+            self.counted_drops[screening.BAD_PAGE] += 1
+
+    @property
+    def dropped(self) -> int:
+        return sum(self.drops.values())
+
+    def rover(self, system_id: int) -> RoverInputs:
+        got = self._rovers.get(system_id)  # (setdefault would build one for every list)
+        if got is None:
+            got = self._rovers[system_id] = RoverInputs()
+        return got
+
+    def _neighbour_page(self, msg: Any, now_s: float) -> None:
+        sender = msg.get_srcSystem()
+        if msg.rover_id != sender:
+            self.counted_drops[screening.WRONG_SOURCE] += 1
+            return
+        if not self.trusted(sender):
+            self.counted_drops[screening.UNTRUSTED_SOURCE] += 1
+            return
+        done = self.assembler.add_columns(msg, now_s)  # columns: no NeighbourEntry built
+        if done is not None:
+            self.take_list(done, now_s)
+
     def _obstacle(self, msg: Any, now_s: float) -> None:
         sender = msg.get_srcSystem()
         if msg.rover_id != sender:  # advice steers a rover: only its own companion's
-            self.drops[screening.WRONG_SOURCE] += 1
+            self.counted_drops[screening.WRONG_SOURCE] += 1
             return
         if not self.trusted(sender):
-            self.drops[screening.UNTRUSTED_SOURCE] += 1
+            self.counted_drops[screening.UNTRUSTED_SOURCE] += 1
             return
         state = decode_obstacle_state(msg)
         self.controller.add_obstacle_advice(
@@ -142,26 +214,28 @@ class Inbound:
 
     def _link_state(self, msg: Any, now_s: float) -> None:
         if not self.trusted(msg.get_srcSystem()):
-            self.drops[screening.UNTRUSTED_SOURCE] += 1
+            self.counted_drops[screening.UNTRUSTED_SOURCE] += 1
             return
         advert = self.adverts.add(msg, now_s)
         if advert is None:
             return
         if any(e.neighbour_id == advert.origin for e in advert.edges):
-            self.drops[screening.LISTS_ITSELF] += 1
+            self.counted_drops[screening.LISTS_ITSELF] += 1
             return
         edges = tuple((e.neighbour_id, e.weight) for e in advert.edges)
         self.flooded.receive(LinkStateAdvert(advert.origin, advert.seq, advert.age_s, edges), now_s)
 
     def expire(self, now_s: float) -> None:
-        """Drop expired adverts and hand the flooded graph to the topology."""
+        """Take the kept pages, drop expired adverts and hand the flooded graph to the
+        topology (the tick's first call: the core steps on what arrived before it)."""
+        self.drain()
         self.flooded.expire(now_s)
         self.controller.set_forwarded_edges(now_s, self.flooded.edge_weights())
 
     def _attitude(self, msg: Any, now_s: float) -> None:
         if msg.get_srcComponent() == AUTOPILOT:
             if not math.isfinite(msg.yaw):
-                self.drops[screening.ABSURD_TELEMETRY] += 1
+                self.counted_drops[screening.ABSURD_TELEMETRY] += 1
                 return
             inputs = self.rover(msg.get_srcSystem())
             inputs.yaw_rad = float(msg.yaw)
@@ -170,7 +244,7 @@ class Inbound:
     def _vfr_hud(self, msg: Any, now_s: float) -> None:
         if msg.get_srcComponent() == AUTOPILOT:
             if not (math.isfinite(msg.groundspeed) and msg.groundspeed >= 0.0):
-                self.drops[screening.ABSURD_TELEMETRY] += 1
+                self.counted_drops[screening.ABSURD_TELEMETRY] += 1
                 return
             inputs = self.rover(msg.get_srcSystem())
             inputs.ground_speed_m_s = float(msg.groundspeed)

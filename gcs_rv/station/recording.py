@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, Protocol
 
+from gcs_rv.core.blocks import ListBlock
 from gcs_rv.core.controller import RendezvousController, StepResult
 from gcs_rv.core.model import (
     Neighbour,
@@ -138,6 +139,19 @@ class CoreFeed:
         if self._records:
             self.recorder.core_report(columns.t_s, columns.report())
         self.controller.add_columns(columns)
+
+    def add_block(self, block: ListBlock) -> None:
+        """`add_columns` of each list of a block (the raw lane's), in order, the block handed
+        to the topology as it is."""
+        if self._records:
+            for j in range(block.lists):
+                self.recorder.core_report(block.t_s.item(j), block.columns(j).report())
+        controller = self.controller
+        controller.topology.add_block(block)
+        # what RendezvousController.add_columns notes besides: each pair's scan yaw. Here,
+        # not in the controller, only because controller.py is being reworked on another
+        # branch: it belongs there, as RendezvousController.add_block.
+        controller._latest.scan_yaw_rad.update(block.pair_yaws())
 
     def add_telemetry(self, telemetry: Telemetry) -> None:
         payload = {

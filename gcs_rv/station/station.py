@@ -27,7 +27,7 @@ from gcs_rv.core.leader import RULE, next_leader
 from gcs_rv.core.model import Event, EventKind, RoverState, VelocityCommand
 from gcs_rv.core.record import Record
 from gcs_rv.labels import rover_label
-from gcs_rv.link import CommandError, Link, Received, SourceConflict
+from gcs_rv.link import CommandError, Link, SourceConflict
 from gcs_rv.link.registry import VehicleState
 from gcs_rv.link.transport import PeerId
 from gcs_rv.protocol import RendezvousStatus, encode_rendezvous_status
@@ -37,14 +37,9 @@ from gcs_rv.station.profiles import FIELD, Profile
 from gcs_rv.station.recording import CoreFeed, NoRecorder, RunRecorder
 from gcs_rv.station.truth import TruthState
 from gcs_rv.station.wire_state import wire_state
+from gcs_rv.station.wiring import INBOUND, wire_inbound
 
-INBOUND = (
-    "GCSRV_NEIGHBOUR_LIST",
-    "GCSRV_OBSTACLE_STATE",
-    "GCSRV_LINK_STATE",
-    "ATTITUDE",
-    "VFR_HUD",
-)
+__all__ = ["INBOUND", "Station", "StationConfig", "StationEvent"]
 
 
 class Phase(enum.StrEnum):
@@ -146,12 +141,15 @@ class Station:
     # -- life cycle ---------------------------------------------------------------------------
 
     async def __aenter__(self) -> Station:
-        if self.vehicle_clock is not None:  # first: the handlers below read the clock
-            self._removers.append(self.link.on("GCSRV_NEIGHBOUR_LIST", self._observe_clock))
-        for name in INBOUND:
-            self._removers.append(
-                self.link.on(name, lambda item: self.inbound.handle(item.msg, self.now_s()))
-            )
+        # lists by the raw lane unless a recorder keeps their messages (the link would build
+        # them for its tap anyway; and so the recorded run is made as it always was)
+        self._removers += wire_inbound(
+            self.link,
+            self.inbound,
+            self.now_s,
+            raw=not self.recorder.records,
+            vehicle_clock=self.vehicle_clock,
+        )
         if self.recorder.records:  # a tap costs every message: the link builds messages for it
             self._removers.append(self.link.add_tap(self._tap))
         self._removers.append(self.link.on_conflict(self._on_conflict))
@@ -167,11 +165,6 @@ class Station:
         await asyncio.gather(*self._tasks, return_exceptions=True)
         for remove in self._removers:
             remove()
-
-    def _observe_clock(self, item: Received) -> None:
-        msg = item.msg
-        if self.vehicle_clock is not None and msg.get_srcComponent() == COMPANION:
-            self.vehicle_clock.observe(msg.time_boot_ms / 1000.0, msg.get_srcSystem())
 
     def _tap(self, direction: str, msg: Any) -> None:
         self.recorder.mavlink(self.now_s(), direction, msg)
@@ -245,7 +238,7 @@ class Station:
         return {s for s, c in keys if c == AUTOPILOT and 1 <= s <= 250}
 
     def with_lists(self) -> set[int]:
-        now = self.now_s()
+        now = self.now_s()  # (`rovers` takes the lists kept by the raw lane first)
         stale = self.controller.config.topology.stale_s
         return {
             r

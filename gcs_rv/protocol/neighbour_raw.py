@@ -1,0 +1,151 @@
+"""GCSRV_NEIGHBOUR_LIST pages as bytes: checked one by one, decoded many at once.
+
+Why this exists: at 1000 rovers the station receives a list per rover per tick, and building
+a pymavlink message and a tuple per column for each one cost more than the rest of the
+receive. Here a page stays its payload (the link's raw lane, gcs_rv/link/codec.py): the
+validator's rules are checked on the bytes as they arrive (`check_payload`, the same outcome
+as validate.check_neighbour_page on the decoded message), and the pages kept are decoded
+together by one structured dtype over their joined payloads (`decode_payloads`), with the
+conversions of `decode_page_columns` done as array operations (the same doubles: the same
+IEEE operations on the same integers). `page_columns` cuts one page's `PageColumns` out, for
+the pages that go the assembler's way (lists of more than one page).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from typing import Any, NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+
+from gcs_rv.protocol import units
+from gcs_rv.protocol.neighbour_list import PAGE_CAPACITY, YAW_UNKNOWN, PageColumns
+
+# the payload in wire order (MAVLink 2 sorts the base fields by size; yaw is an extension)
+PAYLOAD = np.dtype(
+    [
+        ("time_boot_ms", "<u4"),
+        ("list_seq", "<u2"),
+        ("bearing", "<i2", PAGE_CAPACITY),
+        ("rssi", "<i2", PAGE_CAPACITY),
+        ("distance", "<u2", PAGE_CAPACITY),
+        ("rover_id", "u1"),
+        ("page", "u1"),
+        ("page_count", "u1"),
+        ("count", "u1"),
+        ("neighbour_id", "u1", PAGE_CAPACITY),
+        ("quality", "u1", PAGE_CAPACITY),
+        ("yaw", "<i2"),
+    ]
+)
+SIZE = PAYLOAD.itemsize  # 252
+_AT: dict[str, int] = {name: int(v[1]) for name, v in (PAYLOAD.fields or {}).items()}
+ROVER_ID_AT: int = _AT["rover_id"]
+_IDS_AT: int = _AT["neighbour_id"]
+_QUALITY_AT: int = _AT["quality"]
+_BEARING_AT: int = _AT["bearing"]
+_ZEROS = bytes(SIZE)
+_LITTLE = sys.byteorder == "little"
+
+Payload = bytes | bytearray
+F64 = npt.NDArray[np.float64]
+I64 = npt.NDArray[np.int64]
+
+
+def padded(payload: Payload) -> Payload:
+    """The payload as the decoder reads it: trailing zeros put back (MAVLink 2 trims them),
+    bytes past the message's size ignored."""
+    n = len(payload)
+    return payload + _ZEROS[n:] if n < SIZE else payload[:SIZE]
+
+
+def time_boot_ms(payload: Payload) -> int:
+    return int.from_bytes(payload[:4], "little")  # (little-endian: trimmed zeros are high)
+
+
+def check_payload(payload: Payload) -> bool:
+    """Does this payload pass `validate.check_neighbour_page` (decoded, would it raise)?"""
+    p = padded(payload)
+    rover_id, page, page_count, count = p[ROVER_ID_AT : ROVER_ID_AT + 4]
+    if not (count <= PAGE_CAPACITY and page < page_count and 1 <= rover_id <= 250):
+        return False
+    if not count:
+        return True
+    ids = p[_IDS_AT : _IDS_AT + count]
+    if min(ids) < 1 or max(ids) > 250 or max(p[_QUALITY_AT : _QUALITY_AT + count]) > 100:
+        return False
+    raw = p[_BEARING_AT : _BEARING_AT + 2 * count]
+    if _LITTLE:
+        cdeg: Any = memoryview(raw).cast("h")
+    else:  # pragma: no cover - the wire is little-endian
+        cdeg = [
+            int.from_bytes(raw[i : i + 2], "little", signed=True) for i in range(0, len(raw), 2)
+        ]
+    return bool(min(cdeg) >= -18000 and max(cdeg) <= 18000)
+
+
+class Pages(NamedTuple):
+    """Pages decoded together: one row each (see `decode_payloads`)."""
+
+    raw: npt.NDArray[Any]  # the structured rows, PAYLOAD
+    counts: I64
+    valid: npt.NDArray[np.bool_]  # [row, slot]: slot < count
+    ids: I64  # [row, slot]
+    bearing_rad: F64
+    rssi_dbm: F64
+    range_m: F64  # NaN where unknown
+    quality: F64
+    yaw_rad: F64  # NaN where unknown
+    bad_yaw: npt.NDArray[np.bool_]  # a yaw `decode_page_columns` refuses (outside +-18000)
+
+
+def decode_payloads(payloads: list[Payload]) -> Pages:
+    """Decode pages that passed `check_payload`, converted as `decode_page_columns` does."""
+    a = np.frombuffer(b"".join(map(padded, payloads)), PAYLOAD)
+    count = a["count"].astype(np.int64)
+    valid = np.arange(PAGE_CAPACITY)[None, :] < count[:, None]
+    cdeg = a["bearing"].astype(np.float64)
+    bearing = np.where(np.abs(cdeg) == 18000.0, math.pi, cdeg * units.RAD_PER_CDEG)
+    distance = a["distance"]
+    range_m = np.where(distance == units.UINT16_MAX, math.nan, distance / 100.0)
+    yaw = a["yaw"].astype(np.float64)
+    yaw_rad = np.where(
+        yaw == YAW_UNKNOWN,
+        math.nan,
+        np.where(np.abs(yaw) == 18000.0, math.pi, yaw * units.RAD_PER_CDEG),
+    )
+    return Pages(
+        a,
+        count,
+        valid,
+        a["neighbour_id"].astype(np.int64),
+        bearing,
+        a["rssi"] / 100.0,
+        range_m,
+        a["quality"] / 100.0,
+        yaw_rad,
+        (yaw != YAW_UNKNOWN) & (np.abs(yaw) > 18000.0),
+    )
+
+
+def page_columns(pages: Pages, i: int) -> PageColumns:
+    """Row i as `decode_page_columns` gives it (a page of a list of several pages)."""
+    row = pages.raw[i]
+    k = int(pages.counts[i])
+    yaw = pages.yaw_rad.item(i)
+    ranges = pages.range_m[i, :k].tolist()
+    return PageColumns(
+        int(row["rover_id"]),
+        int(row["time_boot_ms"]),
+        int(row["list_seq"]),
+        int(row["page"]),
+        int(row["page_count"]),
+        tuple(pages.ids[i, :k].tolist()),
+        tuple(pages.bearing_rad[i, :k].tolist()),
+        tuple(pages.rssi_dbm[i, :k].tolist()),
+        tuple(None if r != r else r for r in ranges),
+        tuple(pages.quality[i, :k].tolist()),
+        None if yaw != yaw else yaw,
+    )

@@ -1,0 +1,126 @@
+"""The station's end of the raw lane: the neighbour-list pages kept as bytes, taken in bulk.
+
+Why this exists: at 1000 rovers the per-list Python of `Inbound._neighbour_page` (a message,
+a tuple per column, a `ReportColumns`, the topology's packing) was about half the station's
+tick. With the lane (gcs_rv/link/connection.py `on_raw`) the link hands over each page's
+payload, checked as it would check the message; `Inbound.keep` does per page what depends on
+the moment it arrived (its source, its trust, the station's time), and `drain` the rest for
+every page kept since the last drain, in arrival order, with the same outcomes as the
+per-page way: one decode over the joined payloads (gcs_rv/protocol/neighbour_raw.py), the
+decoder's yaw check, the assembler's bookkeeping page by page (`add_whole` for a one-page
+list; a page of several goes the assembler's own way with its `PageColumns`), the screening
+as array operations (the same first fault per list as screening.py's walk), and the lists
+that pass handed to the core as one `ListBlock` (or, for a list of several pages, as its
+`ReportColumns`, in order between blocks).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+import numpy.typing as npt
+
+from gcs_rv.core.blocks import ListBlock
+from gcs_rv.protocol.neighbour_raw import Pages, Payload, decode_payloads, page_columns
+from gcs_rv.station import screening
+
+if TYPE_CHECKING:
+    from gcs_rv.station.inputs import Inbound
+
+Kept = tuple[Payload, float]  # a page's payload, the station's time at arrival
+
+
+def first_faults(pages: Pages, rows: npt.NDArray[np.int64]) -> list[str | None]:
+    """`screening.columns_fault` of each one-page list `rows`: the first entry that lists the
+    rover itself, repeats an earlier one or has an absurd RSSI decides, in that order."""
+    if not len(rows):
+        return []
+    m = max(int(pages.counts[rows].max()), 1)
+    valid = pages.valid[rows, :m]
+    ids = pages.ids[rows, :m]
+    rover = pages.raw["rover_id"][rows].astype(np.int64)
+    rssi = pages.rssi_dbm[rows, :m]
+    itself = valid & (ids == rover[:, None])
+    earlier = np.tri(m, m, -1, dtype=np.bool_)  # [j, k]: k before j
+    same = (ids[:, :, None] == ids[:, None, :]) & earlier[None] & valid[:, None, :]
+    repeated = valid & same.any(2)
+    absurd = valid & ~(
+        (rssi >= screening.MIN_PLAUSIBLE_RSSI_DBM) & (rssi <= screening.MAX_PLAUSIBLE_RSSI_DBM)
+    )
+    fault = itself | repeated | absurd
+    out: list[str | None] = [None] * len(rows)
+    for i in np.flatnonzero(fault.any(1)).tolist():
+        j = int(np.argmax(fault[i]))
+        out[i] = (
+            screening.LISTS_ITSELF
+            if itself[i, j]
+            else screening.DUPLICATE_NEIGHBOUR
+            if repeated[i, j]
+            else screening.ABSURD_RSSI
+        )
+    return out
+
+
+def drain(inbound: Inbound, kept: list[Kept]) -> None:
+    """Take the pages `kept` (in arrival order) as `Inbound._neighbour_page` would have taken
+    each when it arrived, once its source and trust were checked."""
+    pages = decode_payloads([p for p, _ in kept])
+    times = [t for _, t in kept]
+    raw = pages.raw
+    rovers = raw["rover_id"].tolist()
+    seqs = raw["list_seq"].tolist()
+    single = (raw["page_count"] == 1) & ~pages.bad_yaw
+    faults = dict(
+        zip(
+            np.flatnonzero(single).tolist(),
+            first_faults(pages, np.flatnonzero(single)),
+            strict=True,
+        )
+    )
+    bad_yaw = pages.bad_yaw.tolist()
+    assembler, drops = inbound.assembler, inbound.counted_drops
+    run: list[int] = []  # one-page lists that pass, not yet handed over
+    for i, (rover, seq, t_s) in enumerate(zip(rovers, seqs, times, strict=True)):
+        if bad_yaw[i]:  # decode_page_columns raises: before the assembler sees the page
+            drops[screening.BAD_PAGE] += 1
+            continue
+        if i in faults:
+            if not assembler.add_whole(rover, seq, t_s):
+                continue
+            fault = faults[i]
+            if fault is not None:
+                drops[fault] += 1
+                continue
+            run.append(i)
+            continue
+        done = assembler.add_page_columns(page_columns(pages, i), t_s)
+        if done is None:
+            continue
+        if run:  # the lists before this one go first
+            _hand(inbound, pages, run, times)
+            run = []
+        inbound.take_list(done, t_s)
+    if run:
+        _hand(inbound, pages, run, times)
+
+
+def _hand(inbound: Inbound, pages: Pages, rows: list[int], times: list[float]) -> None:
+    """One-page lists `rows` (passed) to the core as one block, and to the rovers' inputs."""
+    at = np.array(rows, dtype=np.int64)
+    valid = pages.valid[at]
+    counts = pages.counts[at]
+    starts = np.zeros(len(rows) + 1, dtype=np.int64)
+    np.cumsum(counts, out=starts[1:])
+    block = ListBlock(
+        pages.raw["rover_id"][at].astype(np.int64),
+        np.array([times[i] for i in rows], dtype=np.float64),
+        pages.yaw_rad[at],
+        starts,
+        pages.ids[at][valid],
+        pages.bearing_rad[at][valid],
+        pages.rssi_dbm[at][valid],
+        pages.range_m[at][valid],
+        pages.quality[at][valid],
+    )
+    inbound.take_block(block)
