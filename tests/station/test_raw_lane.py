@@ -24,6 +24,7 @@ from gcs_rv.core.controller import RendezvousController
 from gcs_rv.core.profile import SIM
 from gcs_rv.link import Link, LinkConfig, PeerCodec
 from gcs_rv.protocol import load_dialect
+from gcs_rv.station.clock import VehicleClock
 from gcs_rv.station.inputs import COMPANION, Inbound
 from gcs_rv.station.recording import CoreFeed, NoRecorder
 from gcs_rv.station.wiring import wire_inbound
@@ -49,8 +50,8 @@ def lane_on(link: Link) -> bool:
 class Side:
     """One station's receive path, lists by the raw lane or as messages."""
 
-    def __init__(self, raw: bool, link: Link | None = None) -> None:
-        self.now_s = 0.0
+    def __init__(self, raw: bool, link: Link | None = None, vehicle_clock: bool = False) -> None:
+        self.now_s = 0.0  # the link's clock, and the station's unless `vehicle_clock`
         if link is None:
             config = LinkConfig("udpin:0.0.0.0:0", max_peers=64)
             link = Link(config, lambda: self.now_s, time.time)
@@ -58,7 +59,10 @@ class Side:
         self.link = link
         self.feed = CoreFeed(RendezvousController(1, SIM.core_config()), NoRecorder())
         self.inbound = Inbound(self.feed, trusted=lambda s: not link.conflicted(s))
-        wire_inbound(link, self.inbound, lambda: self.now_s, raw=raw)
+        # as Station with --vehicle-clock: its time read off the lists (a fake wall clock)
+        self.clock = VehicleClock(2.0, wall=lambda: self.now_s) if vehicle_clock else None
+        station_now = self.clock.now_s if self.clock is not None else lambda: self.now_s
+        wire_inbound(link, self.inbound, station_now, raw=raw, vehicle_clock=self.clock)
         assert lane_on(link) == raw
 
     def tick(self) -> dict[str, Any]:
@@ -83,6 +87,7 @@ class Side:
             "conflicts": self.link.sources.conflicts(),
             "rovers": rovers,
             "errors": self.link.handler_errors,
+            "clock": None if self.clock is None else (self.clock.now_s(), self.clock._sources),
         }
 
 
@@ -223,8 +228,10 @@ def streams(draw: st.DrawFn) -> list[tuple[str, Any, bytes]]:
     return out
 
 
-def run_both(stream: list[tuple[str, Any, bytes]]) -> tuple[list[Any], list[Any]]:
-    old, lane = Side(raw=False), Side(raw=True)
+def run_both(
+    stream: list[tuple[str, Any, bytes]], vehicle_clock: bool = False
+) -> tuple[list[Any], list[Any]]:
+    old, lane = Side(False, vehicle_clock=vehicle_clock), Side(True, vehicle_clock=vehicle_clock)
     seen: tuple[list[Any], list[Any]] = ([], [])
     for step, (what, peer, data) in enumerate(stream):
         for side, states in ((old, seen[0]), (lane, seen[1])):
@@ -240,6 +247,16 @@ def run_both(stream: list[tuple[str, Any, bytes]]) -> tuple[list[Any], list[Any]
 @given(streams())
 def test_the_lane_makes_what_the_messages_make(stream: list[tuple[str, Any, bytes]]) -> None:
     old, lane = run_both(stream)
+    for a, b in zip(old, lane, strict=True):
+        for key in a:
+            assert a[key] == b[key], key
+
+
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(streams())
+def test_with_the_vehicle_clock_too(stream: list[tuple[str, Any, bytes]]) -> None:
+    """The clock reads each list's time as it arrives, before the list takes the time."""
+    old, lane = run_both(stream, vehicle_clock=True)
     for a, b in zip(old, lane, strict=True):
         for key in a:
             assert a[key] == b[key], key
