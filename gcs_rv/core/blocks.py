@@ -10,7 +10,7 @@ when asked (the display, `sensed`), equal to what the per-list way would have ke
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -71,7 +71,7 @@ class ListBlock(NamedTuple):
             None if yaw != yaw else yaw,
         )
 
-    def pair_yaws(self) -> list[tuple[tuple[int, int], float | None]]:
+    def pair_yaws(self) -> Iterator[tuple[tuple[int, int], float | None]]:
         """((rover, neighbour), the list's yaw) per entry, in order: what
         `RendezvousController.add_columns` notes of each list (eq. 1's R(theta))."""
         counts = np.diff(self.starts)
@@ -80,4 +80,4 @@ class ListBlock(NamedTuple):
         yaws: Sequence[float | None] = yaw.tolist()
         if np.isnan(yaw).any():
             yaws = [None if y != y else y for y in yaws]
-        return list(zip(zip(rovers, self.ids.tolist(), strict=True), yaws, strict=True))
+        return zip(zip(rovers, self.ids.tolist(), strict=True), yaws, strict=True)

@@ -14,7 +14,8 @@ the pages that go the assembler's way (lists of more than one page).
 from __future__ import annotations
 
 import math
-import sys
+import struct
+from collections.abc import Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -46,8 +47,10 @@ ROVER_ID_AT: int = _AT["rover_id"]
 _IDS_AT: int = _AT["neighbour_id"]
 _QUALITY_AT: int = _AT["quality"]
 _BEARING_AT: int = _AT["bearing"]
+_PAGE_AT, _PAGES_AT, _COUNT_AT = ROVER_ID_AT + 1, ROVER_ID_AT + 2, ROVER_ID_AT + 3
+_CHECKED = _QUALITY_AT + PAGE_CAPACITY  # what the check reads: up to the quality column
+_BEARINGS = [struct.Struct(f"<{k}h") for k in range(PAGE_CAPACITY + 1)]
 _ZEROS = bytes(SIZE)
-_LITTLE = sys.byteorder == "little"
 
 Payload = bytes | bytearray
 F64 = npt.NDArray[np.float64]
@@ -67,22 +70,17 @@ def time_boot_ms(payload: Payload) -> int:
 
 def check_payload(payload: Payload) -> bool:
     """Does this payload pass `validate.check_neighbour_page` (decoded, would it raise)?"""
-    p = padded(payload)
-    rover_id, page, page_count, count = p[ROVER_ID_AT : ROVER_ID_AT + 4]
-    if not (count <= PAGE_CAPACITY and page < page_count and 1 <= rover_id <= 250):
+    n = len(payload)
+    p = payload if n >= _CHECKED else payload + _ZEROS[n:_CHECKED]
+    count = p[_COUNT_AT]
+    if not (count <= PAGE_CAPACITY and p[_PAGE_AT] < p[_PAGES_AT] and 1 <= p[ROVER_ID_AT] <= 250):
         return False
     if not count:
         return True
     ids = p[_IDS_AT : _IDS_AT + count]
     if min(ids) < 1 or max(ids) > 250 or max(p[_QUALITY_AT : _QUALITY_AT + count]) > 100:
         return False
-    raw = p[_BEARING_AT : _BEARING_AT + 2 * count]
-    if _LITTLE:
-        cdeg: Any = memoryview(raw).cast("h")
-    else:  # pragma: no cover - the wire is little-endian
-        cdeg = [
-            int.from_bytes(raw[i : i + 2], "little", signed=True) for i in range(0, len(raw), 2)
-        ]
+    cdeg = _BEARINGS[count].unpack_from(p, _BEARING_AT)
     return bool(min(cdeg) >= -18000 and max(cdeg) <= 18000)
 
 
@@ -101,7 +99,7 @@ class Pages(NamedTuple):
     bad_yaw: npt.NDArray[np.bool_]  # a yaw `decode_page_columns` refuses (outside +-18000)
 
 
-def decode_payloads(payloads: list[Payload]) -> Pages:
+def decode_payloads(payloads: Sequence[Payload]) -> Pages:
     """Decode pages that passed `check_payload`, converted as `decode_page_columns` does."""
     a = np.frombuffer(b"".join(map(padded, payloads)), PAYLOAD)
     count = a["count"].astype(np.int64)

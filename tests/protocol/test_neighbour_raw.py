@@ -1,0 +1,109 @@
+"""The raw lane's checks and decoding on the bytes, held to the message's.
+
+`check_payload` must say what `validate.check_neighbour_page` says of the decoded message,
+and `decode_payloads` / `page_columns` give what `decode_page_columns` gives, for payloads
+of any length (MAVLink 2 trims trailing zeros; a longer payload's extra bytes are ignored),
+biased toward the edges of every checked field.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from gcs_rv.protocol import FieldValueError, load_dialect
+from gcs_rv.protocol.neighbour_list import decode_page_columns
+from gcs_rv.protocol.neighbour_raw import (
+    SIZE,
+    check_payload,
+    decode_payloads,
+    page_columns,
+    time_boot_ms,
+)
+from gcs_rv.protocol.validate import check_neighbour_page
+
+D = load_dialect()
+CLS = D.MAVLink_gcsrv_neighbour_list_message
+EDGES_I16 = [-32768, -18001, -18000, -17999, -1, 0, 1, 17999, 18000, 18001, 32767]
+
+
+@st.composite
+def payloads(draw: st.DrawFn) -> bytes:
+    count = draw(st.sampled_from([0, 1, 2, 5, 29, 30, 31, 255]))
+    ids = [draw(st.sampled_from([0, 1, 2, 7, 250, 251, 255])) for _ in range(30)]
+    bearing = [draw(st.sampled_from(EDGES_I16)) for _ in range(30)]
+    rssi = [draw(st.sampled_from(EDGES_I16)) for _ in range(30)]
+    distance = [draw(st.sampled_from([0, 100, 65534, 65535])) for _ in range(30)]
+    quality = [draw(st.sampled_from([0, 1, 100, 101, 255])) for _ in range(30)]
+    msg = CLS(
+        draw(st.integers(0, 2**32 - 1)),
+        draw(st.integers(0, 65535)),
+        draw(st.sampled_from([0, 1, 3, 250, 251])),
+        draw(st.integers(0, 3)),
+        draw(st.integers(0, 3)),
+        count,
+        ids,
+        bearing,
+        rssi,
+        distance,
+        quality,
+        draw(st.sampled_from([*EDGES_I16, 0x7FFF])),
+    )
+    full: bytes = CLS.unpacker.pack(
+        msg.time_boot_ms, msg.list_seq, *bearing, *rssi, *distance, msg.rover_id, msg.page,
+        msg.page_count, count, *ids, *quality, msg.yaw,
+    )  # fmt: skip
+    cut = draw(st.sampled_from(["trim", "trim", "short", "long"]))
+    if cut == "trim":
+        return full.rstrip(b"\x00") or full[:1]
+    if cut == "short":
+        return full[: draw(st.integers(0, SIZE))]
+    return full + bytes(draw(st.integers(1, 3)))
+
+
+def decoded(payload: bytes) -> Any:
+    """The message the link's decoder makes of a frame with this payload."""
+    n = len(payload)
+    body = bytes([0xFD, n, 0, 0, 0, 1, 191]) + (45000).to_bytes(3, "little") + payload
+    crc = D.x25crc(body[1:] + bytes([CLS.crc_extra])).crc
+    frame = bytearray(body + crc.to_bytes(2, "little"))
+    return D.MAVLink(None).decode(frame)
+
+
+def raises(check: Any, msg: Any) -> bool:
+    try:
+        check(msg)
+    except FieldValueError:
+        return True
+    return False
+
+
+@settings(max_examples=2000, deadline=None)
+@given(payloads())
+def test_the_check_on_the_bytes_is_the_message_check(payload: bytes) -> None:
+    msg = decoded(payload)
+    assert check_payload(payload) == (not raises(check_neighbour_page, msg))
+    assert time_boot_ms(payload) == msg.time_boot_ms
+
+
+@settings(max_examples=1000, deadline=None)
+@given(st.lists(payloads(), min_size=1, max_size=6))
+def test_the_batch_decodes_as_the_message_decoder(batch: list[bytes]) -> None:
+    kept = [p for p in batch if check_payload(p)]
+    if not kept:
+        return
+    pages = decode_payloads(kept)
+    for i, payload in enumerate(kept):
+        msg = decoded(payload)
+        bad = raises(decode_page_columns, msg)
+        assert bool(pages.bad_yaw[i]) == bad
+        if not bad:
+            want = decode_page_columns(msg)
+            got = page_columns(pages, i)
+            assert got == want
+            assert [type(x) for x in got.ranges_m] == [type(x) for x in want.ranges_m]
+            assert (got.yaw_rad is None) == (want.yaw_rad is None)
+            assert all(not math.isnan(b) for b in got.bearings_rad)
