@@ -217,7 +217,11 @@ class Link:
                 component_routes[comp_key] = peer
             if type(msg) is tuple:
                 self.registry.observe_frame(comp_key, seq, now_s)  # (never a heartbeat)
-                self._hand_raw(self._raw_sinks[msg_id][1], src, comp, payload)
+                try:
+                    self._raw_sinks[msg_id][1](src, comp, payload)
+                except Exception:
+                    self.handler_errors += 1
+                    log.exception("raw taker failed")
                 continue
             event = registry_observe(msg, now_s)
             if event is not None:

@@ -9,7 +9,7 @@ of one list (see paging.py for what is dropped and why).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from itertools import chain
 from typing import Any, NamedTuple
@@ -241,10 +241,10 @@ class NeighbourListAssembler:
         """`add_columns` of a page already decoded (and checked) as columns."""
         return self._add(page, now_s)
 
-    def add_whole(self, rover_id: int, list_seq: int, now_s: float) -> bool:
-        """The assembler's bookkeeping of a one-page list, the page kept by the caller: is
-        it delivered (`_add` of page 0 of 1)?"""
-        return self._pages.add_whole(rover_id, list_seq, now_s)
+    def whole_adder(self) -> Callable[[int, int, float], bool]:
+        """`add_whole(rover_id, list_seq, now_s)`: the assembler's bookkeeping of a one-page
+        list whose page the caller keeps; is it delivered (`_add` of page 0 of 1)?"""
+        return self._pages.add_whole
 
     def add_page(self, page: NeighbourListPage, now_s: float) -> NeighbourList | None:
         done = self._add(_page_columns(page), now_s)

@@ -101,7 +101,10 @@ class Pages(NamedTuple):
 
 def decode_payloads(payloads: Sequence[Payload]) -> Pages:
     """Decode pages that passed `check_payload`, converted as `decode_page_columns` does."""
-    a = np.frombuffer(b"".join(map(padded, payloads)), PAYLOAD)
+    z, size = _ZEROS, SIZE
+    a = np.frombuffer(
+        b"".join([p + z[len(p) :] if len(p) < size else p[:size] for p in payloads]), PAYLOAD
+    )
     count = a["count"].astype(np.int64)
     valid = np.arange(PAGE_CAPACITY)[None, :] < count[:, None]
     cdeg = a["bearing"].astype(np.float64)

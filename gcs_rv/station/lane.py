@@ -80,13 +80,14 @@ def drain(inbound: Inbound, kept: list[Kept]) -> None:
     )
     bad_yaw = pages.bad_yaw.tolist()
     assembler, drops = inbound.assembler, inbound.counted_drops
+    add_whole = assembler.whole_adder()
     run: list[int] = []  # one-page lists that pass, not yet handed over
     for i, (rover, seq, t_s) in enumerate(zip(rovers, seqs, times, strict=True)):
         if bad_yaw[i]:  # decode_page_columns raises: before the assembler sees the page
             drops[screening.BAD_PAGE] += 1
             continue
         if i in faults:
-            if not assembler.add_whole(rover, seq, t_s):
+            if not add_whole(rover, seq, t_s):
                 continue
             fault = faults[i]
             if fault is not None:
