@@ -2,15 +2,19 @@
 
 Why this exists: the station must keep up at the simulation profile's 10 Hz (Sec. 7) however
 big the fleet. One tick here is what `Station.tick` and the link's receive callback do between
-two ticks: each rover's neighbour list (one GCSRV_NEIGHBOUR_LIST frame per rover, packed by
-the rover's own codec) goes through `Link.on_data` (our codec, the vehicle registry, the
-dispatch table) into the station's `Inbound` (page reassembly, the core's inputs) and the
-`CoreFeed`; then the tick itself: flooded-graph expiry, `RendezvousController.step` (topology
-with hysteresis, the tree rebuilt when G changed, Algorithm 1, the control law), the station's
-event publication and run record, and every rover's SET_POSITION_TARGET_LOCAL_NED built and
-packed by the link (`Link.send_velocity`). Sockets are replaced by an in-memory transport:
-syscalls are not counted. The baseline is bare pymavlink `parse_buffer` on the same frames,
-timed in the same tick, so the ratio is what a whole tick costs over merely decoding it.
+two ticks: each rover's neighbour list (one GCSRV_NEIGHBOUR_LIST frame per rover, packed by the
+rover's own codec) goes through `Link.on_data` (our codec, the vehicle registry, the conflict
+check) into the station's `Inbound` and the `CoreFeed`, by the raw lane as a station whose
+recorder keeps no messages takes it (the frame kept as bytes, checked per frame; the tick's
+lists decoded, screened and handed to the topology at once, at the drain, which is counted in
+the receive; gcs_rv/station/lane.py), or with `--no-lane` as messages, one by one (as a
+recording station takes them); then the tick itself: flooded-graph expiry,
+`RendezvousController.step` (topology with hysteresis, the tree rebuilt when G changed,
+Algorithm 1, the control law), the station's event publication and run record, and every
+rover's SET_POSITION_TARGET_LOCAL_NED built and packed by the link (`Link.send_velocity`).
+Sockets are replaced by an in-memory transport: syscalls are not counted. The baseline is bare
+pymavlink `parse_buffer` on the same frames, timed in the same tick, so the ratio is what a
+whole tick costs over merely decoding it.
 
 The fleet is a seeded random geometric graph (profile "sim": neighbours within R_m = 5 m,
 ranges known, so the tree is Dijkstra's) whose square is sized for a mean degree of about 6.

@@ -8,6 +8,7 @@ own clocks are not ours. Position messages are never read here.
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -30,6 +31,7 @@ from gcs_rv.station.screening import Drops
 
 COMPANION = 191
 AUTOPILOT = 1
+log = logging.getLogger(__name__)
 
 
 @dataclass(slots=True)
@@ -90,6 +92,7 @@ class Inbound:
         self.counted_drops = Drops()
         self.assembler = NeighbourListAssembler()
         self._kept: list[lane.Kept] = []
+        self.lane_errors = 0
         self.adverts = LinkStateAssembler()
         self.flooded = LinkStateDb(LISTENER_ID, max_age_s=max_age_s, refresh_s=max_age_s / 3)
         self._rovers: dict[int, RoverInputs] = {}
@@ -132,7 +135,11 @@ class Inbound:
         """Take the pages kept since the last drain (see lane.py)."""
         if self._kept:
             kept, self._kept = self._kept, []
-            lane.drain(self, kept)
+            try:
+                lane.drain(self, kept)
+            except Exception:  # a bug, not bad input: counted and logged, as the link
+                self.lane_errors += 1  # counts a failing handler, and the tick goes on
+                log.exception("taking %d kept neighbour-list pages failed", len(kept))
 
     def take_list(self, done: NeighbourColumns, now_s: float) -> None:
         """A complete list, screened, to the core and the rover's inputs."""
