@@ -86,7 +86,7 @@ class Side:
             "registry": self.link.registry.vehicles(),
             "conflicts": self.link.sources.conflicts(),
             "rovers": rovers,
-            "errors": self.link.handler_errors,
+            "errors": (self.link.handler_errors, inbound.lane_errors),
             "clock": None if self.clock is None else (self.clock.now_s(), self.clock._sources),
         }
 
