@@ -9,7 +9,7 @@ of one list (see paging.py for what is dropped and why).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from itertools import chain
 from typing import Any, NamedTuple
@@ -236,6 +236,15 @@ class NeighbourListAssembler:
     def add_columns(self, msg: Any, now_s: float) -> NeighbourColumns | None:
         """`add`, the list given as columns (no `NeighbourEntry` built)."""
         return self._add(decode_page_columns(msg), now_s)
+
+    def add_page_columns(self, page: PageColumns, now_s: float) -> NeighbourColumns | None:
+        """`add_columns` of a page already decoded (and checked) as columns."""
+        return self._add(page, now_s)
+
+    def whole_adder(self) -> Callable[[int, int, float], bool]:
+        """`add_whole(rover_id, list_seq, now_s)`: the assembler's bookkeeping of a one-page
+        list whose page the caller keeps; is it delivered (`_add` of page 0 of 1)?"""
+        return self._pages.add_whole
 
     def add_page(self, page: NeighbourListPage, now_s: float) -> NeighbourList | None:
         done = self._add(_page_columns(page), now_s)
