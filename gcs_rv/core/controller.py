@@ -131,6 +131,9 @@ class RendezvousController:
         self._avoided_t_s: dict[RoverId, float] = {}  # when each last steered round something
         self.paused = False
         self._leading: dict[RoverId, tuple[RoverId, ...]] = {}  # early departures this tick
+        # what each rover senses of another, as asked this tick (G and the time are fixed
+        # within a step: each pair is read from the topology once)
+        self._sight: dict[tuple[RoverId, RoverId], Neighbour | None] = {}
         self.root_lost = False  # started, and the root has left G: every rover waits
 
     # -- inputs -----------------------------------------------------------------------------
@@ -203,6 +206,7 @@ class RendezvousController:
     # -- the tick ---------------------------------------------------------------------------
 
     def step(self, now_s: float) -> StepResult:
+        self._sight.clear()
         change = self.topology.update(now_s)
         events = _topology_events(change, now_s)
         rebuilt = change.changed or self._replan_due
@@ -277,7 +281,7 @@ class RendezvousController:
             if role.state in (RoverState.FAULTY, RoverState.LOST):
                 continue
             tel = self._latest.telemetry.get(rover)
-            to_target = self._sensed(rover, role.target, now_s)
+            to_target = None if role.target is None else self._seen(rover, role.target)
             speed = tel.ground_speed_m_s if tel is not None else None
             avoided = self._avoided_t_s.get(rover, -math.inf)
             avoiding = now_s - avoided <= self.config.faults.still_window_s
@@ -321,12 +325,17 @@ class RendezvousController:
                 return self.goal.command(rover, tel.yaw_rad if tel else None)
             return stop(rover)
         target = view.target_id
-        pace = self._pace(rover) if view.state is RoverState.WAITING else None
+        leading = self._leading  # (empty unless early departure is enabled)
+        pace = self._pace(rover) if leading and view.state is RoverState.WAITING else None
         # on its way to (or merged beside) a parent that sets off early: keeps up with it
-        lead = self._pace(target) if view.state in _WITH_LEADER and target is not None else None
+        lead = (
+            self._pace(target)
+            if leading and view.state in _WITH_LEADER and target is not None
+            else None
+        )
         if (view.state not in DRIVEN and pace is None and lead is None) or target is None:
             return stop(rover)
-        obs = self._sensed(rover, target, now_s)
+        obs = self._seen(rover, target)
         if obs is None or (view.state is RoverState.FOLLOWING and self._met(rover, target)):
             return stop(rover)
         tel = self._latest.telemetry.get(rover)
@@ -382,11 +391,17 @@ class RendezvousController:
 
     # -- predicates handed to the hierarchy ---------------------------------------------------
 
-    def _sensed(self, a: RoverId, b: RoverId | None, now_s: float) -> Neighbour | None:
-        return None if b is None else self.topology.sensed(a, b, now_s)
+    def _seen(self, a: RoverId, b: RoverId) -> Neighbour | None:
+        """`Topology.sensed(a, b)` at this step's time, read once a step."""
+        key = (a, b)
+        sight = self._sight
+        if key in sight:
+            return sight[key]
+        got = sight[key] = self.topology.sensed(a, b, self._now)
+        return got
 
     def _senses(self, a: RoverId, b: RoverId) -> bool:
-        return self.topology.sensed(a, b, self._now) is not None
+        return self._seen(a, b) is not None
 
     def _near(self, a: RoverId, b: RoverId) -> bool:
         """Close enough for an early departure, from either end's sensing."""
@@ -394,7 +409,7 @@ class RendezvousController:
         return self._within(a, b, cfg.near_range_m, cfg.near_rssi_dbm)
 
     def _within(self, a: RoverId, b: RoverId, range_m: float, rssi_dbm: float) -> bool:
-        obs = self._sensed(a, b, self._now) or self._sensed(b, a, self._now)
+        obs = self._seen(a, b) or self._seen(b, a)
         if obs is None:
             return False
         if obs.range_m is not None:
@@ -402,7 +417,7 @@ class RendezvousController:
         return obs.rssi_dbm >= rssi_dbm
 
     def _met(self, a: RoverId, b: RoverId) -> bool:
-        return self.encounters.met(a, b, lambda x, y: self.topology.sensed(x, y, self._now))
+        return self.encounters.met(a, b, self._seen)
 
     @property
     def _now(self) -> float:
