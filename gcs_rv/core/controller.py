@@ -16,7 +16,7 @@ from itertools import repeat
 
 from gcs_rv.core.control import ControlConfig, correct_bearing, speed_toward, stop, velocity
 from gcs_rv.core.encounter import EncounterConfig, Encounters
-from gcs_rv.core.faults import FaultConfig, FaultMonitor, RoverInputs
+from gcs_rv.core.faults import SIGHTED, FaultConfig, FaultMonitor, RoverInputs
 from gcs_rv.core.goal import GoalDrive
 from gcs_rv.core.hierarchy import Hierarchy
 from gcs_rv.core.model import (
@@ -276,18 +276,21 @@ class RendezvousController:
         h = self.hierarchy
         assert h is not None
         inputs = {}
+        telemetry, avoided_t_s, leading = self._latest.telemetry, self._avoided_t_s, self._leading
+        window_s = self.config.faults.still_window_s  # steered round something this lately
+        moving, excluded = RoverState.MOVING, (RoverState.FAULTY, RoverState.LOST)
         # each rover's state and target, in the order of h.views() (without building them)
         for rover, role in sorted(h.roles.items()):
-            if role.state in (RoverState.FAULTY, RoverState.LOST):
+            state, target = role.state, role.target
+            if state in excluded:
                 continue
-            tel = self._latest.telemetry.get(rover)
-            to_target = None if role.target is None else self._seen(rover, role.target)
+            if rover in leading:  # a rover that sets off early is judged as a moving one
+                state = moving
+            tel = telemetry.get(rover)
+            sight = self._seen(rover, target) if target is not None and state in SIGHTED else None
+            avoiding = now_s - avoided_t_s.get(rover, -math.inf) <= window_s
             speed = tel.ground_speed_m_s if tel is not None else None
-            avoided = self._avoided_t_s.get(rover, -math.inf)
-            avoiding = now_s - avoided <= self.config.faults.still_window_s
-            # a rover that sets off early is judged as a moving one (it makes progress)
-            state = RoverState.MOVING if rover in self._leading else role.state
-            inputs[rover] = RoverInputs(state, role.target, speed, to_target, avoiding)
+            inputs[rover] = RoverInputs(state, target, speed, sight, avoiding)
         faults = [f for f in self.monitor.check(inputs, now_s) if f.rover_id != self.root]
         if not faults:
             return False

@@ -20,6 +20,7 @@ import math
 from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 from gcs_rv.core.model import Neighbour, RoverId, RoverState, wrap_rad
 
@@ -60,9 +61,9 @@ class _Still:
     fast_since_t_s: float | None = None
 
 
-@dataclass(frozen=True, slots=True)
-class RoverInputs:
-    """What the monitor needs of one rover at one tick."""
+class RoverInputs(NamedTuple):
+    """What the monitor needs of one rover at one tick (a named tuple: the controller builds
+    one for every rover every tick)."""
 
     state: RoverState
     target: RoverId | None
@@ -72,6 +73,10 @@ class RoverInputs:
 
 
 STILL = frozenset({RoverState.WAITING, RoverState.MERGED})
+_STATIONARY = STILL | {RoverState.ROOT}  # a target that holds still (progress is judged)
+# The states whose `to_target` the monitor reads (progress while moving, the bearing to a
+# parent while waiting): for the others it may be left None, unsensed.
+SIGHTED = frozenset({RoverState.MOVING, RoverState.WAITING})
 
 
 @dataclass(slots=True)
@@ -86,7 +91,7 @@ class FaultMonitor:
     def check(self, rovers: Mapping[RoverId, RoverInputs], now_s: float) -> list[Fault]:
         """Faults found at `now_s`; a rover is reported once per entry into its state."""
         faults: list[Fault] = []
-        stationary = {r for r, i in rovers.items() if i.state in STILL | {RoverState.ROOT}}
+        stationary = {r for r, i in rovers.items() if i.state in _STATIONARY}
         for rover, inputs in sorted(rovers.items()):
             reason = self._check_still(rover, inputs, now_s)
             reason = reason or self._check_progress(rover, inputs, stationary, now_s)
