@@ -40,21 +40,28 @@ class Tree:
     distance: Mapping[RoverId, float]  # shortest-path length to the root, root included
     unreachable: frozenset[RoverId]
     _members: frozenset[RoverId] = field(init=False, repr=False, compare=False)
-    _children: dict[RoverId, tuple[RoverId, ...]] = field(init=False, repr=False, compare=False)
+    # each parent's children, sorted, built on first use (the tree is rebuilt on most ticks
+    # while rovers move, and only the display before a start asks for them)
+    _children: dict[RoverId, tuple[RoverId, ...]] | None = field(
+        init=False, repr=False, compare=False, default=None
+    )
     # each member's (entry, exit) in a depth-first walk from the root, built on first use
     _spans: dict[RoverId, tuple[int, int]] | None = field(
         init=False, repr=False, compare=False, default=None
     )
 
     def __post_init__(self) -> None:
-        kids: dict[RoverId, list[RoverId]] = {}
-        for c, p in self.parent.items():
-            kids.setdefault(p, []).append(c)
         object.__setattr__(self, "_members", frozenset(self.distance))
-        object.__setattr__(self, "_children", {p: tuple(sorted(cs)) for p, cs in kids.items()})
 
     def children(self, rover: RoverId) -> tuple[RoverId, ...]:
-        return self._children.get(rover, ())
+        children = self._children
+        if children is None:
+            kids: dict[RoverId, list[RoverId]] = {}
+            for c, p in self.parent.items():
+                kids.setdefault(p, []).append(c)
+            children = {p: tuple(sorted(cs)) for p, cs in kids.items()}
+            object.__setattr__(self, "_children", children)
+        return children.get(rover, ())
 
     def path_to_root(self, rover: RoverId) -> list[RoverId]:
         path = [rover]
@@ -109,76 +116,97 @@ def shortest_path_tree(
 ) -> Tree:
     """T rooted at `root` over `graph` without the rovers in `exclude`.
 
-    If the root itself is excluded or absent, every rover is unreachable.
+    If the root itself is excluded or absent, every rover is unreachable. (Built for every
+    change of G: it reads networkx's plain dicts, and tests/core/tree_reference.py is the same
+    tree written plainly, which tests/core/test_tree_reference.py holds it equal to.)
     """
     excluded = set(exclude)
-    nodes = {n for n in graph.nodes if n not in excluded}
-    if root not in nodes:
-        return Tree(root=root, parent={}, distance={}, unreachable=frozenset(nodes))
-    dist, parent = _dijkstra(graph, root, excluded)
+    adj = _adjacency(graph)
+    if root not in adj or root in excluded:
+        nodes = frozenset(n for n in adj if n not in excluded)
+        return Tree(root=root, parent={}, distance={}, unreachable=nodes)
+    dist, parent = _dijkstra(adj, root, excluded)
     if keep:
-        for v, u in keep.items():
-            if v == root or u not in dist or v not in dist or not graph.has_edge(u, v):
-                continue
-            via = dist[u] + _weight(graph, u, v)
-            if dist[u] < dist[v] and via <= dist[v] * (1.0 + keep_tolerance) + _TIE_REL:
-                parent[v] = u
-        dist = _path_lengths(graph, root, parent)
-    return Tree(root=root, parent=parent, distance=dist, unreachable=frozenset(nodes - set(dist)))
+        _keep(adj, root, dist, parent, keep, 1.0 + keep_tolerance)
+        dist = _path_lengths(adj, root, parent)
+    unreachable = frozenset(n for n in adj if n not in dist and n not in excluded)
+    return Tree(root=root, parent=parent, distance=dist, unreachable=unreachable)
 
 
-def _weight(graph: nx.Graph[RoverId], u: RoverId, v: RoverId) -> float:
-    return max(float(_adjacency(graph)[u][v].get("weight", 1.0)), MIN_WEIGHT)
+Adjacency = dict[RoverId, dict[RoverId, dict[str, Any]]]
 
 
-def _adjacency(graph: nx.Graph[RoverId]) -> dict[RoverId, dict[RoverId, dict[str, Any]]]:
+def _adjacency(graph: nx.Graph[RoverId]) -> Adjacency:
     """The plain dicts behind `graph.adj` (networkx's own algorithms read them so), to be read
     only: `graph.adj[u]` builds a view per node and iterates through it in Python."""
     return graph._adj  # type: ignore[attr-defined,no-any-return]
 
 
 def _dijkstra(
-    graph: nx.Graph[RoverId], root: RoverId, excluded: set[RoverId]
+    adj: Adjacency, root: RoverId, excluded: set[RoverId]
 ) -> tuple[dict[RoverId, float], dict[RoverId, RoverId]]:
     dist: dict[RoverId, float] = {root: 0.0}
     parent: dict[RoverId, RoverId] = {}
     done: set[RoverId] = set()
     heap: list[tuple[float, RoverId]] = [(0.0, root)]
-    adj = _adjacency(graph)
+    pop, push, get = heapq.heappop, heapq.heappush, dist.get
     while heap:
-        d_u, u = heapq.heappop(heap)
+        d_u, u = pop(heap)
         if u in done:
             continue
         done.add(u)
         for v, data in adj[u].items():
-            if v in excluded or v in done:
+            if v in done or v in excluded:
                 continue
-            w = float(data.get("weight", 1.0))  # _weight, inlined: this runs for every edge
+            w = float(data.get("weight", 1.0))  # (a NaN weight counts as MIN_WEIGHT here)
             d_v = d_u + (w if w > MIN_WEIGHT else MIN_WEIGHT)
-            best = dist.get(v)
+            best = get(v)
             if best is None or d_v < best - _TIE_REL * best:
-                dist[v], parent[v] = d_v, u
-                heapq.heappush(heap, (d_v, v))
-            elif d_v <= best + _TIE_REL * best and u < parent[v]:
+                dist[v] = d_v
+                parent[v] = u
+                push(heap, (d_v, v))
+            elif u < parent[v] and d_v <= best + _TIE_REL * best:
                 parent[v] = u
     return dist, parent
 
 
-def _path_lengths(
-    graph: nx.Graph[RoverId], root: RoverId, parent: Mapping[RoverId, RoverId]
-) -> dict[RoverId, float]:
-    """Length of each rover's path to the root along `parent` (parents are nearer the root)."""
-    dist: dict[RoverId, float] = {root: 0.0}
+def _keep(
+    adj: Adjacency,
+    root: RoverId,
+    dist: Mapping[RoverId, float],
+    parent: dict[RoverId, RoverId],
+    keep: Mapping[RoverId, RoverId],
+    slack: float,
+) -> None:
+    """A rover keeps its previous parent u while u is still a neighbour, strictly nearer the
+    root, and the path through it within `slack` times the shortest."""
+    get = dist.get
+    for v, u in keep.items():
+        d_u, d_v = get(u), get(v)
+        if v == root or d_u is None or d_v is None or not d_u < d_v:
+            continue
+        data = adj[u].get(v)
+        if data is None:
+            continue
+        via = d_u + max(float(data.get("weight", 1.0)), MIN_WEIGHT)  # (and as NaN here)
+        if via <= d_v * slack + _TIE_REL:
+            parent[v] = u
 
-    def length(v: RoverId) -> float:
+
+def _path_lengths(
+    adj: Adjacency, root: RoverId, parent: Mapping[RoverId, RoverId]
+) -> dict[RoverId, float]:
+    """Length of each rover's path to the root along `parent` (parents are nearer the root),
+    in the order of `parent`, each the sum of its parent's and the edge's weight."""
+    dist: dict[RoverId, float] = {root: 0.0}
+    for v in parent:
+        if v in dist:
+            continue
         chain = []
         while v not in dist:
             chain.append(v)
             v = parent[v]
+        d = dist[v]
         for w in reversed(chain):
-            dist[w] = dist[parent[w]] + _weight(graph, parent[w], w)
-        return dist[chain[0]] if chain else dist[v]
-
-    for v in parent:
-        length(v)
+            d = dist[w] = d + max(float(adj[parent[w]][w].get("weight", 1.0)), MIN_WEIGHT)
     return dist
