@@ -39,6 +39,10 @@ from gcs_rv.core.tree import Tree, shortest_path_tree
 
 DRIVEN = frozenset({RoverState.MOVING, RoverState.FOLLOWING})
 _WITH_LEADER = frozenset({RoverState.MOVING, RoverState.MERGED})
+# commanded, and with nobody leading told to hold still whatever they sense
+_HELD = frozenset(
+    {RoverState.WAITING, RoverState.MERGED, RoverState.ARRIVED, RoverState.UNREACHABLE}
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -227,7 +231,7 @@ class RendezvousController:
             self._lead(h, now_s)  # the plan changed
         events += self._drive_goal(now_s)
         views = tuple(h.views())  # once a step: nothing changes the plan from here on
-        commands = tuple(self._command(v, now_s) for v in views if _commanded(v.state))
+        commands = self._commands(views, now_s)
         for cmd in commands:
             if cmd.avoiding_obstacle:
                 self._avoided_t_s[cmd.rover_id] = now_s
@@ -319,6 +323,44 @@ class RendezvousController:
         return []
 
     # -- commands ---------------------------------------------------------------------------
+
+    def _commands(self, views: tuple[RoverView, ...], now_s: float) -> tuple[VelocityCommand, ...]:
+        """`_command` for every commanded rover, with its common cases -- a rover that holds
+        still, or one driving toward a target it senses with no obstacle in the way and
+        nobody leading -- taken here in one loop (1000 rovers a tick); any other case goes
+        to `_command` (tests/core/test_commands.py holds the two equal)."""
+        if self._leading:
+            return tuple(self._command(v, now_s) for v in views if _commanded(v.state))
+        latest = self._latest
+        telemetry, scan_yaw, obstacles, advice = (
+            latest.telemetry,
+            latest.scan_yaw_rad,
+            latest.obstacles,
+            latest.advice,
+        )
+        cfg = self.config.control
+        seen, command = self._seen, self._command
+        out: list[VelocityCommand] = []
+        for view in views:
+            state, rover, target = view.state, view.rover_id, view.target_id
+            if state in _HELD:
+                out.append(VelocityCommand(rover, 0.0, 0.0))  # stop(rover)
+                continue
+            if state is not RoverState.MOVING or rover in obstacles or rover in advice:
+                if _commanded(state):
+                    out.append(command(view, now_s))
+                continue
+            obs = None if target is None else seen(rover, target)
+            if obs is None or target is None:
+                out.append(VelocityCommand(rover, 0.0, 0.0))
+                continue
+            tel = telemetry.get(rover)
+            bearing = correct_bearing(
+                obs.bearing_rad, scan_yaw.get((rover, target)), tel.yaw_rad if tel else None
+            )
+            speed = speed_toward(obs.range_m, obs.rssi_dbm, cfg)
+            out.append(velocity(rover, bearing, speed, cfg, (), obs.range_m))
+        return tuple(out)
 
     def _command(self, view: RoverView, now_s: float) -> VelocityCommand:
         rover = view.rover_id
