@@ -43,6 +43,8 @@ HOLDING = frozenset({RoverState.MERGED, RoverState.ARRIVED, RoverState.FOLLOWING
 DONE = frozenset({RoverState.ARRIVED, RoverState.FOLLOWING})
 ACTIVE = frozenset({RoverState.MOVING, RoverState.WAITING, RoverState.MERGED})
 EXCLUDED = frozenset({RoverState.FAULTY, RoverState.LOST})
+_MOVING, _WAITING = RoverState.MOVING, RoverState.WAITING
+_MERGED, _FOLLOWING = RoverState.MERGED, RoverState.FOLLOWING
 
 
 @dataclass(slots=True)
@@ -241,17 +243,21 @@ class Hierarchy:
         dropped rover still held for counts as a child on its way.
         """
         unmet: dict[RoverId, int] = {}
-        for role in self.roles.values():
-            if role.target is not None and role.state in (RoverState.MOVING, RoverState.WAITING):
-                unmet[role.target] = unmet.get(role.target, 0) + 1
+        holding: list[tuple[RoverId, _Role]] = []  # (states do not change in here)
+        for rover, role in self.roles.items():
+            state, target = role.state, role.target
+            if state in HOLDING:
+                holding.append((rover, role))
+            elif target is not None and (state is _MOVING or state is _WAITING):
+                unmet[target] = unmet.get(target, 0) + 1
         for target in self.held_for(t_s).values():
             unmet[target] = unmet.get(target, 0) + 1
         blocked: set[RoverId] = set()
-        grew = True
+        grew = bool(holding)
         while grew:
             grew = False
-            for rover, role in self.roles.items():
-                if role.state in HOLDING and rover not in blocked and unmet.get(rover, 0):
+            for rover, role in holding:
+                if rover not in blocked and unmet.get(rover, 0):
                     blocked.add(rover)
                     if role.target is not None:
                         unmet[role.target] = unmet.get(role.target, 0) + 1
@@ -295,15 +301,24 @@ class Hierarchy:
         """One pass of the waiting rule and the departure rule; True if anything changed."""
         unmet = self._unmet(t_s)
         changed = False
+        # The waiting rule changes only moving and waiting rovers, the departure rule looks
+        # only at merged and following ones: which those are does not change in between.
+        escorted: list[tuple[RoverId, _Role]] = []
         for rover, role in sorted(self.roles.items()):
-            if role.state is RoverState.MOVING and unmet.get(rover, 0):
-                self._set(rover, RoverState.WAITING, role.target, t_s, events)
-                changed = True
-            elif role.state is RoverState.WAITING and not unmet.get(rover, 0):
-                self._set(rover, RoverState.MOVING, role.target, t_s, events, "all children met")
-                changed = True
-        for rover, role in sorted(self.roles.items()):
-            if role.state not in (RoverState.MERGED, RoverState.FOLLOWING) or unmet.get(rover, 0):
+            state = role.state
+            if state is _MOVING:
+                if unmet.get(rover, 0):
+                    self._set(rover, RoverState.WAITING, role.target, t_s, events)
+                    changed = True
+            elif state is _WAITING:
+                if not unmet.get(rover, 0):
+                    why = "all children met"
+                    self._set(rover, RoverState.MOVING, role.target, t_s, events, why)
+                    changed = True
+            elif state is _MERGED or state is _FOLLOWING:
+                escorted.append((rover, role))
+        for rover, role in escorted:
+            if unmet.get(rover, 0):
                 continue
             escort = self.roles.get(role.target) if role.target is not None else None
             if escort is None or escort.target is None or role.target is None:
@@ -360,18 +375,21 @@ class Hierarchy:
     # -- views ------------------------------------------------------------------------------
 
     def views(self) -> list[RoverView]:
-        children: dict[RoverId, list[RoverId]] = {}
-        for rover, role in self.roles.items():
+        roles = sorted(self.roles.items())
+        children: dict[RoverId, list[RoverId]] = {}  # each list in ascending order
+        for rover, role in roles:
             if role.target is not None and role.state not in EXCLUDED:
                 children.setdefault(role.target, []).append(rover)
-        parent = self.tree.parent
-        return [
-            RoverView(  # positional: built for every rover every tick
-                rover,
-                role.state,
-                role.target,
-                parent.get(rover),
-                tuple(sorted(children.get(rover, ()))),
-            )
-            for rover, role in sorted(self.roles.items())
-        ]
+        parent = self.tree.parent.get
+        kids = children.get
+        views = []
+        for rover, role in roles:
+            mine = kids(rover)
+            # positional: built for every rover every tick
+            view = RoverView(rover, role.state, role.target, parent(rover), _tuple(mine))
+            views.append(view)
+        return views
+
+
+def _tuple(rovers: list[RoverId] | None) -> tuple[RoverId, ...]:
+    return () if rovers is None else tuple(rovers)

@@ -5,17 +5,22 @@
 `test_hierarchy_reference.py` holds the two equal. (`_carry_over` asked `path_to_root` where
 it now asks `Tree.on_path`: the same test file holds `on_path` equal to membership of
 `path_to_root` on every member of random trees, so the reference does not copy it.)
+
+`_unmet`, `_settle` and `views` are the step's as first written, before the settle passes
+looked only at the rovers each rule can change; `test_hierarchy_step_reference.py` holds the
+steps equal.
 """
 
 from __future__ import annotations
 
-from gcs_rv.core.hierarchy import Hierarchy
-from gcs_rv.core.model import Event, RoverId
+from gcs_rv.core.hierarchy import EXCLUDED, HOLDING, Hierarchy, Pairwise
+from gcs_rv.core.model import Event, RoverId, RoverState, RoverView
 from gcs_rv.core.tree import Tree
 
 
 class ReferenceHierarchy(Hierarchy):
-    """The plain walk, otherwise the same state machine."""
+    """The plain walk, and the plain settle passes (`_unmet` over every role, each pass over
+    every rover) and views, otherwise the same state machine."""
 
     def _break_cycles(self, tree: Tree, t_s: float, events: list[Event]) -> None:
         for start in sorted(tree.parent):
@@ -27,3 +32,79 @@ class ReferenceHierarchy(Hierarchy):
                 rover = role.target if role else None
             if rover is not None and rover in seen:
                 self._reset_loop(seen[seen.index(rover) :], tree, t_s, events)
+
+    def _unmet(self, t_s: float) -> dict[RoverId, int]:
+        """For each rover, how many rovers targeting it have not settled beside it yet.
+
+        A rover has settled when it has met its target and all of its own children have met
+        it; a merged rover still waiting for children keeps its own target waiting too. A
+        dropped rover still held for counts as a child on its way.
+        """
+        unmet: dict[RoverId, int] = {}
+        for role in self.roles.values():
+            if role.target is not None and role.state in (RoverState.MOVING, RoverState.WAITING):
+                unmet[role.target] = unmet.get(role.target, 0) + 1
+        for target in self.held_for(t_s).values():
+            unmet[target] = unmet.get(target, 0) + 1
+        blocked: set[RoverId] = set()
+        grew = True
+        while grew:
+            grew = False
+            for rover, role in self.roles.items():
+                if role.state in HOLDING and rover not in blocked and unmet.get(rover, 0):
+                    blocked.add(rover)
+                    if role.target is not None:
+                        unmet[role.target] = unmet.get(role.target, 0) + 1
+                        grew = True
+        return unmet
+
+    def _settle(self, t_s: float, senses: Pairwise, events: list[Event]) -> bool:
+        """One pass of the waiting rule and the departure rule; True if anything changed."""
+        unmet = self._unmet(t_s)
+        changed = False
+        for rover, role in sorted(self.roles.items()):
+            if role.state is RoverState.MOVING and unmet.get(rover, 0):
+                self._set(rover, RoverState.WAITING, role.target, t_s, events)
+                changed = True
+            elif role.state is RoverState.WAITING and not unmet.get(rover, 0):
+                self._set(rover, RoverState.MOVING, role.target, t_s, events, "all children met")
+                changed = True
+        for rover, role in sorted(self.roles.items()):
+            if role.state not in (RoverState.MERGED, RoverState.FOLLOWING) or unmet.get(rover, 0):
+                continue
+            escort = self.roles.get(role.target) if role.target is not None else None
+            if escort is None or escort.target is None or role.target is None:
+                continue
+            escort_done = self._done(role.target)
+            escort_moving = escort.state in (RoverState.MOVING, RoverState.FOLLOWING)
+            if role.state is RoverState.MERGED and not (escort_moving or escort_done):
+                continue  # holds beside a target that still waits
+            # The paper: having met p(u), u becomes the child of p(p(u)). If it cannot sense
+            # p(p(u)) yet, it follows p(u) (without p(u) waiting for it) until it can.
+            onward = escort.target
+            if escort_done or (escort.state is RoverState.MOVING and senses(rover, onward)):
+                why = f"with {role.target}"
+                self._set(rover, RoverState.MOVING, onward, t_s, events, why)
+                changed = True
+            elif role.state is RoverState.MERGED:
+                why = f"cannot sense {onward} yet"
+                self._set(rover, RoverState.FOLLOWING, role.target, t_s, events, why)
+                changed = True
+        return changed
+
+    def views(self) -> list[RoverView]:
+        children: dict[RoverId, list[RoverId]] = {}
+        for rover, role in self.roles.items():
+            if role.target is not None and role.state not in EXCLUDED:
+                children.setdefault(role.target, []).append(rover)
+        parent = self.tree.parent
+        return [
+            RoverView(  # positional: built for every rover every tick
+                rover,
+                role.state,
+                role.target,
+                parent.get(rover),
+                tuple(sorted(children.get(rover, ()))),
+            )
+            for rover, role in sorted(self.roles.items())
+        ]
