@@ -16,7 +16,7 @@ from itertools import repeat
 
 from gcs_rv.core.control import ControlConfig, correct_bearing, speed_toward, stop, velocity
 from gcs_rv.core.encounter import EncounterConfig, Encounters
-from gcs_rv.core.faults import FaultConfig, FaultMonitor, RoverInputs
+from gcs_rv.core.faults import SIGHTED, FaultConfig, FaultMonitor, RoverInputs
 from gcs_rv.core.goal import GoalDrive
 from gcs_rv.core.hierarchy import Hierarchy
 from gcs_rv.core.model import (
@@ -39,6 +39,10 @@ from gcs_rv.core.tree import Tree, shortest_path_tree
 
 DRIVEN = frozenset({RoverState.MOVING, RoverState.FOLLOWING})
 _WITH_LEADER = frozenset({RoverState.MOVING, RoverState.MERGED})
+# commanded, and with nobody leading told to hold still whatever they sense
+_HELD = frozenset(
+    {RoverState.WAITING, RoverState.MERGED, RoverState.ARRIVED, RoverState.UNREACHABLE}
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -131,6 +135,9 @@ class RendezvousController:
         self._avoided_t_s: dict[RoverId, float] = {}  # when each last steered round something
         self.paused = False
         self._leading: dict[RoverId, tuple[RoverId, ...]] = {}  # early departures this tick
+        # what each rover senses of another, as asked this tick (G and the time are fixed
+        # within a step: each pair is read from the topology once)
+        self._sight: dict[tuple[RoverId, RoverId], Neighbour | None] = {}
         self.root_lost = False  # started, and the root has left G: every rover waits
 
     # -- inputs -----------------------------------------------------------------------------
@@ -203,6 +210,7 @@ class RendezvousController:
     # -- the tick ---------------------------------------------------------------------------
 
     def step(self, now_s: float) -> StepResult:
+        self._sight.clear()
         change = self.topology.update(now_s)
         events = _topology_events(change, now_s)
         rebuilt = change.changed or self._replan_due
@@ -223,7 +231,7 @@ class RendezvousController:
             self._lead(h, now_s)  # the plan changed
         events += self._drive_goal(now_s)
         views = tuple(h.views())  # once a step: nothing changes the plan from here on
-        commands = tuple(self._command(v, now_s) for v in views if _commanded(v.state))
+        commands = self._commands(views, now_s)
         for cmd in commands:
             if cmd.avoiding_obstacle:
                 self._avoided_t_s[cmd.rover_id] = now_s
@@ -272,18 +280,21 @@ class RendezvousController:
         h = self.hierarchy
         assert h is not None
         inputs = {}
+        telemetry, avoided_t_s, leading = self._latest.telemetry, self._avoided_t_s, self._leading
+        window_s = self.config.faults.still_window_s  # steered round something this lately
+        moving, excluded = RoverState.MOVING, (RoverState.FAULTY, RoverState.LOST)
         # each rover's state and target, in the order of h.views() (without building them)
         for rover, role in sorted(h.roles.items()):
-            if role.state in (RoverState.FAULTY, RoverState.LOST):
+            state, target = role.state, role.target
+            if state in excluded:
                 continue
-            tel = self._latest.telemetry.get(rover)
-            to_target = self._sensed(rover, role.target, now_s)
+            if rover in leading:  # a rover that sets off early is judged as a moving one
+                state = moving
+            tel = telemetry.get(rover)
+            sight = self._seen(rover, target) if target is not None and state in SIGHTED else None
+            avoiding = now_s - avoided_t_s.get(rover, -math.inf) <= window_s
             speed = tel.ground_speed_m_s if tel is not None else None
-            avoided = self._avoided_t_s.get(rover, -math.inf)
-            avoiding = now_s - avoided <= self.config.faults.still_window_s
-            # a rover that sets off early is judged as a moving one (it makes progress)
-            state = RoverState.MOVING if rover in self._leading else role.state
-            inputs[rover] = RoverInputs(state, role.target, speed, to_target, avoiding)
+            inputs[rover] = RoverInputs(state, target, speed, sight, avoiding)
         faults = [f for f in self.monitor.check(inputs, now_s) if f.rover_id != self.root]
         if not faults:
             return False
@@ -313,6 +324,44 @@ class RendezvousController:
 
     # -- commands ---------------------------------------------------------------------------
 
+    def _commands(self, views: tuple[RoverView, ...], now_s: float) -> tuple[VelocityCommand, ...]:
+        """`_command` for every commanded rover, with its common cases -- a rover that holds
+        still, or one driving toward a target it senses with no obstacle in the way and
+        nobody leading -- taken here in one loop (1000 rovers a tick); any other case goes
+        to `_command` (tests/core/test_commands.py holds the two equal)."""
+        if self._leading:
+            return tuple(self._command(v, now_s) for v in views if _commanded(v.state))
+        latest = self._latest
+        telemetry, scan_yaw, obstacles, advice = (
+            latest.telemetry,
+            latest.scan_yaw_rad,
+            latest.obstacles,
+            latest.advice,
+        )
+        cfg = self.config.control
+        seen, command = self._seen, self._command
+        out: list[VelocityCommand] = []
+        for view in views:
+            state, rover, target = view.state, view.rover_id, view.target_id
+            if state in _HELD:
+                out.append(VelocityCommand(rover, 0.0, 0.0))  # stop(rover)
+                continue
+            if state is not RoverState.MOVING or rover in obstacles or rover in advice:
+                if _commanded(state):
+                    out.append(command(view, now_s))
+                continue
+            obs = None if target is None else seen(rover, target)
+            if obs is None or target is None:
+                out.append(VelocityCommand(rover, 0.0, 0.0))
+                continue
+            tel = telemetry.get(rover)
+            bearing = correct_bearing(
+                obs.bearing_rad, scan_yaw.get((rover, target)), tel.yaw_rad if tel else None
+            )
+            speed = speed_toward(obs.range_m, obs.rssi_dbm, cfg)
+            out.append(velocity(rover, bearing, speed, cfg, (), obs.range_m))
+        return tuple(out)
+
     def _command(self, view: RoverView, now_s: float) -> VelocityCommand:
         rover = view.rover_id
         if view.state is RoverState.ROOT:
@@ -321,12 +370,17 @@ class RendezvousController:
                 return self.goal.command(rover, tel.yaw_rad if tel else None)
             return stop(rover)
         target = view.target_id
-        pace = self._pace(rover) if view.state is RoverState.WAITING else None
+        leading = self._leading  # (empty unless early departure is enabled)
+        pace = self._pace(rover) if leading and view.state is RoverState.WAITING else None
         # on its way to (or merged beside) a parent that sets off early: keeps up with it
-        lead = self._pace(target) if view.state in _WITH_LEADER and target is not None else None
+        lead = (
+            self._pace(target)
+            if leading and view.state in _WITH_LEADER and target is not None
+            else None
+        )
         if (view.state not in DRIVEN and pace is None and lead is None) or target is None:
             return stop(rover)
-        obs = self._sensed(rover, target, now_s)
+        obs = self._seen(rover, target)
         if obs is None or (view.state is RoverState.FOLLOWING and self._met(rover, target)):
             return stop(rover)
         tel = self._latest.telemetry.get(rover)
@@ -382,11 +436,17 @@ class RendezvousController:
 
     # -- predicates handed to the hierarchy ---------------------------------------------------
 
-    def _sensed(self, a: RoverId, b: RoverId | None, now_s: float) -> Neighbour | None:
-        return None if b is None else self.topology.sensed(a, b, now_s)
+    def _seen(self, a: RoverId, b: RoverId) -> Neighbour | None:
+        """`Topology.sensed(a, b)` at this step's time, read once a step."""
+        key = (a, b)
+        sight = self._sight
+        if key in sight:
+            return sight[key]
+        got = sight[key] = self.topology.sensed(a, b, self._now)
+        return got
 
     def _senses(self, a: RoverId, b: RoverId) -> bool:
-        return self.topology.sensed(a, b, self._now) is not None
+        return self._seen(a, b) is not None
 
     def _near(self, a: RoverId, b: RoverId) -> bool:
         """Close enough for an early departure, from either end's sensing."""
@@ -394,7 +454,7 @@ class RendezvousController:
         return self._within(a, b, cfg.near_range_m, cfg.near_rssi_dbm)
 
     def _within(self, a: RoverId, b: RoverId, range_m: float, rssi_dbm: float) -> bool:
-        obs = self._sensed(a, b, self._now) or self._sensed(b, a, self._now)
+        obs = self._seen(a, b) or self._seen(b, a)
         if obs is None:
             return False
         if obs.range_m is not None:
@@ -402,7 +462,7 @@ class RendezvousController:
         return obs.rssi_dbm >= rssi_dbm
 
     def _met(self, a: RoverId, b: RoverId) -> bool:
-        return self.encounters.met(a, b, lambda x, y: self.topology.sensed(x, y, self._now))
+        return self.encounters.met(a, b, self._seen)
 
     @property
     def _now(self) -> float:
