@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass, field
 from itertools import repeat
 
+from gcs_rv.core.blocks import ListBlock
 from gcs_rv.core.control import ControlConfig, correct_bearing, speed_toward, stop, velocity
 from gcs_rv.core.encounter import EncounterConfig, Encounters
 from gcs_rv.core.faults import SIGHTED, FaultConfig, FaultMonitor, RoverInputs
@@ -153,6 +154,12 @@ class RendezvousController:
         self.topology.add_columns(columns)
         pairs = zip(repeat(columns.rover_id), columns.rover_ids)
         self._latest.scan_yaw_rad.update(zip(pairs, repeat(columns.yaw_rad)))
+
+    def add_block(self, block: ListBlock) -> None:
+        """`add_columns` of each list of a block (the station's raw lane), in order, the
+        block handed to the topology as it is."""
+        self.topology.add_block(block)
+        self._latest.scan_yaw_rad.update(block.pair_yaws())
 
     def add_telemetry(self, telemetry: Telemetry) -> None:
         """The autopilot's own state; it does not keep a rover in G (its neighbour lists do:

@@ -146,12 +146,7 @@ class CoreFeed:
         if self._records:
             for j in range(block.lists):
                 self.recorder.core_report(block.t_s.item(j), block.columns(j).report())
-        controller = self.controller
-        controller.topology.add_block(block)
-        # what RendezvousController.add_columns notes besides: each pair's scan yaw. Here,
-        # not in the controller, only because controller.py is being reworked on another
-        # branch: it belongs there, as RendezvousController.add_block.
-        controller._latest.scan_yaw_rad.update(block.pair_yaws())
+        self.controller.add_block(block)
 
     def add_telemetry(self, telemetry: Telemetry) -> None:
         payload = {
