@@ -231,6 +231,7 @@ class RendezvousController:
             )
             return StepResult(now_s, (), tuple(events), views, self.tree, rebuilt, False)
         self._watch_root(now_s, events)
+        self._read_targets(h)
         events += h.step(now_s, self._met, self._senses)
         self._lead(h, now_s)
         if self.config.detect_faults and not self.paused and self._check_faults(now_s, events):
@@ -442,6 +443,16 @@ class RendezvousController:
         return min(top, cfg.pace_fraction * min(speeds))
 
     # -- predicates handed to the hierarchy ---------------------------------------------------
+
+    def _read_targets(self, h: Hierarchy) -> None:
+        """What each rover senses of its target, read at once into this step's memo: the
+        pairs the encounters, the fault check and the commands ask first (a thousand a tick
+        at 1000 rovers; `Topology.sensed_many` equals `sensed` pair by pair)."""
+        pairs = [(r, role.target) for r, role in h.roles.items() if role.target is not None]
+        if pairs:
+            rovers, targets = map(list, zip(*pairs, strict=True))
+            got = self.topology.sensed_many(rovers, targets, self._now)
+            self._sight.update(zip(pairs, got, strict=True))
 
     def _seen(self, a: RoverId, b: RoverId) -> Neighbour | None:
         """`Topology.sensed(a, b)` at this step's time, read once a step."""

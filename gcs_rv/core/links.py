@@ -529,12 +529,17 @@ class _Batch:
         self.starts: list[int] | None = None  # each item's first entry, made when asked
         self.objs: list[Neighbour | None] | None = None  # each entry's Neighbour, the same
 
-    def made(self, i: int) -> Neighbour:
-        """Entry i's Neighbour: the one reported, or one made from the columns given."""
+    def list_starts(self) -> list[int]:
+        """Each list's (or block's) first entry, counted over the batch."""
         if self.starts is None:
             self.starts = list(accumulate(map(_size, self.lists), initial=0))
-        j = bisect_right(self.starts, i) - 1
-        rec, k = self.lists[j], i - self.starts[j]
+        return self.starts
+
+    def made(self, i: int) -> Neighbour:
+        """Entry i's Neighbour: the one reported, or one made from the columns given."""
+        starts = self.list_starts()
+        j = bisect_right(starts, i) - 1
+        rec, k = self.lists[j], i - starts[j]
         if type(rec) is ListBlock:
             return rec.neighbour(k)
         got, cols = rec[3][k], rec[4]

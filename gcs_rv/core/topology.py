@@ -42,6 +42,7 @@ import numpy as np
 from gcs_rv.core.blocks import ListBlock
 from gcs_rv.core.links import F64, I64, PENDING, LinkStore, Pending, pack_entries
 from gcs_rv.core.model import Neighbour, NeighbourReport, ReportColumns, RoverId
+from gcs_rv.core.sightings import read_many
 
 _COLUMNS = attrgetter("rover_id", "bearing_rad", "rssi_dbm", "range_m")
 _NO_EDGES: dict[tuple[RoverId, RoverId], float] = {}
@@ -180,6 +181,15 @@ class Topology:
         if omitted or now_s - seen_t_s > self.config.stale_s:
             return None
         return sample
+
+    def sensed_many(
+        self, a: list[RoverId], b: list[RoverId], now_s: float
+    ) -> list[Neighbour | None]:
+        """`sensed(a[i], b[i], now_s)` for each i, read at once (gcs_rv/core/sightings.py)."""
+        links = self._links
+        if self._pending:
+            links.flush()
+        return read_many(links, a, b, now_s, self.config.stale_s)
 
     def _link_states(self) -> dict[tuple[RoverId, RoverId], tuple[int, float, float, bool, float]]:
         """Each directed link's (state, since_t_s, last_seen_t_s, omitted, resume_by_t_s), as
