@@ -33,8 +33,11 @@ a_list = st.tuples(
 a_tick = st.tuples(st.floats(0.1, 4.0), st.lists(a_list, max_size=8))
 
 
-def feed(topo: Topology, t_s: float, lists: list[tuple[int, str, list[tuple]]]) -> None:
-    block: list[tuple[int, list[tuple]]] = []
+Entry = tuple[int, float, float, float | None, float]
+
+
+def feed(topo: Topology, t_s: float, lists: list[tuple[int, str, list[Entry]]]) -> None:
+    block: list[tuple[int, list[Entry]]] = []
     for rover, form, entries in lists:
         entries = [e for e in entries if e[0] != rover]
         if form == "block":
@@ -66,7 +69,9 @@ def feed(topo: Topology, t_s: float, lists: list[tuple[int, str, list[tuple]]]) 
 
 @settings(max_examples=200, deadline=None)
 @given(st.lists(a_tick, min_size=1, max_size=8), st.data())
-def test_sensed_many_equals_sensed_pair_by_pair(ticks: list, data: st.DataObject) -> None:
+def test_sensed_many_equals_sensed_pair_by_pair(
+    ticks: list[tuple[float, list[tuple[int, str, list[Entry]]]]], data: st.DataObject
+) -> None:
     topo = Topology(TopologyConfig(stale_s=3.0, lost_s=6.0))
     t_s = 0.0
     for dt_s, lists in ticks:
