@@ -1,6 +1,7 @@
 """The controller's loop over the commanded rovers (`_commands`, which takes the common cases
 itself) gives exactly what `_command` gives rover by rover, on random fleets with telemetry,
-scan yaws, obstacle scans, obstacle advice and rovers close enough to meet."""
+scan yaws, obstacle scans, obstacle advice and rovers close enough to meet; and again with
+the moving and merged rovers made following."""
 
 from __future__ import annotations
 
@@ -84,6 +85,16 @@ def test_the_commands_loop_equals_command_rover_by_rover(
         plain = tuple(c._command(v, t_s) for v in result.views if _commanded(v.state))
         c._avoided_t_s = avoided
         assert result.commands == plain
+        # following rovers (rare in random fleets: a merged rover whose escort set off before
+        # it senses the escort's target): the moving and merged ones, as if following
+        following = tuple(
+            dataclasses.replace(v, state=RoverState.FOLLOWING)
+            if v.state in (RoverState.MOVING, RoverState.MERGED)
+            else v
+            for v in result.views
+        )
+        one_by_one = tuple(c._command(v, t_s) for v in following if _commanded(v.state))
+        assert c._commands(following, t_s) == one_by_one
         states |= {v.state for v in result.views}
         pos += rng.normal(0.0, 0.05, pos.shape)
         t_s += 0.5
