@@ -216,12 +216,8 @@ class Link:
             if component_routes.get(comp_key) != peer:
                 component_routes[comp_key] = peer
             if type(msg) is tuple:
-                self.registry.observe_frame(comp_key, seq, now_s)  # (never a heartbeat)
-                try:
-                    self._raw_sinks[msg_id][1](src, comp, payload)
-                except Exception:
-                    self.handler_errors += 1
-                    log.exception("raw taker failed")
+                self.registry.observe_frame(comp_key, seq, now_s)  # (on_raw: not one it reads)
+                self._hand_raw(self._raw_sinks[msg_id][1], src, comp, payload)
                 continue
             event = registry_observe(msg, now_s)
             if event is not None:
@@ -254,6 +250,8 @@ class Link:
         msg_id: int = getattr(self._dialect, f"MAVLINK_MSG_ID_{msg_type}")
         if msg_id in VALIDATORS and msg_id not in RAW_VALIDATORS:
             raise ValueError(f"{msg_type}: no check on the bytes for a raw lane")
+        if self.registry.reads(msg_type):
+            raise ValueError(f"{msg_type}: the vehicle registry reads its messages")
         if msg_id in self._raw_sinks:
             raise ValueError(f"{msg_type} has a raw taker already")
         self._raw_sinks[msg_id] = (msg_type, sink)

@@ -158,6 +158,11 @@ class VehicleRegistry:
             handler(track, msg)
         return None
 
+    def reads(self, msg_type: str) -> bool:
+        """Whether `observe` reads more of this type than its sequence number (a frame of it
+        must reach `observe` as a message, never `observe_frame` as bytes)."""
+        return msg_type == "HEARTBEAT" or msg_type in self._handlers
+
     def observe_frame(self, key: VehicleKey, seq: int, now_s: float) -> None:
         """`observe` of a message kept as bytes, of a type that is not a heartbeat and that
         the registry reads nothing of: its sequence number alone is accounted."""

@@ -17,6 +17,7 @@ import time
 from collections.abc import Hashable
 from typing import Any
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -286,3 +287,12 @@ def test_the_lane_keeps_frames_as_bytes_and_a_tap_takes_it_back() -> None:
     last = side.inbound.rovers[2].last_list
     assert last is not None
     assert last.rssis_dbm == (-50.0,)
+
+
+def test_a_type_the_registry_reads_cannot_be_taken_raw() -> None:
+    """As bytes a frame only has its sequence number counted by the registry: a type it
+    reads more of (a heartbeat, SYS_STATUS) must stay a message."""
+    link = Side(raw=True).link
+    for name in ("HEARTBEAT", "SYS_STATUS", "VFR_HUD"):
+        with pytest.raises(ValueError, match="registry"):
+            link.on_raw(name, lambda src, comp, payload: None)
