@@ -382,14 +382,8 @@ class Hierarchy:
                 children.setdefault(role.target, []).append(rover)
         parent = self.tree.parent.get
         kids = children.get
-        views = []
-        for rover, role in roles:
-            mine = kids(rover)
-            # positional: built for every rover every tick
-            view = RoverView(rover, role.state, role.target, parent(rover), _tuple(mine))
-            views.append(view)
-        return views
-
-
-def _tuple(rovers: list[RoverId] | None) -> tuple[RoverId, ...]:
-    return () if rovers is None else tuple(rovers)
+        # positional: built for every rover every tick
+        return [
+            RoverView(rover, role.state, role.target, parent(rover), tuple(kids(rover, ())))
+            for rover, role in roles
+        ]
