@@ -172,7 +172,13 @@ def test_scenario_3_when_r3_stops_hearing_r2_just_as_r1_goes_off() -> None:
     waits_at = waits[0]
     assert off_s <= waits_at <= off_s + 5.0
     assert first_time(trace, R3, RoverState.MOVING, after_s=waits_at) > heard_s
+    lost = [e for r in trace.results for e in r.events if e.kind is EventKind.ROVER_LOST]
+    assert [e.rover_id for e in lost] == [R1]
     assert trace.targets[R2] == [R1, R3, R0]
+    # R3 waits for R2 and sets off the moment R2 has met it (the paper's Scenario 3)
+    met = [e for r in trace.results for e in r.events if e.kind is EventKind.ENCOUNTER]
+    r2_meets_r3 = next(e.t_s for e in met if (e.rover_id, e.other_id) == (R2, R3))
+    assert first_time(trace, R3, RoverState.MOVING, after_s=waits_at) == r2_meets_r3
     assert trace.disconnected_at_s == []
     assert trace.gathered_at_s is not None
     for rover in (R2, R3):
