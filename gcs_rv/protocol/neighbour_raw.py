@@ -57,13 +57,6 @@ F64 = npt.NDArray[np.float64]
 I64 = npt.NDArray[np.int64]
 
 
-def padded(payload: Payload) -> Payload:
-    """The payload as the decoder reads it: trailing zeros put back (MAVLink 2 trims them),
-    bytes past the message's size ignored."""
-    n = len(payload)
-    return payload + _ZEROS[n:] if n < SIZE else payload[:SIZE]
-
-
 def time_boot_ms(payload: Payload) -> int:
     return int.from_bytes(payload[:4], "little")  # (little-endian: trimmed zeros are high)
 
@@ -102,6 +95,8 @@ class Pages(NamedTuple):
 def decode_payloads(payloads: Sequence[Payload]) -> Pages:
     """Decode pages that passed `check_payload`, converted as `decode_page_columns` does."""
     z, size = _ZEROS, SIZE
+    # each payload as the decoder reads it: the trailing zeros MAVLink 2 trims put back,
+    # bytes past the message's size ignored
     a = np.frombuffer(
         b"".join([p + z[len(p) :] if len(p) < size else p[:size] for p in payloads]), PAYLOAD
     )
