@@ -11,7 +11,7 @@ the receive; gcs_rv/station/lane.py), or with `--no-lane` as messages, one by on
 recording station takes them); then the tick itself: flooded-graph expiry,
 `RendezvousController.step` (topology with hysteresis, the tree rebuilt when G changed,
 Algorithm 1, the control law), the station's event publication and run record, and every
-rover's SET_POSITION_TARGET_LOCAL_NED built and packed by the link (`Link.send_velocity`).
+rover's SET_POSITION_TARGET_LOCAL_NED built and packed by the link (`Link.send_velocities`).
 Sockets are replaced by an in-memory transport: syscalls are not counted. The baseline is bare
 pymavlink `parse_buffer` on the same frames, timed in the same tick, so the ratio is what a
 whole tick costs over merely decoding it.
@@ -296,10 +296,13 @@ class StationTick:
             {s for s, c in keys if c == AUTOPILOT and 1 <= s <= 250}
             for keys in (link.registry.keys() for link in links)
         ]
+        setpoints: list[list[tuple[int, float, float]]] = [[] for _ in links]
         for cmd in result.commands:
             k, sysid = split(cmd.rover_id)
             if sysid in aps[k]:
-                links[k].send_velocity(sysid, cmd.vx_m_s, cmd.vy_m_s)
+                setpoints[k].append((sysid, cmd.vx_m_s, cmd.vy_m_s))
+        for link, batch in zip(links, setpoints, strict=True):  # as Station._send
+            link.send_velocities(batch)
         t4 = cpu_s()
         self.stages_s = (t1 - t0, t2 - t1, t3 - t2, t4 - t3)
         return result

@@ -159,6 +159,18 @@ class PeerCodec:
         self.counters.bytes_out += len(data)
         return data
 
+    def pack_wire(self, packer: FramePacker, wire: tuple[Any, ...]) -> bytes:
+        """`pack_payload` of the payload of these fields in wire order, framed in one pack by
+        `packer.frame_wire` (whose rule on the last field the caller keeps)."""
+        tx = self._tx
+        if tx.signing.sign_outgoing:
+            raise ValueError("a signing codec packs messages, not bare fields")
+        data = packer.frame_wire(tx.seq, tx.srcSystem, tx.srcComponent, wire)
+        tx.seq = (tx.seq + 1) & 0xFF
+        self.counters.frames_out += 1
+        self.counters.bytes_out += len(data)
+        return data
+
     def pack_payload(self, packer: FramePacker, payload: bytes) -> bytes:
         """Frame a payload made by `packer.payload` with our sequence number, as `pack`
         would frame its message (unsigned links only: a signature needs pymavlink's path)."""

@@ -22,7 +22,7 @@ import asyncio
 import contextlib
 import logging
 import time
-from collections.abc import AsyncIterator, Callable
+from collections.abc import AsyncIterator, Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -464,6 +464,38 @@ class Link:
                 sent += 1
             else:
                 p.codec.counters.dropped_out += 1
+        return sent
+
+    def send_velocities(
+        self,
+        setpoints: Iterable[tuple[int, float, float]],
+        frame: VelocityFrame = VelocityFrame.BODY_NED,
+    ) -> int:
+        """`send_velocity` of each (system_id, vx_m_s, vy_m_s) in turn, with the clock read
+        once for all of them (one tick's setpoints carry one time): the same bytes to the
+        same peers, the same counters, and a bad one raises as it would, after those before
+        it went. Returns the frames written.
+
+        Why this exists: at 1000 rovers a setpoint a rover was a fifth of the station's tick;
+        here each is one checked tuple and one struct pack (`FramePacker.frame_wire`)."""
+        packer = self._velocity_packer
+        if packer is None or self._taps:
+            return sum([self.send_velocity(s, vx, vy, frame) for s, vx, vy in setpoints])
+        t_ms = int(self._clock() * 1000)
+        transport = self._transport
+        assert transport is not None
+        peers, routes, component_routes = self._peers, self._routes, self._component_routes
+        wire_of = outbound.velocity_wire
+        sent = 0
+        for system_id, vx_m_s, vy_m_s in setpoints:
+            wire = wire_of(system_id, vx_m_s, vy_m_s, frame, t_ms)
+            route = component_routes.get((system_id, 1)) or routes.get(system_id)
+            for peer in (route,) if route is not None else list(peers):
+                codec = peers[peer].codec
+                if transport.write(peer, codec.pack_wire(packer, wire)):
+                    sent += 1
+                else:
+                    codec.counters.dropped_out += 1
         return sent
 
     async def command(self, request: CommandRequest) -> CommandAck:

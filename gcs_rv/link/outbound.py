@@ -116,6 +116,11 @@ def message_interval_request(
     )
 
 
+def check_velocity(vx_m_s: float, vy_m_s: float) -> None:
+    if not (math.isfinite(vx_m_s) and math.isfinite(vy_m_s)):
+        raise ValueError(f"velocity must be finite, got ({vx_m_s}, {vy_m_s})")
+
+
 def _velocity_fields(
     system_id: int,
     vx_m_s: float,
@@ -125,8 +130,7 @@ def _velocity_fields(
     component_id: int,
 ) -> tuple[Any, ...]:
     """SET_POSITION_TARGET_LOCAL_NED's fields (in its constructor's order), checked."""
-    if not (math.isfinite(vx_m_s) and math.isfinite(vy_m_s)):
-        raise ValueError(f"velocity must be finite, got ({vx_m_s}, {vy_m_s})")
+    check_velocity(vx_m_s, vy_m_s)
     return (
         time_boot_ms & 0xFFFFFFFF,
         check_target(system_id),
@@ -180,6 +184,39 @@ def velocity_payload(
     same checks, the same errors), to frame with `PeerCodec.pack_payload`."""
     fields = _velocity_fields(system_id, vx_m_s, vy_m_s, frame, time_boot_ms, component_id)
     return velocity_packer().payload(*fields)
+
+
+def velocity_wire(
+    system_id: int,
+    vx_m_s: float,
+    vy_m_s: float,
+    frame: VelocityFrame,
+    time_boot_ms: int,
+    component_id: int = 1,
+) -> tuple[Any, ...]:
+    """`velocity_payload`'s fields in wire order (`FramePacker.frame_wire`), checked alike.
+
+    The coordinate frame is the last field on the wire and never 0 (VelocityFrame), so
+    MAVLink 2 trims nothing from this payload: `frame_wire`'s rule holds."""
+    check_velocity(vx_m_s, vy_m_s)
+    return (
+        time_boot_ms & 0xFFFFFFFF,
+        0.0,
+        0.0,
+        0.0,
+        vx_m_s,
+        vy_m_s,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        VELOCITY_TYPE_MASK,
+        check_target(system_id),
+        component_id,
+        int(frame),
+    )
 
 
 def set_gps_global_origin(

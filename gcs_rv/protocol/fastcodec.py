@@ -188,6 +188,9 @@ class FramePacker:
         if len(wire) < 2:
             raise ValueError(f"{name} has fewer than two fields")
         self._wire_order = itemgetter(*wire)
+        self._whole = struct.Struct(_HEADER_V2_PACK.format + cls.unpacker.format.lstrip("<"))
+        self._head = (_V2, cls.unpacker.size, 0, 0)  # magic, length, flags: all but seq on
+        self._id = (self.msg_id & 0xFFFF, self.msg_id >> 16)
 
     def payload(self, *fields: Any) -> bytes:
         """The payload, trailing zeros trimmed as MAVLink 2 does (one byte kept at least)."""
@@ -210,5 +213,15 @@ class FramePacker:
             )
             + payload
         )
-        crc: int = self._crc(self._crc_extra, self._crc(memoryview(body)[1:], 0xFFFF))
+        crc: int = self._crc(body[1:] + self._crc_extra, 0xFFFF)
+        return body + crc.to_bytes(2, "little")
+
+    def frame_wire(
+        self, seq: int, src_system: int, src_component: int, wire: tuple[Any, ...]
+    ) -> bytes:
+        """`frame(payload(*fields), ...)` from the fields in wire order (`ordered_fieldnames`),
+        header and payload in one pack: for a caller whose last field on the wire is never 0,
+        so that MAVLink 2 trims nothing (else the length byte would be wrong)."""
+        body = self._whole.pack(*self._head, seq, src_system, src_component, *self._id, *wire)
+        crc: int = self._crc(body[1:] + self._crc_extra, 0xFFFF)
         return body + crc.to_bytes(2, "little")

@@ -355,6 +355,7 @@ class Station:
 
     def _send(self, result: StepResult) -> None:
         aps = self.autopilot_ids()
+        sending = []
         for cmd in result.commands:
             if cmd.rover_id in self._held or cmd.rover_id not in self._engaged:
                 continue  # held, or never set to GUIDED and armed in this run
@@ -362,7 +363,10 @@ class Station:
                 continue
             if self.link.conflicted(cmd.rover_id):
                 continue  # who would it reach? (the rover stops by itself, Rover's 3 s)
-            self.link.send_velocity(cmd.rover_id, cmd.vx_m_s, cmd.vy_m_s)
+            sending.append(cmd)
+        if sending:
+            self.link.send_velocities([(c.rover_id, c.vx_m_s, c.vy_m_s) for c in sending])
+        for cmd in sending:
             self.commanded[cmd.rover_id] = cmd
             self.record.max_speed_m_s = max(self.record.max_speed_m_s, cmd.speed_m_s)
 

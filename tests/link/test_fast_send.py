@@ -150,3 +150,66 @@ def _seq(d: Any, seq: int) -> Any:
     tx = d.MAVLink(None, 255, 190)
     tx.seq = seq
     return tx
+
+
+batches = st.lists(
+    st.tuples(
+        st.lists(
+            st.tuples(st.integers(1, 250), st.floats(-20.0, 20.0), st.floats(-20.0, 20.0)),
+            max_size=12,
+        ),
+        st.sampled_from(list(VelocityFrame)),
+        st.floats(0.0, 5e6),
+        st.booleans(),
+    ),
+    max_size=8,
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(ticks=batches, skip=st.integers(0, 255), pymavlink=st.booleans())
+def test_a_batch_of_setpoints_is_each_sent_in_turn(
+    ticks: list[Any], skip: int, pymavlink: bool
+) -> None:
+    """`send_velocities` against `send_velocity` one by one at the same time, on the fast
+    path and (the batch's fallback) pymavlink's: the same bytes, peers, counts, counters."""
+    t_s = [0.0]
+    batch, batch_wire = _link(t_s)
+    one, one_wire = _link(t_s)
+    if pymavlink:
+        batch._velocity_packer = None
+    for link in (batch, one):
+        for _ in range(skip):
+            link.send(rover_heartbeat())
+    for setpoints, frame, clock_s, refuse in ticks:
+        t_s[0] = clock_s
+        batch_wire.refuse = one_wire.refuse = refuse
+        want = sum(one.send_velocity(s, vx, vy, frame) for s, vx, vy in setpoints)
+        assert batch.send_velocities(setpoints, frame) == want
+    assert batch_wire.written == one_wire.written
+    counters = [
+        {p: dataclasses.asdict(c) for p, c in link.peer_counters().items()} for link in (batch, one)
+    ]
+    assert counters[0] == counters[1]
+
+
+@pytest.mark.parametrize("bad", [(2, float("inf"), 0.0), (0, 0.5, 0.0), (251, 0.5, 0.0)])
+def test_a_bad_setpoint_in_a_batch_raises_once_those_before_it_went(
+    bad: tuple[int, float, float],
+) -> None:
+    link, wire = _link([0.0])
+    with pytest.raises(ValueError, match="must be"):
+        link.send_velocities([(1, 0.5, 0.0), bad, (2, 0.5, 0.0)])
+    assert [peer for peer, _ in wire.written] == [PEERS[0]]
+
+
+def test_a_batch_with_a_tap_goes_through_the_messages() -> None:
+    link, wire = _link([1.5])
+    tapped: list[Any] = []
+    link.add_tap(lambda way, msg: tapped.append(msg))
+    assert link.send_velocities([(1, 0.5, 0.0), (2, -0.5, 0.25)]) == 2
+    assert [(m.target_system, m.vx, m.vy, m.time_boot_ms) for m in tapped] == [
+        (1, 0.5, 0.0, 1500),
+        (2, -0.5, 0.25, 1500),
+    ]
+    assert [peer for peer, _ in wire.written] == [PEERS[0], PEERS[1]]
