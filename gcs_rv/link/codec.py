@@ -15,6 +15,9 @@ A frame of a type given in `feed`'s `raw` (the link's raw lane: no one wants its
 object) is not decoded: its CRC is checked on the bytes (fastcrc), its signing as for any
 frame, its fields by the type's check on the payload (validate.RAW_VALIDATORS, the same
 outcome as the message's), and it comes out as a `RawFrame` tuple, in order with the messages.
+`feed_lane_frame` is the same for the usual datagram of such a type (exactly one unsigned
+MAVLink 2 frame, nothing buffered, no signing): at 1000 rovers the station gets one a rover a
+tick, and the general loop's per-datagram work was a third of its receive.
 
 Sequence numbers and the partial-frame buffer are per codec, and there is one codec per
 remote peer. `datagram=True` (UDP) treats each feed as whole frames: a partial frame at the
@@ -37,7 +40,7 @@ from gcs_rv.protocol.validate import VALIDATORS
 
 # A frame kept as bytes: (source system, source component, sequence number, message id,
 # payload). A plain tuple: one is built for every such frame.
-RawFrame = tuple[int, int, int, int, bytearray]
+RawFrame = tuple[int, int, int, int, bytes | bytearray]
 # what the raw lane checks a type by: its CRC extra byte and its payload check
 RawCheck = tuple[bytes, Callable[[bytes | bytearray], bool]]
 
@@ -170,6 +173,31 @@ class PeerCodec:
         self.counters.frames_out += 1
         self.counters.bytes_out += len(data)
         return data
+
+    def feed_lane_frame(self, data: bytes, raw: Mapping[int, RawCheck]) -> RawFrame | None:
+        """`feed(data, raw)` of a datagram that is one sound frame of a type in `raw`: its
+        `RawFrame`, counted as `feed` counts it. None, with nothing changed, for anything
+        else (more or less than one frame, a signed or MAVLink 1 frame, bytes buffered, a
+        signing policy, a bad CRC or payload): then `feed` it, which sorts it out."""
+        n = len(data)
+        if n < 12 or data[0] != _V2 or data[2] or data[1] + 12 != n:
+            return None
+        if self._buf or self._checker is not None:
+            return None
+        msg_id = data[7] | data[8] << 8 | data[9] << 16
+        check = raw.get(msg_id)
+        if check is None:
+            return None
+        body = n - 2
+        if self._crc(data[1:body] + check[0], 0xFFFF) != data[body] | data[n - 1] << 8:
+            return None
+        payload = data[10:body]
+        if not check[1](payload):
+            return None
+        c = self.counters
+        c.bytes_in += n
+        c.frames_ok += 1
+        return (data[5], data[6], data[4], msg_id, payload)
 
     def feed(self, data: bytes | bytearray, raw: Mapping[int, RawCheck] | None = None) -> list[Any]:
         """Add received bytes; return the messages they complete, in order (as `RawFrame`

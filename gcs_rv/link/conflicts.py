@@ -51,6 +51,12 @@ class SourceConflicts:
         self._trusted: dict[VehicleKey, PeerId] = {}
 
     def observe(self, key: VehicleKey, peer: PeerId) -> Verdict:
+        sources = self._sources.get(key)
+        if sources is not None and len(sources) == 1:  # the usual case, once per frame:
+            seen = sources.get(peer)  # a key with sources is not trusted (`trust` drops
+            if seen is not None:  # them), and one with a single source not conflicted
+                seen.last = self._order = self._order + 1
+                return Verdict.OK
         trusted = self._trusted.get(key)
         if trusted is not None:
             return Verdict.OK if peer == trusted else Verdict.REFUSED

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from gcs_rv.link import outbound
-from gcs_rv.link.codec import PeerCodec, PeerCounters, RawCheck
+from gcs_rv.link.codec import PeerCodec, PeerCounters, RawCheck, RawFrame
 from gcs_rv.link.commands import (
     CommandAck,
     CommandRejectedError,
@@ -50,7 +50,7 @@ from gcs_rv.protocol.validate import RAW_VALIDATORS, VALIDATORS
 log = logging.getLogger(__name__)
 Handler = Callable[["Received"], None]
 # a raw lane's taker: (source system, source component, payload), in arrival order
-RawSink = Callable[[int, int, bytearray], None]
+RawSink = Callable[[int, int, bytes | bytearray], None]
 
 
 @dataclass(frozen=True, slots=True)
@@ -191,10 +191,16 @@ class Link:
 
     def on_data(self, peer: PeerId, data: bytes) -> None:
         """Transport callback: decode, account, dispatch. Never raises."""
-        p = self._peer(peer)
-        if p is None:
+        p = self._peers.get(peer)
+        if p is None and (p := self._peer(peer)) is None:
             return
-        msgs = p.codec.feed(data, self._lane)
+        lane = self._lane
+        if lane is not None:  # the usual datagram of the lane: one frame, as feed takes it
+            frame = p.codec.feed_lane_frame(data, lane)
+            if frame is not None:
+                self._on_frame(peer, p, frame, self._clock())
+                return
+        msgs = p.codec.feed(data, lane)
         if not msgs:
             return
         now_s = self._clock()
@@ -202,10 +208,10 @@ class Link:
         component_routes = self._component_routes
         for msg in msgs:
             if type(msg) is tuple:  # a RawFrame of the raw lane
-                src, comp, seq, msg_id, payload = msg
-            else:
-                header = msg._header
-                src, comp = header.srcSystem, header.srcComponent
+                self._on_frame(peer, p, msg, now_s)
+                continue
+            header = msg._header
+            src, comp = header.srcSystem, header.srcComponent
             comp_key = (src, comp)
             verdict = sources_observe(comp_key, peer)
             if verdict is not Verdict.OK and not self._on_conflict(verdict, comp_key, p):
@@ -215,10 +221,6 @@ class Link:
                 self._routes[src] = peer
             if component_routes.get(comp_key) != peer:
                 component_routes[comp_key] = peer
-            if type(msg) is tuple:
-                self.registry.observe_frame(comp_key, seq, now_s)  # (on_raw: not one it reads)
-                self._hand_raw(self._raw_sinks[msg_id][1], src, comp, payload)
-                continue
             event = registry_observe(msg, now_s)
             if event is not None:
                 if isinstance(event, VehicleAppeared) and self.sources.key_conflicted(comp_key):
@@ -236,7 +238,25 @@ class Link:
                     payload = msg._msgbuf[10 : 10 + header.mlen]
                     self._hand_raw(taker[1], src, comp, payload)
 
-    def _hand_raw(self, sink: RawSink, src: int, comp: int, payload: bytearray) -> None:
+    def _on_frame(self, peer: PeerId, p: _Peer, frame: RawFrame, now_s: float) -> None:
+        """A frame of the raw lane, accounted as a message of its type would be (conflicts,
+        routes, the registry's sequence count: it reads nothing else of it), then handed
+        over. Per frame at 1000 rovers: kept to plain steps."""
+        src, comp, seq, msg_id, payload = frame
+        key = (src, comp)
+        verdict = self.sources.observe(key, peer)
+        if verdict is not Verdict.OK and not self._on_conflict(verdict, key, p):
+            return
+        if src not in p.systems:
+            p.systems.add(src)
+            self._routes[src] = peer
+        routes = self._component_routes
+        if routes.get(key) != peer:
+            routes[key] = peer
+        self.registry.observe_frame(key, seq, now_s)
+        self._hand_raw(self._raw_sinks[msg_id][1], src, comp, payload)
+
+    def _hand_raw(self, sink: RawSink, src: int, comp: int, payload: bytes | bytearray) -> None:
         try:
             sink(src, comp, payload)
         except Exception:

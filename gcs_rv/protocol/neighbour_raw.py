@@ -14,7 +14,7 @@ the pages that go the assembler's way (lists of more than one page).
 from __future__ import annotations
 
 import math
-import struct
+import re
 from collections.abc import Sequence
 from typing import Any, NamedTuple
 
@@ -49,7 +49,6 @@ _QUALITY_AT: int = _AT["quality"]
 _BEARING_AT: int = _AT["bearing"]
 _PAGE_AT, _PAGES_AT, _COUNT_AT = ROVER_ID_AT + 1, ROVER_ID_AT + 2, ROVER_ID_AT + 3
 _CHECKED = _QUALITY_AT + PAGE_CAPACITY  # what the check reads: up to the quality column
-_BEARINGS = [struct.Struct(f"<{k}h") for k in range(PAGE_CAPACITY + 1)]
 _ZEROS = bytes(SIZE)
 
 Payload = bytes | bytearray
@@ -61,20 +60,53 @@ def time_boot_ms(payload: Payload) -> int:
     return int.from_bytes(payload[:4], "little")  # (little-endian: trimmed zeros are high)
 
 
+def _byte_in(lo: int, hi: int) -> bytes:
+    """A regex class of one byte in lo..hi."""
+    return b"[" + re.escape(bytes([lo])) + b"-" + re.escape(bytes([hi])) + b"]"
+
+
+# A bearing, int16 little-endian in -18000..18000 (0xB9B0..0x4650): a high byte of 0x00-0x45
+# or 0xBA-0xFF, or at the edges 0x46 with a low byte up to 0x50, 0xB9 with one from 0xB0.
+_BEARING = (
+    b"(?:." + _byte_in(0x00, 0x45) + b"|" + _byte_in(0x00, 0x50) + b"\x46"
+    b"|" + _byte_in(0xB0, 0xFF) + b"\xb9|." + _byte_in(0xBA, 0xFF) + b")"
+)
+
+
+def _page_rule(count: int) -> re.Pattern[bytes]:
+    """The fields the check reads, for a page of `count` entries, as one match: `count`
+    bearings in range, the rover id 1-250, then (page, page count, count skipped) `count`
+    ids 1-250 and `count` qualities 0-100."""
+    return re.compile(
+        b".{%d}" % _BEARING_AT
+        + _BEARING + b"{%d}" % count
+        + b".{%d}" % (ROVER_ID_AT - _BEARING_AT - 2 * count)
+        + _byte_in(1, 250)
+        + b".{%d}" % (_IDS_AT - ROVER_ID_AT - 1)
+        + _byte_in(1, 250) + b"{%d}" % count
+        + b".{%d}" % (_QUALITY_AT - _IDS_AT - count)
+        + _byte_in(0, 100) + b"{%d}" % count,
+        re.DOTALL,
+    )  # fmt: skip
+
+
+_PAGE_RULES = [_page_rule(count) for count in range(PAGE_CAPACITY + 1)]
+
+
 def check_payload(payload: Payload) -> bool:
-    """Does this payload pass `validate.check_neighbour_page` (decoded, would it raise)?"""
+    """Does this payload pass `validate.check_neighbour_page` (decoded, would it raise)?
+
+    Run on every page as it arrives, before the link accounts for its frame: the count and
+    the page numbers are read here, the rest is one match of the count's rule (one C call
+    where reading the columns in Python cost twice as much)."""
     n = len(payload)
     p = payload if n >= _CHECKED else payload + _ZEROS[n:_CHECKED]
     count = p[_COUNT_AT]
-    if not (count <= PAGE_CAPACITY and p[_PAGE_AT] < p[_PAGES_AT] and 1 <= p[ROVER_ID_AT] <= 250):
-        return False
-    if not count:
-        return True
-    ids = p[_IDS_AT : _IDS_AT + count]
-    if min(ids) < 1 or max(ids) > 250 or max(p[_QUALITY_AT : _QUALITY_AT + count]) > 100:
-        return False
-    cdeg = _BEARINGS[count].unpack_from(p, _BEARING_AT)
-    return bool(min(cdeg) >= -18000 and max(cdeg) <= 18000)
+    return (
+        count <= PAGE_CAPACITY
+        and p[_PAGE_AT] < p[_PAGES_AT]
+        and _PAGE_RULES[count].match(p) is not None
+    )
 
 
 class Pages(NamedTuple):

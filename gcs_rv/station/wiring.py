@@ -55,12 +55,12 @@ def wire_inbound(
 
 def _keeper(
     inbound: Inbound, now_s: Callable[[], float], vehicle_clock: VehicleClock | None
-) -> Callable[[int, int, bytearray], None]:
+) -> Callable[[int, int, bytes | bytearray], None]:
     keep = inbound.keep
     if vehicle_clock is None:
         return lambda src, comp, payload: keep(src, payload, now_s())
 
-    def observe_and_keep(src: int, comp: int, payload: bytearray) -> None:
+    def observe_and_keep(src: int, comp: int, payload: bytes | bytearray) -> None:
         if comp == COMPANION:
             vehicle_clock.observe(time_boot_ms(payload) / 1000.0, src)
         keep(src, payload, now_s())
