@@ -33,7 +33,11 @@ Kept = tuple[Payload, float]  # a page's payload, the station's time at arrival
 
 def first_faults(pages: Pages, rows: npt.NDArray[np.int64]) -> list[str | None]:
     """`screening.columns_fault` of each one-page list `rows`: the first entry that lists the
-    rover itself, repeats an earlier one or has an absurd RSSI decides, in that order."""
+    rover itself, repeats an earlier one or has an absurd RSSI decides, in that order.
+
+    A list with no fault (the usual one) is passed by whole-row tests (a repeat shows as two
+    equal neighbours side by side once the row's ids are sorted); only the others are walked
+    entry against entry to find which fault comes first."""
     if not len(rows):
         return []
     m = max(int(pages.counts[rows].max()), 1)
@@ -42,17 +46,24 @@ def first_faults(pages: Pages, rows: npt.NDArray[np.int64]) -> list[str | None]:
     rover = pages.raw["rover_id"][rows].astype(np.int64)
     rssi = pages.rssi_dbm[rows, :m]
     itself = valid & (ids == rover[:, None])
-    earlier = np.tri(m, m, -1, dtype=np.bool_)  # [j, k]: k before j
-    same = (ids[:, :, None] == ids[:, None, :]) & earlier[None] & valid[:, None, :]
-    repeated = valid & same.any(2)
     absurd = valid & ~(
         (rssi >= screening.MIN_PLAUSIBLE_RSSI_DBM) & (rssi <= screening.MAX_PLAUSIBLE_RSSI_DBM)
     )
-    fault = itself | repeated | absurd
+    listed = np.sort(np.where(valid, ids, -1 - np.arange(m)), axis=1)  # empty slots distinct
+    suspect = np.flatnonzero(
+        itself.any(1) | absurd.any(1) | (listed[:, 1:] == listed[:, :-1]).any(1)
+    )
     out: list[str | None] = [None] * len(rows)
-    for i in np.flatnonzero(fault.any(1)).tolist():
+    if not len(suspect):
+        return out
+    ids, valid, itself, absurd = ids[suspect], valid[suspect], itself[suspect], absurd[suspect]
+    earlier = np.tri(m, m, -1, dtype=np.bool_)  # [j, k]: k before j
+    same = (ids[:, :, None] == ids[:, None, :]) & earlier[None] & valid[:, None, :]
+    repeated = valid & same.any(2)
+    fault = itself | repeated | absurd
+    for i, row in enumerate(suspect.tolist()):
         j = int(np.argmax(fault[i]))
-        out[i] = (
+        out[row] = (
             screening.LISTS_ITSELF
             if itself[i, j]
             else screening.DUPLICATE_NEIGHBOUR
@@ -68,6 +79,9 @@ def drain(inbound: Inbound, kept: list[Kept]) -> None:
     pages = decode_payloads([p for p, _ in kept])
     times = [t for _, t in kept]
     raw = pages.raw
+    if (raw["page_count"] == 1).all():  # the usual tick: no page of a longer list
+        _drain_whole(inbound, pages, times)
+        return
     rovers = raw["rover_id"].tolist()
     seqs = raw["list_seq"].tolist()
     single = (raw["page_count"] == 1) & ~pages.bad_yaw
@@ -102,6 +116,29 @@ def drain(inbound: Inbound, kept: list[Kept]) -> None:
             _hand(inbound, pages, run, times)
             run = []
         inbound.take_list(done, t_s)
+    if run:
+        _hand(inbound, pages, run, times)
+
+
+def _drain_whole(inbound: Inbound, pages: Pages, times: list[float]) -> None:
+    """`drain` of pages that are all one-page lists: the assembler takes them in one call (a
+    page with a bad yaw never reaches it), the lists that pass go to the core as one block."""
+    drops = inbound.counted_drops
+    rows = np.flatnonzero(~pages.bad_yaw)
+    if len(rows) < len(times):  # decode_page_columns raises: before the assembler sees them
+        drops[screening.BAD_PAGE] += len(times) - len(rows)
+    at = rows.tolist()
+    raw = pages.raw
+    delivered = inbound.assembler.add_wholes(
+        raw["rover_id"][rows].tolist(), raw["list_seq"][rows].tolist(), [times[i] for i in at]
+    )
+    run: list[int] = []
+    for i, taken, fault in zip(at, delivered, first_faults(pages, rows), strict=True):
+        if taken:
+            if fault is None:
+                run.append(i)
+            else:
+                drops[fault] += 1
     if run:
         _hand(inbound, pages, run, times)
 
