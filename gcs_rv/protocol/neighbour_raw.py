@@ -114,7 +114,7 @@ class Pages(NamedTuple):
 
     raw: npt.NDArray[Any]  # the structured rows, PAYLOAD
     counts: I64
-    valid: npt.NDArray[np.bool_]  # [row, slot]: slot < count
+    valid: npt.NDArray[np.bool_]  # [row, slot]: slot < count (slots: the longest page's)
     ids: I64  # [row, slot]
     bearing_rad: F64
     rssi_dbm: F64
@@ -133,10 +133,12 @@ def decode_payloads(payloads: Sequence[Payload]) -> Pages:
         b"".join([p + z[len(p) :] if len(p) < size else p[:size] for p in payloads]), PAYLOAD
     )
     count = a["count"].astype(np.int64)
-    valid = np.arange(PAGE_CAPACITY)[None, :] < count[:, None]
-    cdeg = a["bearing"].astype(np.float64)
+    # the entry columns only as wide as the longest page (a tick's lists are short: ~6 of 30)
+    m = max(int(count.max()), 1) if len(a) else 1
+    valid = np.arange(m)[None, :] < count[:, None]
+    cdeg = a["bearing"][:, :m].astype(np.float64)
     bearing = np.where(np.abs(cdeg) == 18000.0, math.pi, cdeg * units.RAD_PER_CDEG)
-    distance = a["distance"]
+    distance = a["distance"][:, :m]
     range_m = np.where(distance == units.UINT16_MAX, math.nan, distance / 100.0)
     yaw = a["yaw"].astype(np.float64)
     yaw_rad = np.where(
@@ -148,11 +150,11 @@ def decode_payloads(payloads: Sequence[Payload]) -> Pages:
         a,
         count,
         valid,
-        a["neighbour_id"].astype(np.int64),
+        a["neighbour_id"][:, :m].astype(np.int64),
         bearing,
-        a["rssi"] / 100.0,
+        a["rssi"][:, :m] / 100.0,
         range_m,
-        a["quality"] / 100.0,
+        a["quality"][:, :m] / 100.0,
         yaw_rad,
         (yaw != YAW_UNKNOWN) & (np.abs(yaw) > 18000.0),
     )

@@ -165,11 +165,13 @@ class Inbound:
 
     def take_block(self, block: ListBlock) -> None:
         """Screened one-page lists, to the core as one block and to the rovers' inputs."""
-        rover = self.rover
+        rovers = self._rovers
         for j, (rover_id, t_s) in enumerate(
             zip(block.rover_ids.tolist(), block.t_s.tolist(), strict=True)
         ):
-            inputs = rover(rover_id)
+            inputs = rovers.get(rover_id)  # (`rover`, inline: once per list)
+            if inputs is None:
+                inputs = rovers[rover_id] = RoverInputs()
             inputs.lists += 1
             inputs.last_list_s = t_s
             inputs._last = (block, j)

@@ -146,19 +146,20 @@ def _drain_whole(inbound: Inbound, pages: Pages, times: list[float]) -> None:
 def _hand(inbound: Inbound, pages: Pages, rows: list[int], times: list[float]) -> None:
     """One-page lists `rows` (passed) to the core as one block, and to the rovers' inputs."""
     at = np.array(rows, dtype=np.int64)
-    valid = pages.valid[at]
-    counts = pages.counts[at]
+    taken = np.zeros(len(pages.counts), dtype=np.bool_)
+    taken[at] = True
+    entries = pages.valid & taken[:, None]  # rows ascending: row-major is the lists' order
     starts = np.zeros(len(rows) + 1, dtype=np.int64)
-    np.cumsum(counts, out=starts[1:])
+    np.cumsum(pages.counts[at], out=starts[1:])
     block = ListBlock(
         pages.raw["rover_id"][at].astype(np.int64),
-        np.array([times[i] for i in rows], dtype=np.float64),
+        np.array(times, dtype=np.float64)[at],
         pages.yaw_rad[at],
         starts,
-        pages.ids[at][valid],
-        pages.bearing_rad[at][valid],
-        pages.rssi_dbm[at][valid],
-        pages.range_m[at][valid],
-        pages.quality[at][valid],
+        pages.ids[entries],
+        pages.bearing_rad[entries],
+        pages.rssi_dbm[entries],
+        pages.range_m[entries],
+        pages.quality[entries],
     )
     inbound.take_block(block)

@@ -32,18 +32,28 @@ EDGES_I16 = [-32768, -18001, -18000, -17999, -1, 0, 1, 17999, 18000, 18001, 3276
 
 @st.composite
 def payloads(draw: st.DrawFn) -> bytes:
-    count = draw(st.sampled_from([0, 1, 2, 5, 29, 30, 31, 255]))
-    ids = [draw(st.sampled_from([0, 1, 2, 7, 250, 251, 255])) for _ in range(30)]
-    bearing = [draw(st.sampled_from(EDGES_I16)) for _ in range(30)]
+    # half of them sound in every checked field, so that pages of many entries pass the
+    # check too (the rest mostly fail it somewhere)
+    sound = draw(st.booleans())
+    count = draw(st.sampled_from([0, 1, 2, 5, 29, 30] if sound else [0, 1, 2, 5, 29, 30, 31, 255]))
+    ids = [
+        draw(st.sampled_from([1, 2, 7, 250] if sound else [0, 1, 2, 7, 250, 251, 255]))
+        for _ in range(30)
+    ]
+    in_range = [b for b in EDGES_I16 if -18000 <= b <= 18000]
+    bearing = [draw(st.sampled_from(in_range if sound else EDGES_I16)) for _ in range(30)]
     rssi = [draw(st.sampled_from(EDGES_I16)) for _ in range(30)]
     distance = [draw(st.sampled_from([0, 100, 65534, 65535])) for _ in range(30)]
-    quality = [draw(st.sampled_from([0, 1, 100, 101, 255])) for _ in range(30)]
+    quality = [
+        draw(st.sampled_from([0, 1, 100] if sound else [0, 1, 100, 101, 255])) for _ in range(30)
+    ]
+    page = draw(st.integers(0, 1 if sound else 3))
     msg = CLS(
         draw(st.integers(0, 2**32 - 1)),
         draw(st.integers(0, 65535)),
-        draw(st.sampled_from([0, 1, 3, 250, 251])),
-        draw(st.integers(0, 3)),
-        draw(st.integers(0, 3)),
+        draw(st.sampled_from([1, 3, 250] if sound else [0, 1, 3, 250, 251])),
+        page,
+        draw(st.integers(page + 1, 3) if sound else st.integers(0, 3)),
         count,
         ids,
         bearing,
