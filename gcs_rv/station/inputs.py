@@ -75,7 +75,7 @@ class Inbound:
     link says no while two sources claim it); what is dropped is counted in `drops` by reason
     (see screening.py), pages the assembler dropped in `lists.stats` and `adverts.stats`.
 
-    Pages handed over as bytes (`keep`, the link's raw lane; see lane.py) are taken in bulk
+    Pages handed over as bytes (`keeper`, the link's raw lane; see lane.py) are taken in bulk
     at the next `drain`: `expire` (the tick's first call) and every read of `drops`,
     `rovers` and `lists` drain first, so what they say, and what the core has been given,
     is what the per-page way would have made of the same pages.
@@ -119,17 +119,24 @@ class Inbound:
         self.drain()
         return self._rovers
 
-    def keep(self, sender: int, payload: bytes | bytearray, now_s: float) -> None:
-        """A GCSRV_NEIGHBOUR_LIST page as its payload (checked by the link as the message
-        would be): what `_neighbour_page` checks at once is checked here, the rest at the next
-        `drain`."""
-        rover_id = payload[ROVER_ID_AT] if len(payload) > ROVER_ID_AT else 0
-        if rover_id != sender:
-            self.counted_drops[screening.WRONG_SOURCE] += 1
-        elif not self.trusted(sender):
-            self.counted_drops[screening.UNTRUSTED_SOURCE] += 1
-        else:
-            self._kept.append((payload, now_s))
+    def keeper(self, now_s: Callable[[], float]) -> Callable[[int, int, bytes | bytearray], None]:
+        """The raw lane's taker of GCSRV_NEIGHBOUR_LIST pages as payloads (checked by the link
+        as the message would be): what `_neighbour_page` checks at once (the source, its
+        trust, the station's time `now_s()`) is checked here, the rest at the next `drain`.
+        One closure, called by the link for every list (~1000 a tick)."""
+        drops = self.counted_drops
+
+        def keep(src: int, comp: int, payload: bytes | bytearray) -> None:
+            t_s = now_s()  # for every page, kept or not: a vehicle clock reads as it is asked
+            rover_id = payload[ROVER_ID_AT] if len(payload) > ROVER_ID_AT else 0
+            if rover_id != src:
+                drops[screening.WRONG_SOURCE] += 1
+            elif not self.trusted(src):
+                drops[screening.UNTRUSTED_SOURCE] += 1
+            else:
+                self._kept.append((payload, t_s))
+
+        return keep
 
     def drain(self) -> None:
         """Take the pages kept since the last drain (see lane.py)."""

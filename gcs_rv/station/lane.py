@@ -3,7 +3,7 @@
 Why this exists: at 1000 rovers the per-list Python of `Inbound._neighbour_page` (a message,
 a tuple per column, a `ReportColumns`, the topology's packing) was about half the station's
 tick. With the lane (gcs_rv/link/connection.py `on_raw`) the link hands over each page's
-payload, checked as it would check the message; `Inbound.keep` does per page what depends on
+payload, checked as it would check the message; `Inbound.keeper` does per page what depends on
 the moment it arrived (its source, its trust, the station's time), and `drain` the rest for
 every page kept since the last drain, in arrival order, with the same outcomes as the
 per-page way: one decode over the joined payloads (gcs_rv/protocol/neighbour_raw.py), the

@@ -3,7 +3,7 @@
 Why this exists: the station and the tick bench must wire `Inbound` to a link the same way.
 Every type of INBOUND goes to `Inbound.handle` as a message, except neighbour-list pages when
 the raw lane is asked for (a station whose recorder keeps no messages): they come as payloads
-to `Inbound.keep` (see lane.py), and the vehicle clock, which read each page's time_boot_ms
+to `Inbound.keeper` (see lane.py), and the vehicle clock, which read each page's time_boot_ms
 from its message, reads it from the payload, before the station's time is taken for it.
 """
 
@@ -56,13 +56,13 @@ def wire_inbound(
 def _keeper(
     inbound: Inbound, now_s: Callable[[], float], vehicle_clock: VehicleClock | None
 ) -> Callable[[int, int, bytes | bytearray], None]:
-    keep = inbound.keep
+    keep = inbound.keeper(now_s)
     if vehicle_clock is None:
-        return lambda src, comp, payload: keep(src, payload, now_s())
+        return keep
 
     def observe_and_keep(src: int, comp: int, payload: bytes | bytearray) -> None:
         if comp == COMPANION:
             vehicle_clock.observe(time_boot_ms(payload) / 1000.0, src)
-        keep(src, payload, now_s())
+        keep(src, comp, payload)
 
     return observe_and_keep
