@@ -3,7 +3,7 @@
 Why this exists: at 1000 rovers the per-list Python of `Inbound._neighbour_page` (a message,
 a tuple per column, a `ReportColumns`, the topology's packing) was about half the station's
 tick. With the lane (gcs_rv/link/connection.py `on_raw`) the link hands over each page's
-payload, checked as it would check the message; `Inbound.keep` does per page what depends on
+payload, checked as it would check the message; `Inbound.keeper` does per page what depends on
 the moment it arrived (its source, its trust, the station's time), and `drain` the rest for
 every page kept since the last drain, in arrival order, with the same outcomes as the
 per-page way: one decode over the joined payloads (gcs_rv/protocol/neighbour_raw.py), the
@@ -33,7 +33,11 @@ Kept = tuple[Payload, float]  # a page's payload, the station's time at arrival
 
 def first_faults(pages: Pages, rows: npt.NDArray[np.int64]) -> list[str | None]:
     """`screening.columns_fault` of each one-page list `rows`: the first entry that lists the
-    rover itself, repeats an earlier one or has an absurd RSSI decides, in that order."""
+    rover itself, repeats an earlier one or has an absurd RSSI decides, in that order.
+
+    A list with no fault (the usual one) is passed by whole-row tests (a repeat shows as two
+    equal neighbours side by side once the row's ids are sorted); only the others are walked
+    entry against entry to find which fault comes first."""
     if not len(rows):
         return []
     m = max(int(pages.counts[rows].max()), 1)
@@ -42,17 +46,24 @@ def first_faults(pages: Pages, rows: npt.NDArray[np.int64]) -> list[str | None]:
     rover = pages.raw["rover_id"][rows].astype(np.int64)
     rssi = pages.rssi_dbm[rows, :m]
     itself = valid & (ids == rover[:, None])
-    earlier = np.tri(m, m, -1, dtype=np.bool_)  # [j, k]: k before j
-    same = (ids[:, :, None] == ids[:, None, :]) & earlier[None] & valid[:, None, :]
-    repeated = valid & same.any(2)
     absurd = valid & ~(
         (rssi >= screening.MIN_PLAUSIBLE_RSSI_DBM) & (rssi <= screening.MAX_PLAUSIBLE_RSSI_DBM)
     )
-    fault = itself | repeated | absurd
+    listed = np.sort(np.where(valid, ids, -1 - np.arange(m)), axis=1)  # empty slots distinct
+    suspect = np.flatnonzero(
+        itself.any(1) | absurd.any(1) | (listed[:, 1:] == listed[:, :-1]).any(1)
+    )
     out: list[str | None] = [None] * len(rows)
-    for i in np.flatnonzero(fault.any(1)).tolist():
+    if not len(suspect):
+        return out
+    ids, valid, itself, absurd = ids[suspect], valid[suspect], itself[suspect], absurd[suspect]
+    earlier = np.tri(m, m, -1, dtype=np.bool_)  # [j, k]: k before j
+    same = (ids[:, :, None] == ids[:, None, :]) & earlier[None] & valid[:, None, :]
+    repeated = valid & same.any(2)
+    fault = itself | repeated | absurd
+    for i, row in enumerate(suspect.tolist()):
         j = int(np.argmax(fault[i]))
-        out[i] = (
+        out[row] = (
             screening.LISTS_ITSELF
             if itself[i, j]
             else screening.DUPLICATE_NEIGHBOUR
@@ -68,6 +79,9 @@ def drain(inbound: Inbound, kept: list[Kept]) -> None:
     pages = decode_payloads([p for p, _ in kept])
     times = [t for _, t in kept]
     raw = pages.raw
+    if (raw["page_count"] == 1).all():  # the usual tick: no page of a longer list
+        _drain_whole(inbound, pages, times)
+        return
     rovers = raw["rover_id"].tolist()
     seqs = raw["list_seq"].tolist()
     single = (raw["page_count"] == 1) & ~pages.bad_yaw
@@ -106,22 +120,46 @@ def drain(inbound: Inbound, kept: list[Kept]) -> None:
         _hand(inbound, pages, run, times)
 
 
+def _drain_whole(inbound: Inbound, pages: Pages, times: list[float]) -> None:
+    """`drain` of pages that are all one-page lists: the assembler takes them in one call (a
+    page with a bad yaw never reaches it), the lists that pass go to the core as one block."""
+    drops = inbound.counted_drops
+    rows = np.flatnonzero(~pages.bad_yaw)
+    if len(rows) < len(times):  # decode_page_columns raises: before the assembler sees them
+        drops[screening.BAD_PAGE] += len(times) - len(rows)
+    at = rows.tolist()
+    raw = pages.raw
+    delivered = inbound.assembler.add_wholes(
+        raw["rover_id"][rows].tolist(), raw["list_seq"][rows].tolist(), [times[i] for i in at]
+    )
+    run: list[int] = []
+    for i, taken, fault in zip(at, delivered, first_faults(pages, rows), strict=True):
+        if taken:
+            if fault is None:
+                run.append(i)
+            else:
+                drops[fault] += 1
+    if run:
+        _hand(inbound, pages, run, times)
+
+
 def _hand(inbound: Inbound, pages: Pages, rows: list[int], times: list[float]) -> None:
     """One-page lists `rows` (passed) to the core as one block, and to the rovers' inputs."""
     at = np.array(rows, dtype=np.int64)
-    valid = pages.valid[at]
-    counts = pages.counts[at]
+    taken = np.zeros(len(pages.counts), dtype=np.bool_)
+    taken[at] = True
+    entries = pages.valid & taken[:, None]  # rows ascending: row-major is the lists' order
     starts = np.zeros(len(rows) + 1, dtype=np.int64)
-    np.cumsum(counts, out=starts[1:])
+    np.cumsum(pages.counts[at], out=starts[1:])
     block = ListBlock(
         pages.raw["rover_id"][at].astype(np.int64),
-        np.array([times[i] for i in rows], dtype=np.float64),
+        np.array(times, dtype=np.float64)[at],
         pages.yaw_rad[at],
         starts,
-        pages.ids[at][valid],
-        pages.bearing_rad[at][valid],
-        pages.rssi_dbm[at][valid],
-        pages.range_m[at][valid],
-        pages.quality[at][valid],
+        pages.ids[entries],
+        pages.bearing_rad[entries],
+        pages.rssi_dbm[entries],
+        pages.range_m[entries],
+        pages.quality[entries],
     )
     inbound.take_block(block)
