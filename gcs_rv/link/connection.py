@@ -254,11 +254,7 @@ class Link:
         if routes.get(key) != peer:
             routes[key] = peer
         self.registry.observe_frame(key, seq, now_s)
-        try:  # (`_hand_raw`, inline)
-            self._raw_sinks[msg_id][1](src, comp, payload)
-        except Exception:
-            self.handler_errors += 1
-            log.exception("raw taker failed")
+        self._hand_raw(self._raw_sinks[msg_id][1], src, comp, payload)
 
     def _hand_raw(self, sink: RawSink, src: int, comp: int, payload: bytes | bytearray) -> None:
         try:
