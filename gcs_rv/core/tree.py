@@ -125,10 +125,10 @@ def shortest_path_tree(
     if root not in adj or root in excluded:
         nodes = frozenset(n for n in adj if n not in excluded)
         return Tree(root=root, parent={}, distance={}, unreachable=nodes)
-    dist, parent = _dijkstra(adj, root, excluded)
+    dist, parent, weight, nan = _dijkstra(adj, root, excluded)
     if keep:
-        _keep(adj, root, dist, parent, keep, 1.0 + keep_tolerance)
-        dist = _path_lengths(adj, root, parent)
+        _keep(adj, root, dist, parent, weight, keep, 1.0 + keep_tolerance)
+        dist = _path_lengths(root, parent, _edge_weights(adj, parent) if nan else weight)
     unreachable = frozenset(n for n in adj if n not in dist and n not in excluded)
     return Tree(root=root, parent=parent, distance=dist, unreachable=unreachable)
 
@@ -144,30 +144,40 @@ def _adjacency(graph: nx.Graph[RoverId]) -> Adjacency:
 
 def _dijkstra(
     adj: Adjacency, root: RoverId, excluded: set[RoverId]
-) -> tuple[dict[RoverId, float], dict[RoverId, RoverId]]:
+) -> tuple[dict[RoverId, float], dict[RoverId, RoverId], dict[RoverId, float], bool]:
+    """Distances and parents, each rover's weight to its parent as `_path_lengths` adds it
+    (max(w, MIN_WEIGHT)), and whether a NaN weight was read: it counts as MIN_WEIGHT here,
+    but as NaN along a path, so then those weights are not the ones to add."""
     dist: dict[RoverId, float] = {root: 0.0}
     parent: dict[RoverId, RoverId] = {}
-    done: set[RoverId] = set()
+    weight: dict[RoverId, float] = {}
+    closed = set(excluded)  # done, or never to be reached
     heap: list[tuple[float, RoverId]] = [(0.0, root)]
-    pop, push, get = heapq.heappop, heapq.heappush, dist.get
+    pop, push, get, close = heapq.heappop, heapq.heappush, dist.get, closed.add
+    nan = False
     while heap:
         d_u, u = pop(heap)
-        if u in done:
+        if u in closed:
             continue
-        done.add(u)
+        close(u)
         for v, data in adj[u].items():
-            if v in done or v in excluded:
+            if v in closed:
                 continue
-            w = float(data.get("weight", 1.0))  # (a NaN weight counts as MIN_WEIGHT here)
-            d_v = d_u + (w if w > MIN_WEIGHT else MIN_WEIGHT)
+            w = data.get("weight", 1.0)  # (a NaN weight counts as MIN_WEIGHT here)
+            if not w > MIN_WEIGHT:
+                nan = nan or w != w
+                w = MIN_WEIGHT
+            d_v = d_u + w
             best = get(v)
             if best is None or d_v < best - _TIE_REL * best:
                 dist[v] = d_v
                 parent[v] = u
+                weight[v] = w
                 push(heap, (d_v, v))
             elif u < parent[v] and d_v <= best + _TIE_REL * best:
                 parent[v] = u
-    return dist, parent
+                weight[v] = w
+    return dist, parent, weight, nan
 
 
 def _keep(
@@ -175,6 +185,7 @@ def _keep(
     root: RoverId,
     dist: Mapping[RoverId, float],
     parent: dict[RoverId, RoverId],
+    weight: dict[RoverId, float],
     keep: Mapping[RoverId, RoverId],
     slack: float,
 ) -> None:
@@ -188,16 +199,17 @@ def _keep(
         data = adj[u].get(v)
         if data is None:
             continue
-        via = d_u + max(float(data.get("weight", 1.0)), MIN_WEIGHT)  # (and as NaN here)
-        if via <= d_v * slack + _TIE_REL:
+        w = max(data.get("weight", 1.0), MIN_WEIGHT)  # (and as NaN here: never kept)
+        if d_u + w <= d_v * slack + _TIE_REL:
             parent[v] = u
+            weight[v] = w
 
 
 def _path_lengths(
-    adj: Adjacency, root: RoverId, parent: Mapping[RoverId, RoverId]
+    root: RoverId, parent: Mapping[RoverId, RoverId], weight: Mapping[RoverId, float]
 ) -> dict[RoverId, float]:
     """Length of each rover's path to the root along `parent` (parents are nearer the root),
-    in the order of `parent`, each the sum of its parent's and the edge's weight."""
+    in the order of `parent`, each the sum of its parent's and `weight` (its edge's)."""
     dist: dict[RoverId, float] = {root: 0.0}
     for v in parent:
         if v in dist:
@@ -208,5 +220,10 @@ def _path_lengths(
             v = parent[v]
         d = dist[v]
         for w in reversed(chain):
-            d = dist[w] = d + max(float(adj[parent[w]][w].get("weight", 1.0)), MIN_WEIGHT)
+            d = dist[w] = d + weight[w]
     return dist
+
+
+def _edge_weights(adj: Adjacency, parent: Mapping[RoverId, RoverId]) -> dict[RoverId, float]:
+    """Each rover's weight to its parent as G holds it, max(w, MIN_WEIGHT) (NaN stays NaN)."""
+    return {v: max(float(adj[u][v].get("weight", 1.0)), MIN_WEIGHT) for v, u in parent.items()}

@@ -1,6 +1,6 @@
 """The shortest-path tree equals its plain reference (tests/core/tree_reference.py) exactly:
 the same parents, distances and unreachable rovers, bit for bit and in the same order, with
-ties, tiny and missing weights, excluded rovers and the `keep` rule."""
+ties, tiny, missing and NaN weights, excluded rovers and the `keep` rule."""
 
 from __future__ import annotations
 
@@ -14,12 +14,13 @@ from hypothesis import strategies as st
 from gcs_rv.core.tree import MIN_WEIGHT, Tree, shortest_path_tree
 from tests.core import tree_reference
 
-WEIGHTS = ("range", "equal", "ticks", "tiny", "int", "missing")
+WEIGHTS = ("range", "equal", "ticks", "tiny", "int", "missing", "nan")
 
 
 def random_graph(n: int, seed: int, kind: str) -> nx.Graph[int]:
     """A random geometric graph on 1..n whose weights are of one kind: ranges, all equal,
-    rounded to a coarse tick (many ties), some below MIN_WEIGHT, ints, or some missing."""
+    rounded to a coarse tick (many ties), some below MIN_WEIGHT, ints, some missing, or some NaN
+    (Dijkstra reads NaN as MIN_WEIGHT, a path's length as NaN)."""
     rng = random.Random(seed)
     radius = 1.8 / math.sqrt(n)
     pos = {i: (rng.random(), rng.random()) for i in rng.sample(range(1, n + 1), n)}
@@ -39,6 +40,7 @@ def random_graph(n: int, seed: int, kind: str) -> nx.Graph[int]:
                     "tiny": d if rng.random() < 0.7 else MIN_WEIGHT * rng.random(),
                     "int": float(rng.randint(1, 3)),
                     "missing": d,
+                    "nan": d if rng.random() < 0.8 else math.nan,
                 }[kind]
                 g.add_edge(a, b, weight=int(w) if kind == "int" else w)
     return g
