@@ -34,6 +34,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
+from gcs_rv.core.columns import build_many
 from gcs_rv.core.model import Event, EventKind, RoverId, RoverState, RoverView
 from gcs_rv.core.tree import Tree
 
@@ -382,8 +383,13 @@ class Hierarchy:
                 children.setdefault(role.target, []).append(rover)
         parent = self.tree.parent.get
         kids = children.get
-        # positional: built for every rover every tick
-        return [
-            RoverView(rover, role.state, role.target, parent(rover), tuple(kids(rover, ())))
-            for rover, role in roles
-        ]
+        rovers = [rover for rover, _ in roles]
+        # column by column: built for every rover every tick
+        return build_many(
+            RoverView,
+            rovers,
+            [role.state for _, role in roles],
+            [role.target for _, role in roles],
+            [parent(rover) for rover in rovers],
+            [tuple(kids(rover, ())) for rover in rovers],
+        )

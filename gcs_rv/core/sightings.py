@@ -4,9 +4,9 @@ Why this exists: at 1000 rovers the controller reads about a thousand pairs a ti
 the first time since the lists were flushed, and each first read found its slot, its batch and
 its list one by one and made its `Neighbour` from five scalar reads (about 3 ms a tick). Here
 the slots, the freshness and, for samples held in a raw-lane `ListBlock`, the entries are
-found with array operations, and the `Neighbour`s made from whole columns; any other sample
-(a list given as a report or as columns, or one its slot keeps itself) is read as `sensed`
-reads it. The answers equal `sensed`'s pair by pair (tests/core/test_sightings.py).
+found with array operations, and the `Neighbour`s made from whole columns (`build_many`); any
+other sample (a list given as a report or as columns, or one its slot keeps itself) is read as
+`sensed` reads it. The answers equal `sensed`'s pair by pair (tests/core/test_sightings.py).
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from gcs_rv.core.blocks import ListBlock
+from gcs_rv.core.columns import build_many
 from gcs_rv.core.links import LinkStore
 from gcs_rv.core.model import Neighbour, RoverId
 
@@ -69,7 +70,7 @@ def _from_block(
 ) -> None:
     """The block's `entries` as the `Neighbour`s `ListBlock.neighbour` makes, into out[at]."""
     ranges = block.ranges_m[entries].tolist()
-    made = map(
+    made = build_many(
         Neighbour,
         block.ids[entries].tolist(),
         block.bearings_rad[entries].tolist(),
