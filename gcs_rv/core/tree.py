@@ -129,8 +129,19 @@ def shortest_path_tree(
     if keep:
         _keep(adj, root, dist, parent, weight, keep, 1.0 + keep_tolerance)
         dist = _path_lengths(root, parent, _edge_weights(adj, parent) if nan else weight)
-    unreachable = frozenset(n for n in adj if n not in dist and n not in excluded)
-    return Tree(root=root, parent=parent, distance=dist, unreachable=unreachable)
+    return Tree(
+        root=root, parent=parent, distance=dist, unreachable=_unreached(adj, dist, excluded)
+    )
+
+
+def _unreached(
+    adj: Adjacency, dist: Mapping[RoverId, float], excluded: set[RoverId]
+) -> frozenset[RoverId]:
+    """G's rovers neither reached nor excluded (none, when the counts say so: dist holds only
+    rovers of G that are not excluded)."""
+    if len(dist) == len(adj) - sum(1 for n in excluded if n in adj):
+        return frozenset()
+    return frozenset(n for n in adj if n not in dist and n not in excluded)
 
 
 Adjacency = dict[RoverId, dict[RoverId, dict[str, Any]]]
@@ -191,8 +202,10 @@ def _keep(
 ) -> None:
     """A rover keeps its previous parent u while u is still a neighbour, strictly nearer the
     root, and the path through it within `slack` times the shortest."""
-    get = dist.get
+    get, now = dist.get, parent.get
     for v, u in keep.items():
+        if now(v) == u:
+            continue  # (kept already: Dijkstra chose it again)
         d_u, d_v = get(u), get(v)
         if v == root or d_u is None or d_v is None or not d_u < d_v:
             continue
