@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from itertools import repeat
 
 from gcs_rv.core.blocks import ListBlock
+from gcs_rv.core.columns import build_many
 from gcs_rv.core.control import ControlConfig, correct_bearing, speed_toward, stop, velocity
 from gcs_rv.core.encounter import EncounterConfig, Encounters
 from gcs_rv.core.faults import SIGHTED, FaultConfig, FaultMonitor, RoverInputs
@@ -39,6 +40,7 @@ from gcs_rv.core.topology import Topology, TopologyChange, TopologyConfig
 from gcs_rv.core.tree import Tree, shortest_path_tree
 
 DRIVEN = frozenset({RoverState.MOVING, RoverState.FOLLOWING})
+_NO_COMMAND = VelocityCommand(0, 0.0, 0.0)  # a place held in `_commands`' output
 _WITH_LEADER = frozenset({RoverState.MOVING, RoverState.MERGED})
 # commanded, and with nobody leading told to hold still whatever they sense
 _HELD = frozenset(
@@ -140,6 +142,7 @@ class RendezvousController:
         # within a step: each pair is read from the topology once)
         self._sight: dict[tuple[RoverId, RoverId], Neighbour | None] = {}
         self.root_lost = False  # started, and the root has left G: every rover waits
+        self._stops: dict[RoverId, VelocityCommand] = {}  # each rover's stop(rover), kept
 
     # -- inputs -----------------------------------------------------------------------------
 
@@ -335,8 +338,10 @@ class RendezvousController:
     def _commands(self, views: tuple[RoverView, ...], now_s: float) -> tuple[VelocityCommand, ...]:
         """`_command` for every commanded rover, with its common cases -- a rover that holds
         still, or one driving toward a target it senses with no obstacle in the way and
-        nobody leading -- taken here in one loop (1000 rovers a tick); any other case goes
-        to `_command` (tests/core/test_commands.py holds the two equal)."""
+        nobody leading -- taken here in one loop (1000 rovers a tick): a stop is the rover's
+        one stop value, kept across ticks, and the drives are eq. (1) as `velocity` gives it
+        without sectors, built a column at a time; any other case goes to `_command`
+        (tests/core/test_commands.py holds the two equal)."""
         if self._leading:
             return tuple(self._command(v, now_s) for v in views if _commanded(v.state))
         latest = self._latest
@@ -347,12 +352,17 @@ class RendezvousController:
             latest.advice,
         )
         cfg = self.config.control
-        seen, command = self._seen, self._command
+        top, cos, sin = cfg.max_speed_m_s, math.cos, math.sin
+        seen, command, stops = self._seen, self._command, self._stops
         out: list[VelocityCommand] = []
+        driven: list[int] = []  # where in `out` each drive goes, its rover and velocity
+        rovers: list[RoverId] = []
+        vxs: list[float] = []
+        vys: list[float] = []
         for view in views:
             state, rover, target = view.state, view.rover_id, view.target_id
             if state in _HELD:
-                out.append(VelocityCommand(rover, 0.0, 0.0))  # stop(rover)
+                out.append(stops.get(rover) or self._stop(rover))
                 continue
             if state is not RoverState.MOVING or rover in obstacles or rover in advice:
                 if _commanded(state):
@@ -360,15 +370,27 @@ class RendezvousController:
                 continue
             obs = None if target is None else seen(rover, target)
             if obs is None or target is None:
-                out.append(VelocityCommand(rover, 0.0, 0.0))
+                out.append(stops.get(rover) or self._stop(rover))
                 continue
             tel = telemetry.get(rover)
             bearing = correct_bearing(
                 obs.bearing_rad, scan_yaw.get((rover, target)), tel.yaw_rad if tel else None
             )
-            speed = speed_toward(obs.range_m, obs.rssi_dbm, cfg)
-            out.append(velocity(rover, bearing, speed, cfg, (), obs.range_m))
+            speed = min(max(speed_toward(obs.range_m, obs.rssi_dbm, cfg), 0.0), top)
+            driven.append(len(out))
+            out.append(_NO_COMMAND)
+            rovers.append(rover)
+            vxs.append(speed * cos(bearing))
+            vys.append(speed * sin(bearing))
+        made = build_many(VelocityCommand, rovers, vxs, vys, [False] * len(rovers))
+        for i, cmd in zip(driven, made, strict=True):
+            out[i] = cmd
         return tuple(out)
+
+    def _stop(self, rover: RoverId) -> VelocityCommand:
+        """`stop(rover)`, made once per rover and kept (a value: a tick holds most rovers)."""
+        cmd = self._stops[rover] = stop(rover)
+        return cmd
 
     def _command(self, view: RoverView, now_s: float) -> VelocityCommand:
         rover = view.rover_id
