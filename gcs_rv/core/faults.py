@@ -92,9 +92,16 @@ class FaultMonitor:
         """Faults found at `now_s`; a rover is reported once per entry into its state."""
         faults: list[Fault] = []
         stationary = {r for r, i in rovers.items() if i.state in _STATIONARY}
+        # each rover is judged by one of the two rules, and the other's record dropped
+        still_rule, progress_rule = self._check_still, self._check_progress
+        drop_still, drop_progress = self._still.pop, self._progress.pop
         for rover, inputs in sorted(rovers.items()):
-            reason = self._check_still(rover, inputs, now_s)
-            reason = reason or self._check_progress(rover, inputs, stationary, now_s)
+            if inputs.state in STILL:
+                drop_progress(rover, None)  # it got there, or holds for its children
+                reason = still_rule(rover, inputs, now_s)
+            else:
+                drop_still(rover, None)
+                reason = progress_rule(rover, inputs, stationary, now_s)
             if reason:
                 faults.append(Fault(rover, reason))
         for (child, parent), reason in self._check_bearings(rovers, now_s).items():
@@ -115,7 +122,9 @@ class FaultMonitor:
         if inputs.state not in STILL:
             self._still.pop(rover, None)
             return None
-        still = self._still.setdefault(rover, _Still(since_t_s=now_s))
+        still = self._still.get(rover)
+        if still is None:
+            still = self._still[rover] = _Still(since_t_s=now_s)
         speed = inputs.ground_speed_m_s
         if now_s - still.since_t_s < cfg.settle_s or speed is None:
             return None
@@ -204,7 +213,9 @@ class FaultMonitor:
                 continue
             key = (child, parent)
             live.add(key)
-            history = self._bearings.setdefault(key, deque())
+            history = self._bearings.get(key)
+            if history is None:
+                history = self._bearings[key] = deque()
             history.append((now_s, obs.bearing_rad))
             while history and now_s - history[0][0] > cfg.still_window_s:
                 history.popleft()
