@@ -114,7 +114,11 @@ class Hierarchy:
                 del self.dropped[rover]  # back in T, or gone (lost)
         if tree.root in tree.members:
             self._set(tree.root, RoverState.ROOT, None, t_s, events)
-        for rover in sorted(tree.parent):
+        roles, parents = self.roles, tree.parent
+        for rover in sorted(parents):
+            role = roles.get(rover)
+            if role is not None and role.target == parents[rover] and role.state in ACTIVE:
+                continue  # (`_carry_over` keeps it as it is, so `_set` would change nothing)
             state, target = self._carry_over(rover, tree, senses)
             self._set(rover, state, target, t_s, events)
         self._break_cycles(tree, t_s, events)

@@ -6,6 +6,9 @@
 it now asks `Tree.on_path`: the same test file holds `on_path` equal to membership of
 `path_to_root` on every member of random trees, so the reference does not copy it.)
 
+`replan` asks `_carry_over` of every rover of the new tree, where it now skips a rover already
+heading for its new parent (that test file holds the replans equal).
+
 `_unmet`, `_settle` and `views` are the step's as first written, before the settle passes
 looked only at the rovers each rule can change; `test_hierarchy_step_reference.py` holds the
 steps equal.
@@ -13,14 +16,42 @@ steps equal.
 
 from __future__ import annotations
 
-from gcs_rv.core.hierarchy import EXCLUDED, HOLDING, Hierarchy, Pairwise
-from gcs_rv.core.model import Event, RoverId, RoverState, RoverView
+from gcs_rv.core.hierarchy import ACTIVE, DONE, EXCLUDED, HOLDING, Hierarchy, Pairwise
+from gcs_rv.core.model import Event, EventKind, RoverId, RoverState, RoverView
 from gcs_rv.core.tree import Tree
 
 
 class ReferenceHierarchy(Hierarchy):
     """The plain walk, and the plain settle passes (`_unmet` over every role, each pass over
-    every rover) and views, otherwise the same state machine."""
+    every rover) and views, and the replan that carries every rover over, otherwise the
+    same state machine."""
+
+    def replan(self, tree: Tree, t_s: float, senses: Pairwise) -> list[Event]:
+        events: list[Event] = []
+        if tree.root != self.tree.root:
+            events.append(Event(t_s, EventKind.ROOT_CHANGED, tree.root, self.tree.root))
+            self.gathered = False
+        self.tree = tree
+        for rover in tree.unreachable:
+            role = self.roles.get(rover)
+            if role and role.target is not None and role.state in ACTIVE | DONE:
+                self.dropped.setdefault(rover, (t_s, role.target))
+            self._set(rover, RoverState.UNREACHABLE, None, t_s, events)
+        for rover in list(self.dropped):
+            if rover not in tree.unreachable:
+                del self.dropped[rover]  # back in T, or gone (lost)
+        if tree.root in tree.members:
+            self._set(tree.root, RoverState.ROOT, None, t_s, events)
+        for rover in sorted(tree.parent):
+            state, target = self._carry_over(rover, tree, senses)
+            self._set(rover, state, target, t_s, events)
+        self._break_cycles(tree, t_s, events)
+        for rover, role in self.roles.items():
+            gone = rover not in tree.members and rover not in tree.unreachable
+            if gone and role.state not in EXCLUDED:
+                role.state, role.target = RoverState.LOST, None
+        self._rehome_holds(tree, senses)
+        return events
 
     def _break_cycles(self, tree: Tree, t_s: float, events: list[Event]) -> None:
         for start in sorted(tree.parent):
