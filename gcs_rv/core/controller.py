@@ -41,6 +41,7 @@ from gcs_rv.core.tree import Tree, shortest_path_tree
 
 DRIVEN = frozenset({RoverState.MOVING, RoverState.FOLLOWING})
 _NO_COMMAND = VelocityCommand(0, 0.0, 0.0)  # a place held in `_commands`' output
+_UNREAD = Neighbour(0, 0.0, 0.0)  # a pair not in the step's memo yet
 _WITH_LEADER = frozenset({RoverState.MOVING, RoverState.MERGED})
 # commanded, and with nobody leading told to hold still whatever they sense
 _HELD = frozenset(
@@ -290,22 +291,7 @@ class RendezvousController:
     def _check_faults(self, now_s: float, events: list[Event]) -> bool:
         h = self.hierarchy
         assert h is not None
-        inputs = {}
-        telemetry, avoided_t_s, leading = self._latest.telemetry, self._avoided_t_s, self._leading
-        window_s = self.config.faults.still_window_s  # steered round something this lately
-        moving, excluded = RoverState.MOVING, (RoverState.FAULTY, RoverState.LOST)
-        # each rover's state and target, in the order of h.views() (without building them)
-        for rover, role in sorted(h.roles.items()):
-            state, target = role.state, role.target
-            if state in excluded:
-                continue
-            if rover in leading:  # a rover that sets off early is judged as a moving one
-                state = moving
-            tel = telemetry.get(rover)
-            sight = self._seen(rover, target) if target is not None and state in SIGHTED else None
-            avoiding = now_s - avoided_t_s.get(rover, -math.inf) <= window_s
-            speed = tel.ground_speed_m_s if tel is not None else None
-            inputs[rover] = RoverInputs(state, target, speed, sight, avoiding)
+        inputs = self._fault_inputs(h, now_s)
         faults = [f for f in self.monitor.check(inputs, now_s) if f.rover_id != self.root]
         if not faults:
             return False
@@ -315,6 +301,32 @@ class RendezvousController:
         self._rebuild(now_s, events)
         events += h.step(now_s, self._met, self._senses)
         return True
+
+    def _fault_inputs(self, h: Hierarchy, now_s: float) -> dict[RoverId, RoverInputs]:
+        """What the monitor is told of each rover not excluded, in the order of h.views()
+        (without building them); tests/core/test_fault_inputs.py holds it equal to the same
+        read plainly from the views."""
+        inputs: dict[RoverId, RoverInputs] = {}
+        telemetry, avoided_t_s, leading = self._latest.telemetry, self._avoided_t_s, self._leading
+        window_s = self.config.faults.still_window_s  # steered round something this lately
+        moving, excluded = RoverState.MOVING, (RoverState.FAULTY, RoverState.LOST)
+        seen, read = self._seen, self._sight.get  # (the memo read first: most pairs are in it)
+        for rover, role in sorted(h.roles.items()):
+            state, target = role.state, role.target
+            if state in excluded:
+                continue
+            if leading and rover in leading:  # one that sets off early is judged as moving
+                state = moving
+            tel = telemetry.get(rover)
+            sight = None
+            if target is not None and state in SIGHTED:
+                sight = read((rover, target), _UNREAD)
+                if sight is _UNREAD:
+                    sight = seen(rover, target)
+            avoiding = bool(avoided_t_s) and now_s - avoided_t_s.get(rover, -math.inf) <= window_s
+            speed = tel.ground_speed_m_s if tel is not None else None
+            inputs[rover] = RoverInputs(state, target, speed, sight, avoiding)
+        return inputs
 
     def _drive_goal(self, now_s: float) -> list[Event]:
         h = self.hierarchy
