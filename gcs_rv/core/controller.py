@@ -490,11 +490,9 @@ class RendezvousController:
 
     def _seen(self, a: RoverId, b: RoverId) -> Neighbour | None:
         """`Topology.sensed(a, b)` at this step's time, read once a step."""
-        key = (a, b)
-        sight = self._sight
-        if key in sight:
-            return sight[key]
-        got = sight[key] = self.topology.sensed(a, b, self._now)
+        got = self._sight.get((a, b), _UNREAD)
+        if got is _UNREAD:
+            got = self._sight[(a, b)] = self.topology.sensed(a, b, self._now)
         return got
 
     def _senses(self, a: RoverId, b: RoverId) -> bool:

@@ -380,20 +380,18 @@ class Hierarchy:
     # -- views ------------------------------------------------------------------------------
 
     def views(self) -> list[RoverView]:
-        roles = sorted(self.roles.items())
+        rovers = sorted(self.roles)
+        roles = list(map(self.roles.__getitem__, rovers))
         children: dict[RoverId, list[RoverId]] = {}  # each list in ascending order
-        for rover, role in roles:
+        for rover, role in zip(rovers, roles, strict=True):
             if role.target is not None and role.state not in EXCLUDED:
                 children.setdefault(role.target, []).append(rover)
-        parent = self.tree.parent.get
-        kids = children.get
-        rovers = [rover for rover, _ in roles]
         # column by column: built for every rover every tick
         return build_many(
             RoverView,
             rovers,
-            [role.state for _, role in roles],
-            [role.target for _, role in roles],
-            [parent(rover) for rover in rovers],
-            [tuple(kids(rover, ())) for rover in rovers],
+            [role.state for role in roles],
+            [role.target for role in roles],
+            list(map(self.tree.parent.get, rovers)),
+            [tuple(children[r]) if r in children else () for r in rovers],
         )
