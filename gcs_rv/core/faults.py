@@ -22,7 +22,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
-from gcs_rv.core.model import Neighbour, RoverId, RoverState, wrap_rad
+from gcs_rv.core.model import Neighbour, RoverId, RoverState
 
 
 @dataclass(frozen=True, slots=True)
@@ -201,6 +201,7 @@ class FaultMonitor:
         child a metre away sees a braking parent (or sees it while braking itself) swing by
         tens of degrees -- with a bearing sensor read at 10 Hz that was a false fault."""
         cfg = self.config
+        remainder, tau = math.remainder, math.tau
         found: dict[tuple[RoverId, RoverId], str] = {}
         live: set[tuple[RoverId, RoverId]] = set()
         for child, inputs in rovers.items():
@@ -220,7 +221,8 @@ class FaultMonitor:
             while history and now_s - history[0][0] > cfg.still_window_s:
                 history.popleft()
             ref = history[0][1]
-            drift = max(abs(wrap_rad(b - ref)) for _, b in history)
+            # |wrap_rad(x)| is |remainder(x, tau)| (wrap_rad moves only -pi, to pi)
+            drift = max([abs(remainder(b - ref, tau)) for _, b in history])
             if drift > cfg.bearing_drift_rad:
                 found[key] = f"bearing drifted {math.degrees(drift):.0f} deg while holding still"
         for key in [k for k in self._bearings if k not in live]:
