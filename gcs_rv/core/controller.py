@@ -40,6 +40,7 @@ from gcs_rv.core.topology import Topology, TopologyChange, TopologyConfig
 from gcs_rv.core.tree import Tree, shortest_path_tree
 
 DRIVEN = frozenset({RoverState.MOVING, RoverState.FOLLOWING})
+_MOVING = RoverState.MOVING  # (a global reads faster than an enum's member, per rover)
 _NO_COMMAND = VelocityCommand(0, 0.0, 0.0)  # a place held in `_commands`' output
 _UNREAD = Neighbour(0, 0.0, 0.0)  # a pair not in the step's memo yet
 _WITH_LEADER = frozenset({RoverState.MOVING, RoverState.MERGED})
@@ -376,7 +377,7 @@ class RendezvousController:
             if state in _HELD:
                 out.append(stops.get(rover) or self._stop(rover))
                 continue
-            if state is not RoverState.MOVING or rover in obstacles or rover in advice:
+            if state is not _MOVING or rover in obstacles or rover in advice:
                 if _commanded(state):
                     out.append(command(view, now_s))
                 continue

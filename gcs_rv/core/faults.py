@@ -77,6 +77,8 @@ _STATIONARY = STILL | {RoverState.ROOT}  # a target that holds still (progress i
 # The states whose `to_target` the monitor reads (progress while moving, the bearing to a
 # parent while waiting): for the others it may be left None, unsensed.
 SIGHTED = frozenset({RoverState.MOVING, RoverState.WAITING})
+# (a module global is read several times faster than an enum's member, in the loops per rover)
+_MOVING, _WAITING, _ARRIVED = RoverState.MOVING, RoverState.WAITING, RoverState.ARRIVED
 
 
 @dataclass(slots=True)
@@ -150,10 +152,10 @@ class FaultMonitor:
         obs = inputs.to_target
         target = inputs.target
         prog = self._progress.get(rover)
-        if inputs.state in STILL or inputs.state is RoverState.ARRIVED:
+        if inputs.state in STILL or inputs.state is _ARRIVED:
             self._progress.pop(rover, None)  # it got there, or holds for its children
             return None
-        judged = inputs.state is RoverState.MOVING and target in stationary and obs is not None
+        judged = inputs.state is _MOVING and target in stationary and obs is not None
         if not judged or inputs.avoiding or obs is None or target is None:
             # Not judged now (and Proposition 2's caveat: with obstacle avoidance in the
             # loop a detour is no evidence of a fault): the clock pauses.
@@ -206,7 +208,7 @@ class FaultMonitor:
         live: set[tuple[RoverId, RoverId]] = set()
         for child, inputs in rovers.items():
             parent, obs = inputs.target, inputs.to_target
-            if inputs.state is not RoverState.WAITING or parent is None or obs is None:
+            if inputs.state is not _WAITING or parent is None or obs is None:
                 continue
             if rovers.get(parent) is None or rovers[parent].state not in STILL:
                 continue

@@ -44,8 +44,10 @@ HOLDING = frozenset({RoverState.MERGED, RoverState.ARRIVED, RoverState.FOLLOWING
 DONE = frozenset({RoverState.ARRIVED, RoverState.FOLLOWING})
 ACTIVE = frozenset({RoverState.MOVING, RoverState.WAITING, RoverState.MERGED})
 EXCLUDED = frozenset({RoverState.FAULTY, RoverState.LOST})
+# (a module global is read several times faster than an enum's member, in the loops per rover)
 _MOVING, _WAITING = RoverState.MOVING, RoverState.WAITING
 _MERGED, _FOLLOWING = RoverState.MERGED, RoverState.FOLLOWING
+_ARRIVED = RoverState.ARRIVED
 
 
 @dataclass(slots=True)
@@ -228,17 +230,15 @@ class Hierarchy:
 
     def _encounters(self, t_s: float, met: Pairwise, events: list[Event]) -> None:
         for rover, role in sorted(self.roles.items()):
-            if role.target is None:
+            state, target = role.state, role.target
+            if target is None:
                 continue
-            if role.state is RoverState.MOVING and met(rover, role.target):
-                arrived = role.target == self.root
-                new = RoverState.ARRIVED if arrived else RoverState.MERGED
-                events.append(Event(t_s, EventKind.ENCOUNTER, rover, role.target))
-                self._set(rover, new, role.target, t_s, events)
-            elif role.state in (RoverState.MERGED, RoverState.ARRIVED) and not met(
-                rover, role.target
-            ):
-                self._set(rover, RoverState.MOVING, role.target, t_s, events, "drifted apart")
+            if state is _MOVING and met(rover, target):
+                new = _ARRIVED if target == self.root else _MERGED
+                events.append(Event(t_s, EventKind.ENCOUNTER, rover, target))
+                self._set(rover, new, target, t_s, events)
+            elif (state is _MERGED or state is _ARRIVED) and not met(rover, target):
+                self._set(rover, _MOVING, target, t_s, events, "drifted apart")
 
     def _unmet(self, t_s: float) -> dict[RoverId, int]:
         """For each rover, how many rovers targeting it have not settled beside it yet.
