@@ -214,10 +214,19 @@ class Hierarchy:
         for _ in range(len(self.roles) + 1):
             if not self._settle(t_s, senses, events):
                 break
-        members = [r for r in self.tree.parent if self.roles[r].state not in EXCLUDED]
-        done = bool(members) and all(self._done(r) for r in members) and not self.held_for(t_s)
+        # done: some rover of T counts, and every one that counts has arrived (the count is
+        # complete only then: the walk stops at the first that has not)
+        roles, members, done = self.roles, 0, True
+        for rover in self.tree.parent:
+            if roles[rover].state in EXCLUDED:
+                continue
+            if not self._done(rover):
+                done = False
+                break
+            members += 1
+        done = done and members > 0 and not self.held_for(t_s)
         if done and not self.gathered:
-            detail = f"{len(members)} rovers"
+            detail = f"{members} rovers"
             events.append(Event(t_s, EventKind.GATHERED, self.root, detail=detail))
         self.gathered = done
         return events

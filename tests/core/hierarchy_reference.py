@@ -7,7 +7,9 @@ it now asks `Tree.on_path`: the same test file holds `on_path` equal to membersh
 `path_to_root` on every member of random trees, so the reference does not copy it.)
 
 `replan` asks `_carry_over` of every rover of the new tree, where it now skips a rover already
-heading for its new parent (that test file holds the replans equal).
+heading for its new parent (that test file holds the replans equal). `step` lists the rovers
+that count before it asks whether all have arrived, where it now stops at the first that has
+not, and `_encounters` reads the states through `RoverState`; the step test holds them equal.
 
 `_unmet`, `_settle` and `views` are the step's as first written, before the settle passes
 looked only at the rovers each rule can change; `test_hierarchy_step_reference.py` holds the
@@ -52,6 +54,34 @@ class ReferenceHierarchy(Hierarchy):
                 role.state, role.target = RoverState.LOST, None
         self._rehome_holds(tree, senses)
         return events
+
+    def step(self, t_s: float, met: Pairwise, senses: Pairwise) -> list[Event]:
+        events: list[Event] = []
+        self._encounters(t_s, met, events)
+        for _ in range(len(self.roles) + 1):
+            if not self._settle(t_s, senses, events):
+                break
+        members = [r for r in self.tree.parent if self.roles[r].state not in EXCLUDED]
+        done = bool(members) and all(self._done(r) for r in members) and not self.held_for(t_s)
+        if done and not self.gathered:
+            detail = f"{len(members)} rovers"
+            events.append(Event(t_s, EventKind.GATHERED, self.root, detail=detail))
+        self.gathered = done
+        return events
+
+    def _encounters(self, t_s: float, met: Pairwise, events: list[Event]) -> None:
+        for rover, role in sorted(self.roles.items()):
+            if role.target is None:
+                continue
+            if role.state is RoverState.MOVING and met(rover, role.target):
+                arrived = role.target == self.root
+                new = RoverState.ARRIVED if arrived else RoverState.MERGED
+                events.append(Event(t_s, EventKind.ENCOUNTER, rover, role.target))
+                self._set(rover, new, role.target, t_s, events)
+            elif role.state in (RoverState.MERGED, RoverState.ARRIVED) and not met(
+                rover, role.target
+            ):
+                self._set(rover, RoverState.MOVING, role.target, t_s, events, "drifted apart")
 
     def _break_cycles(self, tree: Tree, t_s: float, events: list[Event]) -> None:
         for start in sorted(tree.parent):
