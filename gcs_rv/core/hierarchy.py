@@ -187,6 +187,13 @@ class Hierarchy:
         roles = self.roles
         root = tree.root
         for start in sorted(tree.parent):
+            if start in sound:
+                continue
+            role = roles.get(start)
+            onward = role.target if role else None
+            if onward is None or onward == root or onward in sound:
+                sound.add(start)  # (the walk's first step ends it, the most common walk)
+                continue
             seen: dict[RoverId, None] = {}  # the walk, in order
             rover: RoverId | None = start
             while rover is not None and rover != root and rover not in seen and rover not in sound:
