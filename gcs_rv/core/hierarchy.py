@@ -124,8 +124,9 @@ class Hierarchy:
             state, target = self._carry_over(rover, tree, senses)
             self._set(rover, state, target, t_s, events)
         self._break_cycles(tree, t_s, events)
+        members, unreachable = tree.members, tree.unreachable  # (a property: read once)
         for rover, role in self.roles.items():
-            gone = rover not in tree.members and rover not in tree.unreachable
+            gone = rover not in members and rover not in unreachable
             if gone and role.state not in EXCLUDED:
                 role.state, role.target = RoverState.LOST, None
         self._rehome_holds(tree, senses)
