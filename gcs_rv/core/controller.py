@@ -312,6 +312,7 @@ class RendezvousController:
         window_s = self.config.faults.still_window_s  # steered round something this lately
         moving, excluded = RoverState.MOVING, (RoverState.FAULTY, RoverState.LOST)
         seen, read = self._seen, self._sight.get  # (the memo read first: most pairs are in it)
+        make = tuple.__new__
         for rover, role in sorted(h.roles.items()):
             state, target = role.state, role.target
             if state in excluded:
@@ -326,7 +327,8 @@ class RendezvousController:
                     sight = seen(rover, target)
             avoiding = bool(avoided_t_s) and now_s - avoided_t_s.get(rover, -math.inf) <= window_s
             speed = tel.ground_speed_m_s if tel is not None else None
-            inputs[rover] = RoverInputs(state, target, speed, sight, avoiding)
+            # RoverInputs(state, ...) without its generated __new__'s frame: all five given
+            inputs[rover] = make(RoverInputs, (state, target, speed, sight, avoiding))
         return inputs
 
     def _drive_goal(self, now_s: float) -> list[Event]:

@@ -57,6 +57,8 @@ def test_the_fault_inputs_equal_the_plain_reading(n: int, seed: int, early: bool
                     c._avoided_t_s[r] = t_s - float(rng.choice([0.0, 1.0, 10.0]))
             if rng.random() < 0.5:
                 c._sight.clear()  # every pair read from the topology
-            assert c._fault_inputs(c.hierarchy, t_s) == plain_inputs(c, t_s)
+            fast = c._fault_inputs(c.hierarchy, t_s)
+            assert fast == plain_inputs(c, t_s)
+            assert all(type(i) is RoverInputs for i in fast.values())
         pos += rng.normal(0.0, 0.05, pos.shape)
         t_s += 0.5
