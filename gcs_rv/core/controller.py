@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from itertools import repeat
 
 from gcs_rv.core.blocks import ListBlock
+from gcs_rv.core.columns import build_many
 from gcs_rv.core.control import ControlConfig, correct_bearing, speed_toward, stop, velocity
 from gcs_rv.core.encounter import EncounterConfig, Encounters
 from gcs_rv.core.faults import SIGHTED, FaultConfig, FaultMonitor, RoverInputs
@@ -39,6 +40,9 @@ from gcs_rv.core.topology import Topology, TopologyChange, TopologyConfig
 from gcs_rv.core.tree import Tree, shortest_path_tree
 
 DRIVEN = frozenset({RoverState.MOVING, RoverState.FOLLOWING})
+_MOVING = RoverState.MOVING  # (a global reads faster than an enum's member, per rover)
+_NO_COMMAND = VelocityCommand(0, 0.0, 0.0)  # a place held in `_commands`' output
+_UNREAD = Neighbour(0, 0.0, 0.0)  # a pair not in the step's memo yet
 _WITH_LEADER = frozenset({RoverState.MOVING, RoverState.MERGED})
 # commanded, and with nobody leading told to hold still whatever they sense
 _HELD = frozenset(
@@ -140,6 +144,7 @@ class RendezvousController:
         # within a step: each pair is read from the topology once)
         self._sight: dict[tuple[RoverId, RoverId], Neighbour | None] = {}
         self.root_lost = False  # started, and the root has left G: every rover waits
+        self._stops: dict[RoverId, VelocityCommand] = {}  # each rover's stop(rover), kept
 
     # -- inputs -----------------------------------------------------------------------------
 
@@ -287,22 +292,7 @@ class RendezvousController:
     def _check_faults(self, now_s: float, events: list[Event]) -> bool:
         h = self.hierarchy
         assert h is not None
-        inputs = {}
-        telemetry, avoided_t_s, leading = self._latest.telemetry, self._avoided_t_s, self._leading
-        window_s = self.config.faults.still_window_s  # steered round something this lately
-        moving, excluded = RoverState.MOVING, (RoverState.FAULTY, RoverState.LOST)
-        # each rover's state and target, in the order of h.views() (without building them)
-        for rover, role in sorted(h.roles.items()):
-            state, target = role.state, role.target
-            if state in excluded:
-                continue
-            if rover in leading:  # a rover that sets off early is judged as a moving one
-                state = moving
-            tel = telemetry.get(rover)
-            sight = self._seen(rover, target) if target is not None and state in SIGHTED else None
-            avoiding = now_s - avoided_t_s.get(rover, -math.inf) <= window_s
-            speed = tel.ground_speed_m_s if tel is not None else None
-            inputs[rover] = RoverInputs(state, target, speed, sight, avoiding)
+        inputs = self._fault_inputs(h, now_s)
         faults = [f for f in self.monitor.check(inputs, now_s) if f.rover_id != self.root]
         if not faults:
             return False
@@ -312,6 +302,34 @@ class RendezvousController:
         self._rebuild(now_s, events)
         events += h.step(now_s, self._met, self._senses)
         return True
+
+    def _fault_inputs(self, h: Hierarchy, now_s: float) -> dict[RoverId, RoverInputs]:
+        """What the monitor is told of each rover not excluded, in the order of h.views()
+        (without building them); tests/core/test_fault_inputs.py holds it equal to the same
+        read plainly from the views."""
+        inputs: dict[RoverId, RoverInputs] = {}
+        telemetry, avoided_t_s, leading = self._latest.telemetry, self._avoided_t_s, self._leading
+        window_s = self.config.faults.still_window_s  # steered round something this lately
+        moving, excluded = RoverState.MOVING, (RoverState.FAULTY, RoverState.LOST)
+        seen, read = self._seen, self._sight.get  # (the memo read first: most pairs are in it)
+        make = tuple.__new__
+        for rover, role in sorted(h.roles.items()):
+            state, target = role.state, role.target
+            if state in excluded:
+                continue
+            if leading and rover in leading:  # one that sets off early is judged as moving
+                state = moving
+            tel = telemetry.get(rover)
+            sight = None
+            if target is not None and state in SIGHTED:
+                sight = read((rover, target), _UNREAD)
+                if sight is _UNREAD:
+                    sight = seen(rover, target)
+            avoiding = bool(avoided_t_s) and now_s - avoided_t_s.get(rover, -math.inf) <= window_s
+            speed = tel.ground_speed_m_s if tel is not None else None
+            # RoverInputs(state, ...) without its generated __new__'s frame: all five given
+            inputs[rover] = make(RoverInputs, (state, target, speed, sight, avoiding))
+        return inputs
 
     def _drive_goal(self, now_s: float) -> list[Event]:
         h = self.hierarchy
@@ -335,8 +353,10 @@ class RendezvousController:
     def _commands(self, views: tuple[RoverView, ...], now_s: float) -> tuple[VelocityCommand, ...]:
         """`_command` for every commanded rover, with its common cases -- a rover that holds
         still, or one driving toward a target it senses with no obstacle in the way and
-        nobody leading -- taken here in one loop (1000 rovers a tick); any other case goes
-        to `_command` (tests/core/test_commands.py holds the two equal)."""
+        nobody leading -- taken here in one loop (1000 rovers a tick): a stop is the rover's
+        one stop value, kept across ticks, and the drives are eq. (1) as `velocity` gives it
+        without sectors, built a column at a time; any other case goes to `_command`
+        (tests/core/test_commands.py holds the two equal)."""
         if self._leading:
             return tuple(self._command(v, now_s) for v in views if _commanded(v.state))
         latest = self._latest
@@ -347,28 +367,45 @@ class RendezvousController:
             latest.advice,
         )
         cfg = self.config.control
-        seen, command = self._seen, self._command
+        top, cos, sin = cfg.max_speed_m_s, math.cos, math.sin
+        seen, command, stops = self._seen, self._command, self._stops
         out: list[VelocityCommand] = []
+        driven: list[int] = []  # where in `out` each drive goes, its rover and velocity
+        rovers: list[RoverId] = []
+        vxs: list[float] = []
+        vys: list[float] = []
         for view in views:
             state, rover, target = view.state, view.rover_id, view.target_id
             if state in _HELD:
-                out.append(VelocityCommand(rover, 0.0, 0.0))  # stop(rover)
+                out.append(stops.get(rover) or self._stop(rover))
                 continue
-            if state is not RoverState.MOVING or rover in obstacles or rover in advice:
+            if state is not _MOVING or rover in obstacles or rover in advice:
                 if _commanded(state):
                     out.append(command(view, now_s))
                 continue
             obs = None if target is None else seen(rover, target)
             if obs is None or target is None:
-                out.append(VelocityCommand(rover, 0.0, 0.0))
+                out.append(stops.get(rover) or self._stop(rover))
                 continue
             tel = telemetry.get(rover)
             bearing = correct_bearing(
                 obs.bearing_rad, scan_yaw.get((rover, target)), tel.yaw_rad if tel else None
             )
-            speed = speed_toward(obs.range_m, obs.rssi_dbm, cfg)
-            out.append(velocity(rover, bearing, speed, cfg, (), obs.range_m))
+            speed = min(max(speed_toward(obs.range_m, obs.rssi_dbm, cfg), 0.0), top)
+            driven.append(len(out))
+            out.append(_NO_COMMAND)
+            rovers.append(rover)
+            vxs.append(speed * cos(bearing))
+            vys.append(speed * sin(bearing))
+        made = build_many(VelocityCommand, rovers, vxs, vys, [False] * len(rovers))
+        for i, cmd in zip(driven, made, strict=True):
+            out[i] = cmd
         return tuple(out)
+
+    def _stop(self, rover: RoverId) -> VelocityCommand:
+        """`stop(rover)`, made once per rover and kept (a value: a tick holds most rovers)."""
+        cmd = self._stops[rover] = stop(rover)
+        return cmd
 
     def _command(self, view: RoverView, now_s: float) -> VelocityCommand:
         rover = view.rover_id
@@ -456,11 +493,9 @@ class RendezvousController:
 
     def _seen(self, a: RoverId, b: RoverId) -> Neighbour | None:
         """`Topology.sensed(a, b)` at this step's time, read once a step."""
-        key = (a, b)
-        sight = self._sight
-        if key in sight:
-            return sight[key]
-        got = sight[key] = self.topology.sensed(a, b, self._now)
+        got = self._sight.get((a, b), _UNREAD)
+        if got is _UNREAD:
+            got = self._sight[(a, b)] = self.topology.sensed(a, b, self._now)
         return got
 
     def _senses(self, a: RoverId, b: RoverId) -> bool:

@@ -22,7 +22,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
-from gcs_rv.core.model import Neighbour, RoverId, RoverState, wrap_rad
+from gcs_rv.core.model import Neighbour, RoverId, RoverState
 
 
 @dataclass(frozen=True, slots=True)
@@ -77,6 +77,8 @@ _STATIONARY = STILL | {RoverState.ROOT}  # a target that holds still (progress i
 # The states whose `to_target` the monitor reads (progress while moving, the bearing to a
 # parent while waiting): for the others it may be left None, unsensed.
 SIGHTED = frozenset({RoverState.MOVING, RoverState.WAITING})
+# (a module global is read several times faster than an enum's member, in the loops per rover)
+_MOVING, _WAITING, _ARRIVED = RoverState.MOVING, RoverState.WAITING, RoverState.ARRIVED
 
 
 @dataclass(slots=True)
@@ -92,9 +94,16 @@ class FaultMonitor:
         """Faults found at `now_s`; a rover is reported once per entry into its state."""
         faults: list[Fault] = []
         stationary = {r for r, i in rovers.items() if i.state in _STATIONARY}
+        # each rover is judged by one of the two rules, and the other's record dropped
+        still_rule, progress_rule = self._check_still, self._check_progress
+        drop_still, drop_progress = self._still.pop, self._progress.pop
         for rover, inputs in sorted(rovers.items()):
-            reason = self._check_still(rover, inputs, now_s)
-            reason = reason or self._check_progress(rover, inputs, stationary, now_s)
+            if inputs.state in STILL:
+                drop_progress(rover, None)  # it got there, or holds for its children
+                reason = still_rule(rover, inputs, now_s)
+            else:
+                drop_still(rover, None)
+                reason = progress_rule(rover, inputs, stationary, now_s)
             if reason:
                 faults.append(Fault(rover, reason))
         for (child, parent), reason in self._check_bearings(rovers, now_s).items():
@@ -115,7 +124,9 @@ class FaultMonitor:
         if inputs.state not in STILL:
             self._still.pop(rover, None)
             return None
-        still = self._still.setdefault(rover, _Still(since_t_s=now_s))
+        still = self._still.get(rover)
+        if still is None:
+            still = self._still[rover] = _Still(since_t_s=now_s)
         speed = inputs.ground_speed_m_s
         if now_s - still.since_t_s < cfg.settle_s or speed is None:
             return None
@@ -141,10 +152,10 @@ class FaultMonitor:
         obs = inputs.to_target
         target = inputs.target
         prog = self._progress.get(rover)
-        if inputs.state in STILL or inputs.state is RoverState.ARRIVED:
+        if inputs.state in STILL or inputs.state is _ARRIVED:
             self._progress.pop(rover, None)  # it got there, or holds for its children
             return None
-        judged = inputs.state is RoverState.MOVING and target in stationary and obs is not None
+        judged = inputs.state is _MOVING and target in stationary and obs is not None
         if not judged or inputs.avoiding or obs is None or target is None:
             # Not judged now (and Proposition 2's caveat: with obstacle avoidance in the
             # loop a detour is no evidence of a fault): the clock pauses.
@@ -192,11 +203,12 @@ class FaultMonitor:
         child a metre away sees a braking parent (or sees it while braking itself) swing by
         tens of degrees -- with a bearing sensor read at 10 Hz that was a false fault."""
         cfg = self.config
+        remainder, tau = math.remainder, math.tau
         found: dict[tuple[RoverId, RoverId], str] = {}
         live: set[tuple[RoverId, RoverId]] = set()
         for child, inputs in rovers.items():
             parent, obs = inputs.target, inputs.to_target
-            if inputs.state is not RoverState.WAITING or parent is None or obs is None:
+            if inputs.state is not _WAITING or parent is None or obs is None:
                 continue
             if rovers.get(parent) is None or rovers[parent].state not in STILL:
                 continue
@@ -204,12 +216,15 @@ class FaultMonitor:
                 continue
             key = (child, parent)
             live.add(key)
-            history = self._bearings.setdefault(key, deque())
+            history = self._bearings.get(key)
+            if history is None:
+                history = self._bearings[key] = deque()
             history.append((now_s, obs.bearing_rad))
             while history and now_s - history[0][0] > cfg.still_window_s:
                 history.popleft()
             ref = history[0][1]
-            drift = max(abs(wrap_rad(b - ref)) for _, b in history)
+            # |wrap_rad(x)| is |remainder(x, tau)| (wrap_rad moves only -pi, to pi)
+            drift = max([abs(remainder(b - ref, tau)) for _, b in history])
             if drift > cfg.bearing_drift_rad:
                 found[key] = f"bearing drifted {math.degrees(drift):.0f} deg while holding still"
         for key in [k for k in self._bearings if k not in live]:

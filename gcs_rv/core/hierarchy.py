@@ -34,6 +34,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
+from gcs_rv.core.columns import build_many
 from gcs_rv.core.model import Event, EventKind, RoverId, RoverState, RoverView
 from gcs_rv.core.tree import Tree
 
@@ -43,8 +44,10 @@ HOLDING = frozenset({RoverState.MERGED, RoverState.ARRIVED, RoverState.FOLLOWING
 DONE = frozenset({RoverState.ARRIVED, RoverState.FOLLOWING})
 ACTIVE = frozenset({RoverState.MOVING, RoverState.WAITING, RoverState.MERGED})
 EXCLUDED = frozenset({RoverState.FAULTY, RoverState.LOST})
+# (a module global is read several times faster than an enum's member, in the loops per rover)
 _MOVING, _WAITING = RoverState.MOVING, RoverState.WAITING
 _MERGED, _FOLLOWING = RoverState.MERGED, RoverState.FOLLOWING
+_ARRIVED = RoverState.ARRIVED
 
 
 @dataclass(slots=True)
@@ -113,12 +116,17 @@ class Hierarchy:
                 del self.dropped[rover]  # back in T, or gone (lost)
         if tree.root in tree.members:
             self._set(tree.root, RoverState.ROOT, None, t_s, events)
-        for rover in sorted(tree.parent):
+        roles, parents = self.roles, tree.parent
+        for rover in sorted(parents):
+            role = roles.get(rover)
+            if role is not None and role.target == parents[rover] and role.state in ACTIVE:
+                continue  # (`_carry_over` keeps it as it is, so `_set` would change nothing)
             state, target = self._carry_over(rover, tree, senses)
             self._set(rover, state, target, t_s, events)
         self._break_cycles(tree, t_s, events)
+        members, unreachable = tree.members, tree.unreachable  # (a property: read once)
         for rover, role in self.roles.items():
-            gone = rover not in tree.members and rover not in tree.unreachable
+            gone = rover not in members and rover not in unreachable
             if gone and role.state not in EXCLUDED:
                 role.state, role.target = RoverState.LOST, None
         self._rehome_holds(tree, senses)
@@ -180,6 +188,13 @@ class Hierarchy:
         roles = self.roles
         root = tree.root
         for start in sorted(tree.parent):
+            if start in sound:
+                continue
+            role = roles.get(start)
+            onward = role.target if role else None
+            if onward is None or onward == root or onward in sound:
+                sound.add(start)  # (the walk's first step ends it, the most common walk)
+                continue
             seen: dict[RoverId, None] = {}  # the walk, in order
             rover: RoverId | None = start
             while rover is not None and rover != root and rover not in seen and rover not in sound:
@@ -207,10 +222,19 @@ class Hierarchy:
         for _ in range(len(self.roles) + 1):
             if not self._settle(t_s, senses, events):
                 break
-        members = [r for r in self.tree.parent if self.roles[r].state not in EXCLUDED]
-        done = bool(members) and all(self._done(r) for r in members) and not self.held_for(t_s)
+        # done: some rover of T counts, and every one that counts has arrived (the count is
+        # complete only then: the walk stops at the first that has not)
+        roles, members, done = self.roles, 0, True
+        for rover in self.tree.parent:
+            if roles[rover].state in EXCLUDED:
+                continue
+            if not self._done(rover):
+                done = False
+                break
+            members += 1
+        done = done and members > 0 and not self.held_for(t_s)
         if done and not self.gathered:
-            detail = f"{len(members)} rovers"
+            detail = f"{members} rovers"
             events.append(Event(t_s, EventKind.GATHERED, self.root, detail=detail))
         self.gathered = done
         return events
@@ -223,17 +247,15 @@ class Hierarchy:
 
     def _encounters(self, t_s: float, met: Pairwise, events: list[Event]) -> None:
         for rover, role in sorted(self.roles.items()):
-            if role.target is None:
+            state, target = role.state, role.target
+            if target is None:
                 continue
-            if role.state is RoverState.MOVING and met(rover, role.target):
-                arrived = role.target == self.root
-                new = RoverState.ARRIVED if arrived else RoverState.MERGED
-                events.append(Event(t_s, EventKind.ENCOUNTER, rover, role.target))
-                self._set(rover, new, role.target, t_s, events)
-            elif role.state in (RoverState.MERGED, RoverState.ARRIVED) and not met(
-                rover, role.target
-            ):
-                self._set(rover, RoverState.MOVING, role.target, t_s, events, "drifted apart")
+            if state is _MOVING and met(rover, target):
+                new = _ARRIVED if target == self.root else _MERGED
+                events.append(Event(t_s, EventKind.ENCOUNTER, rover, target))
+                self._set(rover, new, target, t_s, events)
+            elif (state is _MERGED or state is _ARRIVED) and not met(rover, target):
+                self._set(rover, _MOVING, target, t_s, events, "drifted apart")
 
     def _unmet(self, t_s: float) -> dict[RoverId, int]:
         """For each rover, how many rovers targeting it have not settled beside it yet.
@@ -375,15 +397,18 @@ class Hierarchy:
     # -- views ------------------------------------------------------------------------------
 
     def views(self) -> list[RoverView]:
-        roles = sorted(self.roles.items())
+        rovers = sorted(self.roles)
+        roles = list(map(self.roles.__getitem__, rovers))
         children: dict[RoverId, list[RoverId]] = {}  # each list in ascending order
-        for rover, role in roles:
+        for rover, role in zip(rovers, roles, strict=True):
             if role.target is not None and role.state not in EXCLUDED:
                 children.setdefault(role.target, []).append(rover)
-        parent = self.tree.parent.get
-        kids = children.get
-        # positional: built for every rover every tick
-        return [
-            RoverView(rover, role.state, role.target, parent(rover), tuple(kids(rover, ())))
-            for rover, role in roles
-        ]
+        # column by column: built for every rover every tick
+        return build_many(
+            RoverView,
+            rovers,
+            [role.state for role in roles],
+            [role.target for role in roles],
+            list(map(self.tree.parent.get, rovers)),
+            [tuple(children[r]) if r in children else () for r in rovers],
+        )

@@ -6,6 +6,11 @@
 it now asks `Tree.on_path`: the same test file holds `on_path` equal to membership of
 `path_to_root` on every member of random trees, so the reference does not copy it.)
 
+`replan` asks `_carry_over` of every rover of the new tree, where it now skips a rover already
+heading for its new parent (that test file holds the replans equal). `step` lists the rovers
+that count before it asks whether all have arrived, where it now stops at the first that has
+not, and `_encounters` reads the states through `RoverState`; the step test holds them equal.
+
 `_unmet`, `_settle` and `views` are the step's as first written, before the settle passes
 looked only at the rovers each rule can change; `test_hierarchy_step_reference.py` holds the
 steps equal.
@@ -13,14 +18,70 @@ steps equal.
 
 from __future__ import annotations
 
-from gcs_rv.core.hierarchy import EXCLUDED, HOLDING, Hierarchy, Pairwise
-from gcs_rv.core.model import Event, RoverId, RoverState, RoverView
+from gcs_rv.core.hierarchy import ACTIVE, DONE, EXCLUDED, HOLDING, Hierarchy, Pairwise
+from gcs_rv.core.model import Event, EventKind, RoverId, RoverState, RoverView
 from gcs_rv.core.tree import Tree
 
 
 class ReferenceHierarchy(Hierarchy):
     """The plain walk, and the plain settle passes (`_unmet` over every role, each pass over
-    every rover) and views, otherwise the same state machine."""
+    every rover) and views, and the replan that carries every rover over, otherwise the
+    same state machine."""
+
+    def replan(self, tree: Tree, t_s: float, senses: Pairwise) -> list[Event]:
+        events: list[Event] = []
+        if tree.root != self.tree.root:
+            events.append(Event(t_s, EventKind.ROOT_CHANGED, tree.root, self.tree.root))
+            self.gathered = False
+        self.tree = tree
+        for rover in tree.unreachable:
+            role = self.roles.get(rover)
+            if role and role.target is not None and role.state in ACTIVE | DONE:
+                self.dropped.setdefault(rover, (t_s, role.target))
+            self._set(rover, RoverState.UNREACHABLE, None, t_s, events)
+        for rover in list(self.dropped):
+            if rover not in tree.unreachable:
+                del self.dropped[rover]  # back in T, or gone (lost)
+        if tree.root in tree.members:
+            self._set(tree.root, RoverState.ROOT, None, t_s, events)
+        for rover in sorted(tree.parent):
+            state, target = self._carry_over(rover, tree, senses)
+            self._set(rover, state, target, t_s, events)
+        self._break_cycles(tree, t_s, events)
+        for rover, role in self.roles.items():
+            gone = rover not in tree.members and rover not in tree.unreachable
+            if gone and role.state not in EXCLUDED:
+                role.state, role.target = RoverState.LOST, None
+        self._rehome_holds(tree, senses)
+        return events
+
+    def step(self, t_s: float, met: Pairwise, senses: Pairwise) -> list[Event]:
+        events: list[Event] = []
+        self._encounters(t_s, met, events)
+        for _ in range(len(self.roles) + 1):
+            if not self._settle(t_s, senses, events):
+                break
+        members = [r for r in self.tree.parent if self.roles[r].state not in EXCLUDED]
+        done = bool(members) and all(self._done(r) for r in members) and not self.held_for(t_s)
+        if done and not self.gathered:
+            detail = f"{len(members)} rovers"
+            events.append(Event(t_s, EventKind.GATHERED, self.root, detail=detail))
+        self.gathered = done
+        return events
+
+    def _encounters(self, t_s: float, met: Pairwise, events: list[Event]) -> None:
+        for rover, role in sorted(self.roles.items()):
+            if role.target is None:
+                continue
+            if role.state is RoverState.MOVING and met(rover, role.target):
+                arrived = role.target == self.root
+                new = RoverState.ARRIVED if arrived else RoverState.MERGED
+                events.append(Event(t_s, EventKind.ENCOUNTER, rover, role.target))
+                self._set(rover, new, role.target, t_s, events)
+            elif role.state in (RoverState.MERGED, RoverState.ARRIVED) and not met(
+                rover, role.target
+            ):
+                self._set(rover, RoverState.MOVING, role.target, t_s, events, "drifted apart")
 
     def _break_cycles(self, tree: Tree, t_s: float, events: list[Event]) -> None:
         for start in sorted(tree.parent):
