@@ -198,25 +198,8 @@ def velocity_wire(
 
     The coordinate frame is the last field on the wire and never 0 (VelocityFrame), so
     MAVLink 2 trims nothing from this payload: `frame_wire`'s rule holds."""
-    check_velocity(vx_m_s, vy_m_s)
-    return (
-        time_boot_ms & 0xFFFFFFFF,
-        0.0,
-        0.0,
-        0.0,
-        vx_m_s,
-        vy_m_s,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        VELOCITY_TYPE_MASK,
-        check_target(system_id),
-        component_id,
-        int(frame),
-    )
+    fields = _velocity_fields(system_id, vx_m_s, vy_m_s, frame, time_boot_ms, component_id)
+    return velocity_packer().wire_order(fields)
 
 
 def set_gps_global_origin(

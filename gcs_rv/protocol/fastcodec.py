@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import functools
 import struct
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from operator import itemgetter
 from types import ModuleType
 from typing import Any
@@ -187,14 +187,15 @@ class FramePacker:
         wire = [cls.fieldnames.index(f) for f in cls.ordered_fieldnames]
         if len(wire) < 2:
             raise ValueError(f"{name} has fewer than two fields")
-        self._wire_order = itemgetter(*wire)
+        self.wire_order: Callable[[Sequence[Any]], tuple[Any, ...]] = itemgetter(*wire)
+        """The fields in the constructor's order -> the fields in wire order."""
         self._whole = struct.Struct(_HEADER_V2_PACK.format + cls.unpacker.format.lstrip("<"))
         self._head = (_V2, cls.unpacker.size, 0, 0)  # magic, length, flags: all but seq on
         self._id = (self.msg_id & 0xFFFF, self.msg_id >> 16)
 
     def payload(self, *fields: Any) -> bytes:
         """The payload, trailing zeros trimmed as MAVLink 2 does (one byte kept at least)."""
-        raw: bytes = self._pack(*self._wire_order(fields))
+        raw: bytes = self._pack(*self.wire_order(fields))
         return raw.rstrip(b"\x00") or raw[:1]
 
     def frame(self, payload: bytes, seq: int, src_system: int, src_component: int) -> bytes:
