@@ -10,7 +10,6 @@ when asked (the display, `sensed`), equal to what the per-list way would have ke
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -70,14 +69,3 @@ class ListBlock(NamedTuple):
             tuple(self.qualities[a:b].tolist()),
             None if yaw != yaw else yaw,
         )
-
-    def pair_yaws(self) -> Iterator[tuple[tuple[int, int], float | None]]:
-        """((rover, neighbour), the list's yaw) per entry, in order: what
-        `RendezvousController.add_columns` notes of each list (eq. 1's R(theta))."""
-        counts = np.diff(self.starts)
-        rovers = np.repeat(self.rover_ids, counts).tolist()
-        yaw = np.repeat(self.yaw_rad, counts)
-        yaws: Sequence[float | None] = yaw.tolist()
-        if np.isnan(yaw).any():
-            yaws = [None if y != y else y for y in yaws]
-        return zip(zip(rovers, self.ids.tolist(), strict=True), yaws, strict=True)

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from itertools import repeat
 
 from gcs_rv.core.blocks import ListBlock
 from gcs_rv.core.columns import build_many
@@ -36,6 +35,7 @@ from gcs_rv.core.model import (
     Telemetry,
     VelocityCommand,
 )
+from gcs_rv.core.scanyaws import ScanYaws
 from gcs_rv.core.topology import Topology, TopologyChange, TopologyConfig
 from gcs_rv.core.tree import Tree, shortest_path_tree
 
@@ -118,7 +118,7 @@ class _Latest:
     telemetry: dict[RoverId, Telemetry] = field(default_factory=dict)
     obstacles: dict[RoverId, ObstacleScan] = field(default_factory=dict)
     advice: dict[RoverId, ObstacleAdvice] = field(default_factory=dict)
-    scan_yaw_rad: dict[tuple[RoverId, RoverId], float | None] = field(default_factory=dict)
+    scan_yaws: ScanYaws = field(default_factory=ScanYaws)  # eq. 1's R(theta) of each pair
 
 
 class RendezvousController:
@@ -150,21 +150,19 @@ class RendezvousController:
 
     def add_report(self, report: NeighbourReport) -> None:
         self.topology.add_report(report)
-        rover, yaw = report.rover_id, report.yaw_rad
-        for n in report.neighbours:  # the yaw each pair was last sensed at (eq. 1's R(theta))
-            self._latest.scan_yaw_rad[(rover, n.rover_id)] = yaw
+        ids = [n.rover_id for n in report.neighbours]
+        self._latest.scan_yaws.note(report.rover_id, ids, report.yaw_rad)
 
     def add_columns(self, columns: ReportColumns) -> None:
         """`add_report` of a list given as columns (no `Neighbour` built)."""
         self.topology.add_columns(columns)
-        pairs = zip(repeat(columns.rover_id), columns.rover_ids)
-        self._latest.scan_yaw_rad.update(zip(pairs, repeat(columns.yaw_rad)))
+        self._latest.scan_yaws.note(columns.rover_id, columns.rover_ids, columns.yaw_rad)
 
     def add_block(self, block: ListBlock) -> None:
         """`add_columns` of each list of a block (the station's raw lane), in order, the
         block handed to the topology as it is."""
         self.topology.add_block(block)
-        self._latest.scan_yaw_rad.update(block.pair_yaws())
+        self._latest.scan_yaws.note_block(block)
 
     def add_telemetry(self, telemetry: Telemetry) -> None:
         """The autopilot's own state; it does not keep a rover in G (its neighbour lists do:
@@ -362,7 +360,7 @@ class RendezvousController:
         latest = self._latest
         telemetry, scan_yaw, obstacles, advice = (
             latest.telemetry,
-            latest.scan_yaw_rad,
+            latest.scan_yaws,
             latest.obstacles,
             latest.advice,
         )
@@ -389,7 +387,7 @@ class RendezvousController:
                 continue
             tel = telemetry.get(rover)
             bearing = correct_bearing(
-                obs.bearing_rad, scan_yaw.get((rover, target)), tel.yaw_rad if tel else None
+                obs.bearing_rad, scan_yaw.get(rover, target), tel.yaw_rad if tel else None
             )
             speed = min(max(speed_toward(obs.range_m, obs.rssi_dbm, cfg), 0.0), top)
             driven.append(len(out))
@@ -431,7 +429,7 @@ class RendezvousController:
         tel = self._latest.telemetry.get(rover)
         bearing = correct_bearing(
             obs.bearing_rad,
-            self._latest.scan_yaw_rad.get((rover, target)),
+            self._latest.scan_yaws.get(rover, target),
             tel.yaw_rad if tel else None,
         )
         cfg = self.config.control

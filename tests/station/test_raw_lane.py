@@ -80,7 +80,7 @@ class Side:
             "heard": topology._heard_sets(),
             "graph": sorted(topology.graph.edges(data=True)),
             "parent": result.tree.parent,
-            "yaws": dict(controller._latest.scan_yaw_rad),
+            "yaws": controller._latest.scan_yaws.as_dict(),
             "drops": dict(inbound.drops),
             "pages": dataclasses.astuple(inbound.lists.stats),
             "counters": self.link.peer_counters(),
