@@ -146,49 +146,9 @@ class PageAssembler(Generic[P]):
         self, sources: Sequence[int], seqs: Sequence[int], times_s: Sequence[float]
     ) -> list[bool]:
         """`add_whole` of each set of one page, in order (a station's tick of one-page lists
-        at once: the same checks and counts, with no call per page)."""
-        known, modulus, forget_s = self._sources, self._modulus, self._forget_after_s
-        half = modulus // 2
-        out: list[bool] = []
-        completed = duplicate = stale = incomplete = inconsistent = 0
-        for source, seq, now_s in zip(sources, seqs, times_s, strict=True):
-            src = known.get(source)
-            if src is None or now_s - src.last_seen_s > forget_s:
-                src = known[source] = _Source(last_seen_s=now_s)
-            src.last_seen_s = now_s
-            delivered = src.delivered_seq
-            if delivered is not None:
-                if seq == delivered:
-                    duplicate += 1
-                    out.append(False)
-                    continue
-                if not 0 < (seq - delivered) % modulus < half:  # is_newer
-                    stale += 1
-                    out.append(False)
-                    continue
-            part = src.partial
-            if part is not None:
-                if part.seq == seq:  # a partial set is never of one page: it disagrees
-                    inconsistent += 1
-                    src.partial = None
-                    out.append(False)
-                    continue
-                if not 0 < (seq - part.seq) % modulus < half:
-                    stale += 1
-                    out.append(False)
-                    continue
-                incomplete += 1
-                src.partial = None
-            src.delivered_seq = seq
-            completed += 1
-            out.append(True)
-        stats = self.stats
-        stats.completed += completed
-        stats.duplicate += duplicate
-        stats.stale += stale
-        stats.incomplete += incomplete
-        stats.inconsistent += inconsistent
-        return out
+        at once): which are delivered."""
+        add = self.add_whole
+        return [add(s, q, t) for s, q, t in zip(sources, seqs, times_s, strict=True)]
 
     def forget(self, source: int) -> None:
         """Drop all state of a source (for instance when the registry marks it lost)."""
