@@ -9,6 +9,7 @@ others, none, one twice, or a rover twice in one block; the yaw unknown now and 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -47,24 +48,33 @@ def block_of(lists: list[tuple[int, list[int], float | None]]) -> ListBlock:
     )
 
 
-@settings(max_examples=300, deadline=None)
-@given(steps=st.lists(STEP, max_size=12))
-def test_scan_yaws_answer_as_the_dict_of_pairs(steps: list[Any]) -> None:
+def replay(steps: list[Any], far: int = 5) -> Iterator[tuple[ScanYaws, dict[Any, Any]]]:
+    """The steps into a `ScanYaws` and into the dict of pairs (rover 5 named `far`), both
+    after each step. "again": the last block's lists again, at other yaws (the usual tick)."""
     scan = ScanYaws()
     pairs: dict[tuple[int, int], float | None] = {}
     last: list[Any] = []
     for kind, what in steps:
         if kind == "list":
             lists = [what]
-            scan.note(*what)
+        elif kind == "again":
+            lists = [(r, named, what) for r, named, _ in last]
         else:
-            if kind == "again":  # the last block's lists again, at other yaws: the usual tick
-                lists = [(r, named, what) for r, named, _ in last]
-            else:
-                lists = last = what
+            lists = last = what
+        lists = [(far if r == 5 else r, named, y) for r, named, y in lists]
+        if kind == "list":
+            scan.note(*lists[0])
+        else:
             scan.note_block(block_of(lists))
         for rover, named, yaw in lists:
             pairs.update(((rover, n), yaw) for n in named)
+        yield scan, pairs
+
+
+@settings(max_examples=300, deadline=None)
+@given(steps=st.lists(STEP, max_size=12))
+def test_scan_yaws_answer_as_the_dict_of_pairs(steps: list[Any]) -> None:
+    for scan, pairs in replay(steps):
         for a in range(7):
             for b in range(10):
                 assert scan.get(a, b) == pairs.get((a, b)), (a, b)
@@ -88,22 +98,6 @@ def test_a_steady_block_keeps_the_pins_of_older_lists() -> None:
 @given(steps=st.lists(STEP, max_size=10), far=st.sampled_from([0, 1 << 16, 1 << 40]))
 def test_rover_ids_beyond_the_rows_go_list_by_list(steps: list[Any], far: int) -> None:
     """Rover 5 renamed `far`: id 0, or past the rows kept for blocks."""
-    scan = ScanYaws()
-    pairs: dict[tuple[int, int], float | None] = {}
-    last: list[Any] = []
-    for kind, what in steps:
-        if kind == "list":
-            lists = [what]
-        elif kind == "again":
-            lists = [(r, named, what) for r, named, _ in last]
-        else:
-            lists = last = what
-        lists = [(far if r == 5 else r, named, y) for r, named, y in lists]
-        if kind == "list":
-            scan.note(*lists[0])
-        else:
-            scan.note_block(block_of(lists))
-        for rover, named, yaw in lists:
-            pairs.update(((rover, n), yaw) for n in named)
+    for scan, pairs in replay(steps, far):
         assert scan.as_dict() == pairs
         assert all(scan.get(a, b) == y for (a, b), y in pairs.items())
