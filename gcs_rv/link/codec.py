@@ -31,7 +31,7 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 from types import ModuleType
-from typing import Any
+from typing import Any, Protocol
 
 from gcs_rv.link.signing import SignatureChecker, SigningConfig, Verdict, timestamp_from_unix
 from gcs_rv.protocol import FieldValueError
@@ -43,6 +43,22 @@ from gcs_rv.protocol.validate import VALIDATORS
 RawFrame = tuple[int, int, int, int, bytes | bytearray]
 # what the raw lane checks a type by: its CRC extra byte and its payload check
 RawCheck = tuple[bytes, Callable[[bytes | bytearray], bool]]
+
+
+class SetpointFramer(Protocol):
+    """Frames a velocity setpoint with the sequence number and source given (outbound.py's
+    `VelocityFramer`)."""
+
+    def frame(
+        self,
+        seq: int,
+        src_system: int,
+        src_component: int,
+        system_id: int,
+        vx_m_s: float,
+        vy_m_s: float,
+    ) -> bytes: ...
+
 
 _MAGIC = re.compile(b"[\xfd\xfe]")
 _V2, _V1 = 0xFD, 0xFE
@@ -162,13 +178,15 @@ class PeerCodec:
         self.counters.bytes_out += len(data)
         return data
 
-    def pack_wire(self, packer: FramePacker, wire: tuple[Any, ...]) -> bytes:
-        """`pack_payload` of the payload of these fields in wire order, framed in one pack by
-        `packer.frame_wire` (whose rule on the last field the caller keeps)."""
+    def pack_setpoint(
+        self, framer: SetpointFramer, system_id: int, vx_m_s: float, vy_m_s: float
+    ) -> bytes:
+        """`framer.frame` of this setpoint with our sequence number, counted as `pack` counts
+        (unsigned links only: a signature needs pymavlink's path)."""
         tx = self._tx
         if tx.signing.sign_outgoing:
             raise ValueError("a signing codec packs messages, not bare fields")
-        data = packer.frame_wire(tx.seq, tx.srcSystem, tx.srcComponent, wire)
+        data = framer.frame(tx.seq, tx.srcSystem, tx.srcComponent, system_id, vx_m_s, vy_m_s)
         tx.seq = (tx.seq + 1) & 0xFF
         self.counters.frames_out += 1
         self.counters.bytes_out += len(data)

@@ -21,6 +21,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
+import math
 import time
 from collections.abc import AsyncIterator, Callable, Iterable
 from dataclasses import dataclass, field
@@ -497,22 +498,23 @@ class Link:
         it went. Returns the frames written.
 
         Why this exists: at 1000 rovers a setpoint a rover was a fifth of the station's tick;
-        here each is one checked tuple and one struct pack (`FramePacker.frame_wire`)."""
+        here each is checked inline and framed in one struct pack (`VelocityFramer`)."""
         packer = self._velocity_packer
         if packer is None or self._taps:
             return sum([self.send_velocity(s, vx, vy, frame) for s, vx, vy in setpoints])
-        t_ms = int(self._clock() * 1000)
+        framer = outbound.VelocityFramer(packer, frame, int(self._clock() * 1000))
         transport = self._transport
         assert transport is not None
         peers, routes, component_routes = self._peers, self._routes, self._component_routes
-        wire_of = outbound.velocity_wire
+        isfinite, check = math.isfinite, outbound.check_setpoint
         sent = 0
         for system_id, vx_m_s, vy_m_s in setpoints:
-            wire = wire_of(system_id, vx_m_s, vy_m_s, frame, t_ms)
+            if not (isfinite(vx_m_s) and isfinite(vy_m_s) and 1 <= system_id <= 250):
+                check(system_id, vx_m_s, vy_m_s)  # (raises, as send_velocity would)
             route = component_routes.get((system_id, 1)) or routes.get(system_id)
             for peer in (route,) if route is not None else list(peers):
                 codec = peers[peer].codec
-                if transport.write(peer, codec.pack_wire(packer, wire)):
+                if transport.write(peer, codec.pack_setpoint(framer, system_id, vx_m_s, vy_m_s)):
                     sent += 1
                 else:
                     codec.counters.dropped_out += 1

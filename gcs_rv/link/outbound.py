@@ -186,20 +186,65 @@ def velocity_payload(
     return velocity_packer().payload(*fields)
 
 
-def velocity_wire(
-    system_id: int,
-    vx_m_s: float,
-    vy_m_s: float,
-    frame: VelocityFrame,
-    time_boot_ms: int,
-    component_id: int = 1,
-) -> tuple[Any, ...]:
-    """`velocity_payload`'s fields in wire order (`FramePacker.frame_wire`), checked alike.
+def check_setpoint(system_id: int, vx_m_s: float, vy_m_s: float) -> None:
+    """`velocity_payload`'s checks of a setpoint, in its order (the velocity, then the target),
+    raising as it raises."""
+    check_velocity(vx_m_s, vy_m_s)
+    check_target(system_id)
 
-    The coordinate frame is the last field on the wire and never 0 (VelocityFrame), so
-    MAVLink 2 trims nothing from this payload: `frame_wire`'s rule holds."""
-    fields = _velocity_fields(system_id, vx_m_s, vy_m_s, frame, time_boot_ms, component_id)
-    return velocity_packer().wire_order(fields)
+
+class VelocityFramer:
+    """SET_POSITION_TARGET_LOCAL_NED frames of one tick's setpoints (one time, one coordinate
+    frame): `frame(seq, src, comp, system_id, vx, vy)` gives what `packer.frame` gives of
+    `velocity_payload(system_id, vx, vy, ...)`, for a setpoint `check_setpoint` passed, in
+    one struct pack and one CRC call (tests/link/test_fast_send.py holds them equal).
+
+    Why this exists: at 1000 rovers a setpoint a rover is sent every tick, and a checked
+    tuple of fields, then a second pack of them, cost 2.0 us a setpoint against 1.3 here.
+    The fields are `_velocity_fields`' in wire order (`packer.wire_names`), split once round
+    the three a setpoint sets (vx, vy, target_system). The coordinate frame is the last field
+    on the wire and never 0 (VelocityFrame), so MAVLink 2 trims nothing: `seal`'s rule holds.
+    """
+
+    def __init__(
+        self, packer: FramePacker, frame: VelocityFrame, time_boot_ms: int, component_id: int = 1
+    ) -> None:
+        fields = _velocity_fields(1, 0.0, 0.0, frame, time_boot_ms, component_id)
+        wire = packer.wire_order(fields)
+        names = packer.wire_names
+        vx, vy, target = names.index("vx"), names.index("vy"), names.index("target_system")
+        if not (vy == vx + 1 < target) or not wire[-1]:
+            raise ValueError(f"{names}: not the layout this framer packs")
+        self._head = packer.head
+        self._before = (*packer.ids, *wire[:vx])  # (ids: after seq, system and component)
+        self._between = wire[vy + 1 : target]
+        self._after = (*wire[target + 1 :], packer.crc_extra)
+        self._pack = packer.sealed.pack
+        self._seal = packer.seal
+
+    def frame(
+        self,
+        seq: int,
+        src_system: int,
+        src_component: int,
+        system_id: int,
+        vx_m_s: float,
+        vy_m_s: float,
+    ) -> bytes:
+        return self._seal(
+            self._pack(
+                *self._head,
+                seq,
+                src_system,
+                src_component,
+                *self._before,
+                vx_m_s,
+                vy_m_s,
+                *self._between,
+                system_id,
+                *self._after,
+            )
+        )
 
 
 def set_gps_global_origin(

@@ -189,9 +189,15 @@ class FramePacker:
             raise ValueError(f"{name} has fewer than two fields")
         self.wire_order: Callable[[Sequence[Any]], tuple[Any, ...]] = itemgetter(*wire)
         """The fields in the constructor's order -> the fields in wire order."""
-        self._whole = struct.Struct(_HEADER_V2_PACK.format + cls.unpacker.format.lstrip("<"))
-        self._head = (_V2, cls.unpacker.size, 0, 0)  # magic, length, flags: all but seq on
-        self._id = (self.msg_id & 0xFFFF, self.msg_id >> 16)
+        self.wire_names: tuple[str, ...] = tuple(cls.ordered_fieldnames)
+        """The fields' names in wire order."""
+        self.sealed = struct.Struct(_HEADER_V2_PACK.format + cls.unpacker.format.lstrip("<") + "B")
+        """Header, the payload's fields in wire order and the CRC extra, packed at once:
+        `seal` makes a frame of its bytes. Its arguments begin with `head`, then the
+        sequence number, source system and component, `ids`, and end with `crc_extra`."""
+        self.head = (_V2, cls.unpacker.size, 0, 0)  # magic, length, flags: all but seq on
+        self.ids = (self.msg_id & 0xFFFF, self.msg_id >> 16)
+        self.crc_extra: int = cls.crc_extra
 
     def payload(self, *fields: Any) -> bytes:
         """The payload, trailing zeros trimmed as MAVLink 2 does (one byte kept at least)."""
@@ -217,12 +223,10 @@ class FramePacker:
         crc: int = self._crc(body[1:] + self._crc_extra, 0xFFFF)
         return body + crc.to_bytes(2, "little")
 
-    def frame_wire(
-        self, seq: int, src_system: int, src_component: int, wire: tuple[Any, ...]
-    ) -> bytes:
-        """`frame(payload(*fields), ...)` from the fields in wire order (`ordered_fieldnames`),
-        header and payload in one pack: for a caller whose last field on the wire is never 0,
-        so that MAVLink 2 trims nothing (else the length byte would be wrong)."""
-        body = self._whole.pack(*self._head, seq, src_system, src_component, *self._id, *wire)
-        crc: int = self._crc(body[1:] + self._crc_extra, 0xFFFF)
-        return body + crc.to_bytes(2, "little")
+    def seal(self, packed: bytes) -> bytes:
+        """`sealed.pack(...)`'s bytes -> the frame: MAVLink's CRC (of all but the magic, the
+        CRC extra included) in the CRC extra's place. For a caller whose last field on the
+        wire is never 0, so that MAVLink 2 trims nothing (else the length byte would be
+        wrong): `frame(payload(*fields), ...)` then gives the same bytes."""
+        crc: int = self._crc(memoryview(packed)[1:], 0xFFFF)
+        return packed[:-1] + crc.to_bytes(2, "little")

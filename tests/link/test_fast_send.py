@@ -193,7 +193,9 @@ def test_a_batch_of_setpoints_is_each_sent_in_turn(
     assert counters[0] == counters[1]
 
 
-@pytest.mark.parametrize("bad", [(2, float("inf"), 0.0), (0, 0.5, 0.0), (251, 0.5, 0.0)])
+@pytest.mark.parametrize(
+    "bad", [(2, float("inf"), 0.0), (2, 0.5, float("nan")), (0, 0.5, 0.0), (251, 0.5, 0.0)]
+)
 def test_a_bad_setpoint_in_a_batch_raises_once_those_before_it_went(
     bad: tuple[int, float, float],
 ) -> None:
@@ -201,6 +203,18 @@ def test_a_bad_setpoint_in_a_batch_raises_once_those_before_it_went(
     with pytest.raises(ValueError, match="must be"):
         link.send_velocities([(1, 0.5, 0.0), bad, (2, 0.5, 0.0)])
     assert [peer for peer, _ in wire.written] == [PEERS[0]]
+
+
+def test_a_framer_refuses_a_layout_it_does_not_pack() -> None:
+    """The framer splits the wire round vx, vy and target_system, in that order, with a last
+    field that is never 0: a packer that does not lay them out so is refused, not misframed."""
+    other = FramePacker(dialect(), "SET_POSITION_TARGET_LOCAL_NED")
+    other.wire_names = tuple(reversed(other.wire_names))
+    with pytest.raises(ValueError, match="layout"):
+        outbound.VelocityFramer(other, VelocityFrame.BODY_NED, 0)
+    packer = FramePacker(dialect(), "SET_POSITION_TARGET_LOCAL_NED")
+    with pytest.raises(ValueError, match="layout"):  # a last field of 0 would be trimmed
+        outbound.VelocityFramer(packer, 0, 0)  # type: ignore[arg-type]
 
 
 def test_a_batch_with_a_tap_goes_through_the_messages() -> None:
