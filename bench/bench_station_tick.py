@@ -288,8 +288,11 @@ class StationTick:
             inbound.expire(now)
         result = self.controller_feed.step(now)
         t2 = cpu_s()
-        for event in result.events:
-            self.recorder.event(event.t_s, dataclasses.asdict(_from_core(event)))
+        records = self.recorder.records
+        for event in result.events:  # as Station._publish
+            published = _from_core(event)
+            if records:
+                self.recorder.event(published.t_s, dataclasses.asdict(published))
         self.record.note(result)
         t3 = cpu_s()
         aps = [  # Station.autopilot_ids

@@ -218,7 +218,8 @@ class Station:
     def _publish(self, event: StationEvent) -> None:
         self.events.append(event)
         self.events_total += 1
-        self.recorder.event(event.t_s, dataclasses.asdict(event))
+        if self.recorder.records:  # (NoRecorder is handed nothing: no dict built for it)
+            self.recorder.event(event.t_s, dataclasses.asdict(event))
         for listener in self._listeners:
             listener(event)
 
