@@ -113,7 +113,7 @@ def heartbeats(rovers: int) -> list[Datagram]:
     out: list[Datagram] = []
     for r in range(1, rovers + 1):
         codec = PeerCodec(D, r, COMPANION, datagram=True)
-        codec._tx.seq = 255  # the lists' codecs start at 0: no gap in the sequence
+        codec._seq = 255  # the lists' codecs start at 0: no gap in the sequence
         beat = D.MAVLink_heartbeat_message(18, 8, 0, 0, 4, 3)  # ONBOARD_CONTROLLER, INVALID
         out.append((("companion", r), codec.pack(beat)))
     return out

@@ -142,6 +142,11 @@ class PeerCodec:
         # check stays off, signatures are checked by `_accept_signing`
         self._rx = dialect.MAVLink(None)
         self._tx = dialect.MAVLink(None, src_system, src_component)
+        # what a frame we pack is sent with, kept here rather than read off `_tx` at every
+        # setpoint (1000 codecs a tick at 1000 rovers: one object a frame, not three)
+        self._seq = 0  # the next frame's sequence number (`pack` hands it to `_tx`)
+        self._src, self._comp = src_system, src_component
+        self._signs = signing is not None and signing.sign_outgoing
         self._decode = fast_decoder(dialect, self._rx.decode) if fast_decode else self._rx.decode
         self._known = dialect.mavlink_map
         self._crc = dialect.mcrf4xx  # (None without fastcrc: then the link keeps no raw lane)
@@ -168,12 +173,13 @@ class PeerCodec:
     def pack(self, msg: Any) -> bytes:
         """Frame a message with our sequence number (and signature, if signing)."""
         tx = self._tx
-        if self._checker is not None and tx.signing.sign_outgoing:
+        if self._signs:
             tx.signing.timestamp = max(
                 tx.signing.timestamp, timestamp_from_unix(self._wall_clock())
             )
+        tx.seq = self._seq
         data: bytes = msg.pack(tx)
-        tx.seq = (tx.seq + 1) & 0xFF
+        self._seq = (self._seq + 1) & 0xFF
         self.counters.frames_out += 1
         self.counters.bytes_out += len(data)
         return data
@@ -183,11 +189,11 @@ class PeerCodec:
     ) -> bytes:
         """`framer.frame` of this setpoint with our sequence number, counted as `pack` counts
         (unsigned links only: a signature needs pymavlink's path)."""
-        tx = self._tx
-        if tx.signing.sign_outgoing:
+        if self._signs:
             raise ValueError("a signing codec packs messages, not bare fields")
-        data = framer.frame(tx.seq, tx.srcSystem, tx.srcComponent, system_id, vx_m_s, vy_m_s)
-        tx.seq = (tx.seq + 1) & 0xFF
+        seq = self._seq
+        data = framer.frame(seq, self._src, self._comp, system_id, vx_m_s, vy_m_s)
+        self._seq = (seq + 1) & 0xFF
         self.counters.frames_out += 1
         self.counters.bytes_out += len(data)
         return data
@@ -195,11 +201,11 @@ class PeerCodec:
     def pack_payload(self, packer: FramePacker, payload: bytes) -> bytes:
         """Frame a payload made by `packer.payload` with our sequence number, as `pack`
         would frame its message (unsigned links only: a signature needs pymavlink's path)."""
-        tx = self._tx
-        if tx.signing.sign_outgoing:
+        if self._signs:
             raise ValueError("a signing codec packs messages, not bare payloads")
-        data = packer.frame(payload, tx.seq, tx.srcSystem, tx.srcComponent)
-        tx.seq = (tx.seq + 1) & 0xFF
+        seq = self._seq
+        data = packer.frame(payload, seq, self._src, self._comp)
+        self._seq = (seq + 1) & 0xFF
         self.counters.frames_out += 1
         self.counters.bytes_out += len(data)
         return data

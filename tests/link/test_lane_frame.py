@@ -43,7 +43,7 @@ def datagrams(draw: st.DrawFn) -> tuple[bytes, bytes]:
     """(a prefix fed before, the datagram)."""
     signed = draw(st.integers(0, 5)) == 0
     tx = PeerCodec(D, 3, 191, datagram=True, signing=SigningConfig(KEY) if signed else None)
-    tx._tx.seq = draw(st.integers(0, 255))
+    tx._seq = draw(st.integers(0, 255))
     kind = draw(st.sampled_from(["list", "list", "bad value", "heartbeat", "v1"]))
     count = draw(st.integers(0, 30))
     if kind == "heartbeat":
