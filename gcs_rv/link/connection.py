@@ -110,6 +110,9 @@ class Link:
         self._peers: dict[PeerId, _Peer] = {}
         self._routes: dict[int, PeerId] = {}
         self._component_routes: dict[tuple[int, int], PeerId] = {}
+        # send_velocities' routed targets: system id -> the peer of its autopilot (component
+        # 1, else the system's route) and its codec; emptied whenever a route or peer changes
+        self._setpoint_routes: dict[int, tuple[PeerId, PeerCodec]] = {}
         self._handlers: dict[str, list[Handler]] = {}
         self._subs: list[tuple[frozenset[str] | None, Subscription[Received]]] = []
         self._taps: list[Callable[[str, Any], None]] = []
@@ -220,8 +223,10 @@ class Link:
             if src not in p.systems:
                 p.systems.add(src)
                 self._routes[src] = peer
+                self._setpoint_routes.clear()
             if component_routes.get(comp_key) != peer:
                 component_routes[comp_key] = peer
+                self._setpoint_routes.clear()
             event = registry_observe(msg, now_s)
             if event is not None:
                 if isinstance(event, VehicleAppeared) and self.sources.key_conflicted(comp_key):
@@ -251,9 +256,11 @@ class Link:
         if src not in p.systems:
             p.systems.add(src)
             self._routes[src] = peer
+            self._setpoint_routes.clear()
         routes = self._component_routes
         if routes.get(key) != peer:
             routes[key] = peer
+            self._setpoint_routes.clear()
         self.registry.observe_frame(key, seq, now_s)
         self._hand_raw(self._raw_sinks[msg_id][1], src, comp, payload)
 
@@ -326,6 +333,7 @@ class Link:
         self.sources.trust(key, peer)
         self.registry.set_conflict(key, False)
         if peer in self._peers:
+            self._setpoint_routes.clear()
             self._component_routes[key] = peer
             if not self.sources.conflicted(system_id):
                 self._routes[system_id] = peer
@@ -333,9 +341,10 @@ class Link:
     def on_peer_gone(self, peer: PeerId) -> None:
         gone = self._peers.pop(peer, None)
         if gone is not None:
-            for system in gone.systems:
-                if self._routes.get(system) == peer:
-                    del self._routes[system]
+            self._setpoint_routes.clear()
+            # (every route to it: trust_source routes a system to a peer it never heard)
+            for system in [s for s, v in self._routes.items() if v == peer]:
+                del self._routes[system]
             for key in [k for k, v in self._component_routes.items() if v == peer]:
                 del self._component_routes[key]
 
@@ -505,20 +514,29 @@ class Link:
         framer = outbound.VelocityFramer(packer, frame, int(self._clock() * 1000))
         transport = self._transport
         assert transport is not None
-        peers, routes, component_routes = self._peers, self._routes, self._component_routes
+        routed = self._setpoint_routes
         isfinite, check = math.isfinite, outbound.check_setpoint
         sent = 0
         for system_id, vx_m_s, vy_m_s in setpoints:
             if not (isfinite(vx_m_s) and isfinite(vy_m_s) and 1 <= system_id <= 250):
                 check(system_id, vx_m_s, vy_m_s)  # (raises, as send_velocity would)
-            route = component_routes.get((system_id, 1)) or routes.get(system_id)
-            for peer in (route,) if route is not None else list(peers):
-                codec = peers[peer].codec
+            hit = routed.get(system_id)
+            for peer, codec in (hit,) if hit is not None else self._setpoint_targets(system_id):
                 if transport.write(peer, codec.pack_setpoint(framer, system_id, vx_m_s, vy_m_s)):
                     sent += 1
                 else:
                     codec.counters.dropped_out += 1
         return sent
+
+    def _setpoint_targets(self, system_id: int) -> list[tuple[PeerId, PeerCodec]]:
+        """Where `send_velocity` writes this system's setpoint, as (peer, codec): its route,
+        kept in `_setpoint_routes` until a route or peer changes, else every peer (not kept:
+        a new peer is one more)."""
+        route = self._component_routes.get((system_id, 1)) or self._routes.get(system_id)
+        if route is None:
+            return [(peer, p.codec) for peer, p in self._peers.items()]
+        hit = self._setpoint_routes[system_id] = (route, self._peers[route].codec)
+        return [hit]
 
     async def command(self, request: CommandRequest) -> CommandAck:
         """COMMAND_LONG, awaiting its ack; raises CommandTimeoutError / CommandRejectedError."""

@@ -227,3 +227,65 @@ def test_a_batch_with_a_tap_goes_through_the_messages() -> None:
         (2, -0.5, 0.25, 1500),
     ]
     assert [peer for peer, _ in wire.written] == [PEERS[0], PEERS[1]]
+
+
+MOVES = [("10.0.0.1", 14550), ("10.0.0.2", 14550), ("10.0.0.4", 14550)]
+route_ops = st.lists(
+    st.one_of(
+        st.tuples(  # a tick's setpoints
+            st.just("send"),
+            st.lists(
+                st.tuples(st.integers(1, 4), st.floats(-20.0, 20.0), st.floats(-20.0, 20.0)),
+                max_size=6,
+            ),
+        ),
+        # rover r's autopilot (component 1) or companion (191) speaks from peer k: a route
+        # made or moved, or a second source (a conflict)
+        st.tuples(
+            st.just("speak"), st.integers(1, 4), st.sampled_from([1, 191]), st.integers(0, 2)
+        ),
+        st.tuples(st.just("gone"), st.integers(0, 2)),  # a peer drops (a stream's close)
+        st.tuples(st.just("trust"), st.integers(1, 4), st.integers(0, 2)),  # the operator
+    ),
+    max_size=30,
+)
+
+
+@settings(max_examples=80, deadline=None)
+@given(ops=route_ops)
+def test_a_batch_follows_routes_as_they_change(ops: list[Any]) -> None:
+    """`send_velocities` keeps each routed target's peer between ticks: routes made, moved,
+    conflicted, trusted and dropped in between, it still writes where `send_velocity`
+    writes, one by one, on a twin link fed the same."""
+    t_s = [1.0]
+    links = [_link(t_s), _link(t_s)]
+    for op in ops:
+        outcomes = []
+        for k, (link, _) in enumerate(links):
+            if op[0] == "send":
+                if k == 0:
+                    outcomes.append(link.send_velocities(op[1]))
+                else:
+                    outcomes.append(sum(link.send_velocity(s, vx, vy) for s, vx, vy in op[1]))
+            elif op[0] == "speak":
+                _, rover, component, peer = op
+                link.on_data(MOVES[peer], packer(rover, component).pack(rover_heartbeat()))
+            elif op[0] == "gone":
+                link.on_peer_gone(MOVES[op[1]])
+            elif MOVES[op[2]] in link._peers:
+                link.trust_source(op[1], 1, MOVES[op[2]])
+        assert outcomes[:1] == outcomes[1:]
+    assert links[0][1].written == links[1][1].written
+
+
+def test_a_peer_gone_takes_every_route_to_it_even_one_the_operator_made() -> None:
+    """trust_source routes a system to a peer that never spoke for it; that peer gone, its
+    setpoints go where an unrouted system's go (every peer), not to the peer that is gone."""
+    link, wire = _link([1.0])
+    link.trust_source(1, 1, PEERS[2])  # rover 1's autopilot is behind PEERS[0]
+    assert link.send_velocity(1, 0.5, 0.0) == 1 and wire.written[-1][0] == PEERS[2]
+    link.on_peer_gone(PEERS[2])
+    wire.written.clear()
+    assert link.send_velocity(1, 0.5, 0.0) == 2
+    assert link.send_velocities([(1, 0.5, 0.0)]) == 2
+    assert [peer for peer, _ in wire.written] == [PEERS[0], PEERS[1]] * 2
