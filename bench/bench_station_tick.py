@@ -51,6 +51,7 @@ from itertools import chain
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from gcs_rv.core.blocks import ListBlock
 from gcs_rv.core.model import ObstacleAdvice, ReportColumns, Telemetry
@@ -99,32 +100,62 @@ def split(rover: int) -> tuple[int, int]:
     return (rover - 1) // PER_LINK, (rover - 1) % PER_LINK + 1
 
 
+@dataclass(frozen=True, slots=True)
+class SentLists:
+    """What one link's rovers listed in the tick's frames, by the core's ids, by system id:
+    rover s's list is `ids[starts[s] : starts[s] + counts[s]]` (a count of -1: none sent).
+    Arrays, so that `IdMap.add_block` maps a block in a few array operations (as Python lists
+    joined per block it was ~0.5-0.8 ms of a 1000-rover tick)."""
+
+    counts: npt.NDArray[np.int64]
+    starts: npt.NDArray[np.int64]
+    ids: npt.NDArray[np.int64]
+
+    @staticmethod
+    def of(lists: dict[int, list[int]]) -> SentLists:
+        """From system id -> the core's ids it listed."""
+        counts = np.full(PER_LINK + 1, -1, dtype=np.int64)
+        starts = np.zeros(PER_LINK + 1, dtype=np.int64)
+        at = 0
+        for sysid, ids in lists.items():
+            counts[sysid], starts[sysid] = len(ids), at
+            at += len(ids)
+        flat = np.fromiter(chain.from_iterable(lists.values()), np.int64, at)
+        return SentLists(counts, starts, flat)
+
+
 class IdMap:
     """One link's view of the core feed: its system ids -> the core's rover ids.
 
     A neighbour id on the wire is a system id of the same link only when one link carries the
     fleet; beyond 250 rovers the wire cannot say which link a neighbour is on, so the lists
     carry stand-in ids (distinct, not the sender's: the same bytes, and the station's
-    screening passes them) and the core's ids come from the bench's own table, in order.
+    screening passes them) and the core's ids come from the bench's own table, in order
+    (`sent[link]`, what `StationTick.frames` sent; each list's length is checked against it).
     """
 
-    def __init__(self, feed: CoreFeed, base: int, sent: dict[int, list[int]]) -> None:
-        self.feed, self.base, self.sent = feed, base, sent
+    def __init__(self, feed: CoreFeed, base: int, sent: list[SentLists], link: int) -> None:
+        self.feed, self.base, self.sent, self.link = feed, base, sent, link
 
     def add_columns(self, columns: ReportColumns) -> None:
-        rover = self.base + columns.rover_id
-        ids = self.sent[rover]
-        if len(ids) != len(columns.rover_ids):
-            raise ValueError(f"rover {rover} listed {len(columns.rover_ids)}, sent {len(ids)}")
+        sent = self.sent[self.link]
+        rover, sysid = self.base + columns.rover_id, columns.rover_id
+        count = int(sent.counts[sysid])
+        if count != len(columns.rover_ids):
+            raise ValueError(f"rover {rover} listed {len(columns.rover_ids)}, sent {count}")
+        at = int(sent.starts[sysid])
+        ids = sent.ids[at : at + count].tolist()
         self.feed.add_columns(columns._replace(rover_id=rover, rover_ids=ids))
 
     def add_block(self, block: ListBlock) -> None:
-        rovers = self.base + block.rover_ids
-        sent = [self.sent[r] for r in rovers.tolist()]
-        if [len(ids) for ids in sent] != np.diff(block.starts).tolist():
+        sent = self.sent[self.link]
+        sysids = block.rover_ids
+        counts = np.diff(block.starts)
+        if not np.array_equal(sent.counts[sysids], counts):
             raise ValueError("a block's lists are not what was sent")
-        ids = np.fromiter(chain.from_iterable(sent), np.int64, block.entries)
-        self.feed.add_block(block._replace(rover_ids=rovers, ids=ids))
+        # entry i of list j is sent.ids[sent.starts[sysid j] + (i - block.starts[j])]
+        at = np.repeat(sent.starts[sysids] - block.starts[:-1], counts) + np.arange(block.entries)
+        self.feed.add_block(block._replace(rover_ids=self.base + sysids, ids=sent.ids[at]))
 
     def add_telemetry(self, telemetry: Telemetry) -> None:
         tel = dataclasses.replace(telemetry, rover_id=self.base + telemetry.rover_id)
@@ -216,7 +247,7 @@ class StationTick:
         self.transports = [MemoryTransport() for _ in range(nets)]
         self.links: list[Link] = []
         self.inbounds: list[Inbound] = []
-        self.sent: dict[int, list[int]] = {}
+        self.sent: list[SentLists] = [SentLists.of({}) for _ in self.transports]
         self.now_s = 0.0
         for k, transport in enumerate(self.transports):
             link = Link(LinkConfig("udpin:0.0.0.0:14550", max_peers=1024), self.clock, time.time)
@@ -224,7 +255,7 @@ class StationTick:
             feed: Any = (
                 self.controller_feed
                 if nets == 1
-                else IdMap(self.controller_feed, k * PER_LINK, self.sent)
+                else IdMap(self.controller_feed, k * PER_LINK, self.sent, k)
             )
             inbound = Inbound(feed)
             wire_inbound(link, inbound, self.clock, raw=lane)  # as Station.__aenter__
@@ -260,9 +291,10 @@ class StationTick:
     ) -> list[tuple[int, Any, bytes]]:
         """Each rover's list as the datagrams its companion sends: (link, peer, bytes)."""
         out = []
+        sent: list[dict[int, list[int]]] = [{} for _ in self.links]
         for r, entries in lists.items():
             k, sysid = split(r)
-            self.sent[r] = [e.system_id for e in entries]
+            sent[k][sysid] = [e.system_id for e in entries]
             if len(self.links) == 1:
                 wire = entries
             else:  # the core's ids come from `sent`; on the wire, distinct ids not its own
@@ -272,6 +304,7 @@ class StationTick:
                 ]
             for page in encode_neighbour_list(sysid, self.now_s, wire, list_seq=seq, yaw_rad=0.0):
                 out.append((k, ("companion", r), self.companions[r].pack(page)))
+        self.sent[:] = [SentLists.of(lists) for lists in sent]
         return out
 
     def tick(self, datagrams: list[tuple[int, Any, bytes]]) -> Any:
