@@ -48,8 +48,9 @@ _IDS_AT: int = _AT["neighbour_id"]
 _QUALITY_AT: int = _AT["quality"]
 _BEARING_AT: int = _AT["bearing"]
 _PAGE_AT, _PAGES_AT, _COUNT_AT = ROVER_ID_AT + 1, ROVER_ID_AT + 2, ROVER_ID_AT + 3
-_CHECKED = _QUALITY_AT + PAGE_CAPACITY  # what the check reads: up to the quality column
 _ZEROS = bytes(SIZE)
+# the zeros that make a payload of each length up to SIZE: looked up, not sliced, per page
+_PADS = [_ZEROS[n:] for n in range(SIZE + 1)]
 
 Payload = bytes | bytearray
 F64 = npt.NDArray[np.float64]
@@ -100,13 +101,13 @@ def check_payload(payload: Payload) -> bool:
     the page numbers are read here, the rest is one match of the count's rule (one C call
     where reading the columns in Python cost twice as much)."""
     n = len(payload)
-    p = payload if n >= _CHECKED else payload + _ZEROS[n:_CHECKED]
-    count = p[_COUNT_AT]
-    return (
-        count <= PAGE_CAPACITY
-        and p[_PAGE_AT] < p[_PAGES_AT]
-        and _PAGE_RULES[count].match(p) is not None
-    )
+    count = payload[_COUNT_AT] if n > _COUNT_AT else 0
+    if count > PAGE_CAPACITY:
+        return False
+    # the trimmed zeros put back only where the count's rule reads past the payload (its
+    # last quality): a copy less for the usual page, whose payload ends at that quality
+    p = payload if n >= _QUALITY_AT + count else payload + _PADS[n]
+    return p[_PAGE_AT] < p[_PAGES_AT] and _PAGE_RULES[count].match(p) is not None
 
 
 class Pages(NamedTuple):
@@ -126,12 +127,15 @@ class Pages(NamedTuple):
 
 def decode_payloads(payloads: Sequence[Payload]) -> Pages:
     """Decode pages that passed `check_payload`, converted as `decode_page_columns` does."""
-    z, size = _ZEROS, SIZE
     # each payload as the decoder reads it: the trailing zeros MAVLink 2 trims put back,
-    # bytes past the message's size ignored
-    a = np.frombuffer(
-        b"".join([p + z[len(p) :] if len(p) < size else p[:size] for p in payloads]), PAYLOAD
-    )
+    # bytes past the message's size ignored; joined with its padding, not padded and joined
+    # (half the join's time at 250 pages)
+    pads, size = _PADS, SIZE
+    if not payloads or max(map(len, payloads)) <= size:
+        joined = b"".join([part for p in payloads for part in (p, pads[len(p)])])
+    else:
+        joined = b"".join([p + pads[len(p)] if len(p) < size else p[:size] for p in payloads])
+    a = np.frombuffer(joined, PAYLOAD)
     count = a["count"].astype(np.int64)
     # the entry columns only as wide as the longest page (a tick's lists are short: ~6 of 30)
     m = max(int(count.max()), 1) if len(a) else 1

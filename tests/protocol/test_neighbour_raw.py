@@ -74,6 +74,47 @@ def payloads(draw: st.DrawFn) -> bytes:
     return full + bytes(draw(st.integers(1, 3)))
 
 
+@st.composite
+def encoded_pages(draw: st.DrawFn) -> bytes:
+    """Pages as an encoder makes them, the slots past the count zero, trimmed as MAVLink 2
+    trims them: the check reads up to the count's last quality, which the trimming cuts off
+    when that quality (and all after it) is 0, and puts back only what it reads past. Half
+    of them sound in every checked field (so that the trimmed ones pass the check), with
+    their last quality 0 half the time."""
+    count = draw(st.integers(0, 30))
+    sound = draw(st.booleans())
+
+    def column(good: list[int], bad: list[int]) -> list[int]:
+        values = good if sound else good + bad
+        return [draw(st.sampled_from(values)) if i < count else 0 for i in range(30)]
+
+    qualities = column([100, 1], [0, 101])
+    if count and draw(st.booleans()):
+        qualities[count - 1] = 0
+    fields = (
+        draw(st.sampled_from([0, 1000])),
+        draw(st.sampled_from([0, 7])),
+        *column([0, 18000], [18001]),  # bearings
+        *column([0, -5000], []),  # rssi
+        *column([0, 65535], []),  # distances
+        3 if sound else draw(st.sampled_from([0, 3, 251])),  # rover id
+        0 if sound else draw(st.sampled_from([0, 1])),  # page
+        draw(st.sampled_from([1, 2] if sound else [0, 1, 2])),  # page count
+        count,
+        *column([1, 250], [0, 251]),  # ids
+        *qualities,
+        draw(st.sampled_from([0, 0, 18001])),  # yaw
+    )
+    full: bytes = CLS.unpacker.pack(*fields)
+    return full.rstrip(b"\x00") or full[:1]
+
+
+@settings(max_examples=1000, deadline=None)
+@given(encoded_pages())
+def test_a_trimmed_page_is_checked_as_its_message(payload: bytes) -> None:
+    assert check_payload(payload) == (not raises(check_neighbour_page, decoded(payload)))
+
+
 def decoded(payload: bytes) -> Any:
     """The message the link's decoder makes of a frame with this payload."""
     n = len(payload)
