@@ -26,6 +26,11 @@ class Verdict(enum.Enum):
     REFUSED = "refused"  # from a source other than the one the operator trusts
 
 
+# Verdict.OK as a module constant: an enum member read off its class costs ~0.11 us (the
+# enum's class lookup), twice a frame at 1000 frames a tick
+OK = Verdict.OK
+
+
 @dataclass(frozen=True, slots=True)
 class SourceConflict:
     """Two or more sources claim one (system, component)."""
@@ -56,10 +61,10 @@ class SourceConflicts:
             seen = sources.get(peer)  # a key with sources is not trusted (`trust` drops
             if seen is not None:  # them), and one with a single source not conflicted
                 seen.last = self._order = self._order + 1
-                return Verdict.OK
+                return OK
         trusted = self._trusted.get(key)
         if trusted is not None:
-            return Verdict.OK if peer == trusted else Verdict.REFUSED
+            return OK if peer == trusted else Verdict.REFUSED
         order = self._order = self._order + 1
         sources = self._sources.get(key)
         if sources is None:
@@ -73,9 +78,9 @@ class SourceConflicts:
         if key in self._conflicted:
             if peer not in self._conflicted[key].peers:
                 self._conflicted[key] = SourceConflict(key, (*self._conflicted[key].peers, peer))
-            return Verdict.OK
+            return OK
         if len(sources) == 1:  # the usual case: this peer alone speaks for the key
-            return Verdict.OK
+            return OK
         for other, o in sources.items():
             if other == peer:
                 continue
@@ -83,7 +88,7 @@ class SourceConflicts:
             if older.last > newer.first:
                 self._conflicted[key] = SourceConflict(key, (other, peer))
                 return Verdict.NEW_CONFLICT
-        return Verdict.OK
+        return OK
 
     def conflicted(self, system_id: int) -> bool:
         """Is any component of this system claimed by two sources (and not yet resolved)?"""

@@ -36,7 +36,7 @@ from gcs_rv.link.commands import (
     Expired,
     MavResult,
 )
-from gcs_rv.link.conflicts import SourceConflict, SourceConflicts, Verdict
+from gcs_rv.link.conflicts import OK, SourceConflict, SourceConflicts, Verdict
 from gcs_rv.link.endpoint import parse_endpoint
 from gcs_rv.link.outbound import Identity, VelocityFrame
 from gcs_rv.link.registry import RegistryEvent, VehicleAppeared, VehicleRegistry
@@ -214,7 +214,7 @@ class Link:
             src, comp = header.srcSystem, header.srcComponent
             comp_key = (src, comp)
             verdict = sources_observe(comp_key, peer)
-            if verdict is not Verdict.OK and not self._on_conflict(verdict, comp_key, p):
+            if verdict is not OK and not self._on_conflict(verdict, comp_key, p):
                 continue
             if src not in p.systems:
                 p.systems.add(src)
@@ -245,7 +245,7 @@ class Link:
         src, comp, seq, msg_id, payload = frame
         key = (src, comp)
         verdict = self.sources.observe(key, peer)
-        if verdict is not Verdict.OK and not self._on_conflict(verdict, key, p):
+        if verdict is not OK and not self._on_conflict(verdict, key, p):
             return
         if src not in p.systems:
             p.systems.add(src)
@@ -254,7 +254,11 @@ class Link:
         if routes.get(key) != peer:
             routes[key] = peer
         self.registry.observe_frame(key, seq, now_s)
-        self._hand_raw(self._raw_sinks[msg_id][1], src, comp, payload)
+        try:  # (`_hand_raw`, inline: a call less per frame)
+            self._raw_sinks[msg_id][1](src, comp, payload)
+        except Exception:
+            self.handler_errors += 1
+            log.exception("raw taker failed")
 
     def _hand_raw(self, sink: RawSink, src: int, comp: int, payload: bytes | bytearray) -> None:
         try:

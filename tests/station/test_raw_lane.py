@@ -296,3 +296,28 @@ def test_a_type_the_registry_reads_cannot_be_taken_raw() -> None:
     for name in ("HEARTBEAT", "SYS_STATUS", "VFR_HUD"):
         with pytest.raises(ValueError, match="registry"):
             link.on_raw(name, lambda src, comp, payload: None)
+
+
+def test_a_raw_taker_that_fails_is_counted_and_the_frames_after_it_still_go() -> None:
+    """A taker that raises (a bug) costs its frame, counted in `handler_errors`, never the
+    link's callback nor the frames after it (as a failing handler)."""
+    link = Link(LinkConfig("udpin:0.0.0.0:0"), lambda: 0.0, time.time)
+    link._transport = DropTransport()  # type: ignore[assignment]
+    got: list[int] = []
+
+    def taker(src: int, comp: int, payload: bytes | bytearray) -> None:
+        got.append(src)
+        if len(got) == 1:
+            raise RuntimeError("a bug in the taker")
+
+    link.on_raw("GCSRV_NEIGHBOUR_LIST", taker)
+    assert lane_on(link)
+    codec = PeerCodec(D, 2, COMPANION, datagram=True)
+    page = D.MAVLink_gcsrv_neighbour_list_message(
+        0, 1, 2, 0, 1, 1, [3] + [0] * 29, [0] * 30, [-5000] * 30, [100] * 30, [90] * 30, 0
+    )
+    for _ in range(3):
+        link.on_data(("companion", 2), codec.pack(page))
+    assert got == [2, 2, 2]
+    assert link.handler_errors == 1
+    assert link.peer_counters()[("companion", 2)].frames_ok == 3
