@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from itertools import chain, repeat
 from operator import attrgetter
@@ -110,18 +111,22 @@ class Topology:
         """The graph flooded by Algorithm 2, as (a, b) with a < b -> weight."""
         self._forwarded = edges
 
-    def _listed(self, rover: RoverId, t_s: float) -> None:
-        """A list of `rover`'s, measured at `t_s`: a sign of life, and its latest report."""
-        if t_s > self._alive_t_s.get(rover, -math.inf):
-            self._alive_t_s[rover] = t_s
-        if t_s > self._reported_t_s.get(rover, -math.inf):
-            self._reported_t_s[rover] = t_s
+    def _listed(self, rovers: Iterable[RoverId], times_s: Iterable[float]) -> None:
+        """Lists of `rovers`, measured at `times_s`: each a sign of life, and its rover's
+        latest report. (One loop for a block: a call per list was ~0.35 ms of the drain at
+        1000 rovers.)"""
+        alive, reported, never = self._alive_t_s, self._reported_t_s, -math.inf
+        for rover, t_s in zip(rovers, times_s, strict=True):
+            if t_s > alive.get(rover, never):
+                alive[rover] = t_s
+            if t_s > reported.get(rover, never):
+                reported[rover] = t_s
 
     def add_report(self, report: NeighbourReport) -> None:
         # Runs for every list: kept short. The entries are checked and applied at the next
         # read (`LinkStore.flush`), as they would have been here.
         a, t_s, ns = report.rover_id, report.t_s, report.neighbours
-        self._listed(a, t_s)
+        self._listed((a,), (t_s,))
         packed, nones = pack_entries(list(chain.from_iterable(map(_COLUMNS, ns))))
         self._pending.append((a, t_s, packed, ns, None, len(ns), nones))
 
@@ -132,7 +137,7 @@ class Topology:
         k = len(rover_ids)
         if not (len(bearings_rad) == len(rssis_dbm) == len(ranges_m) == len(qualities) == k):
             raise ValueError("the columns of a neighbour list must have one length")
-        self._listed(rover_id, t_s)
+        self._listed((rover_id,), (t_s,))
         cols = (rover_ids, bearings_rad, rssis_dbm, ranges_m, qualities)
         rows = zip(rover_ids, bearings_rad, rssis_dbm, ranges_m, strict=True)
         packed, nones = pack_entries(list(chain.from_iterable(rows)))
@@ -141,9 +146,7 @@ class Topology:
     def add_block(self, block: ListBlock) -> None:
         """`add_columns` of each list of a block, in its order, with no tuple per list: the
         block goes to the pending lists as it is."""
-        listed = self._listed
-        for rover_id, t_s in zip(block.rover_ids.tolist(), block.t_s.tolist(), strict=True):
-            listed(rover_id, t_s)
+        self._listed(block.rover_ids.tolist(), block.t_s.tolist())
         if block.lists:
             self._pending.append(block)
 
