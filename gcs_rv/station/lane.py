@@ -76,8 +76,9 @@ def first_faults(pages: Pages, rows: npt.NDArray[np.int64]) -> list[str | None]:
 def drain(inbound: Inbound, kept: list[Kept]) -> None:
     """Take the pages `kept` (in arrival order) as `Inbound._neighbour_page` would have taken
     each when it arrived, once its source and trust were checked."""
-    pages = decode_payloads([p for p, _ in kept])
-    times = [t for _, t in kept]
+    payloads, times_s = zip(*kept, strict=True)
+    pages = decode_payloads(payloads)
+    times: list[float] = list(times_s)
     raw = pages.raw
     if (raw["page_count"] == 1).all():  # the usual tick: no page of a longer list
         _drain_whole(inbound, pages, times)
@@ -130,15 +131,21 @@ def _drain_whole(inbound: Inbound, pages: Pages, times: list[float]) -> None:
     at = rows.tolist()
     raw = pages.raw
     delivered = inbound.assembler.add_wholes(
-        raw["rover_id"][rows].tolist(), raw["list_seq"][rows].tolist(), [times[i] for i in at]
+        raw["rover_id"][rows].tolist(),
+        raw["list_seq"][rows].tolist(),
+        times if len(at) == len(times) else [times[i] for i in at],
     )
-    run: list[int] = []
-    for i, taken, fault in zip(at, delivered, first_faults(pages, rows), strict=True):
-        if taken:
-            if fault is None:
-                run.append(i)
-            else:
-                drops[fault] += 1
+    faults = first_faults(pages, rows)
+    if all(delivered) and faults.count(None) == len(faults):  # the usual tick: all pass
+        run = at
+    else:
+        run = []
+        for i, taken, fault in zip(at, delivered, faults, strict=True):
+            if taken:
+                if fault is None:
+                    run.append(i)
+                else:
+                    drops[fault] += 1
     if run:
         _hand(inbound, pages, run, times)
 
