@@ -262,11 +262,7 @@ class Link:
             routes[key] = peer
             self._setpoint_routes.clear()
         self.registry.observe_frame(key, seq, now_s)
-        try:  # (`_hand_raw`, inline: a call less per frame)
-            self._raw_sinks[msg_id][1](src, comp, payload)
-        except Exception:
-            self.handler_errors += 1
-            log.exception("raw taker failed")
+        self._hand_raw(self._raw_sinks[msg_id][1], src, comp, payload)
 
     def _hand_raw(self, sink: RawSink, src: int, comp: int, payload: bytes | bytearray) -> None:
         try:

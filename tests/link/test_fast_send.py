@@ -15,14 +15,16 @@ from collections.abc import Hashable
 from typing import Any
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from gcs_rv.link import Link, LinkConfig, PeerCodec, SigningConfig, outbound
 from gcs_rv.link.outbound import VelocityFrame, velocity_setpoint
+from gcs_rv.protocol import encode_neighbour_list
 from gcs_rv.protocol.fastcodec import FramePacker
 from tests.link.helpers import dialect, packer, rover_heartbeat
 from tests.protocol.test_fastcodec import describe
+from tests.protocol.wire_samples import THREE_NEIGHBOURS
 
 KEY = SigningConfig.key_from_passphrase("rendezvous")
 PEERS = [("10.0.0.1", 14550), ("10.0.0.2", 14550), ("10.0.0.3", 14550)]
@@ -244,6 +246,9 @@ route_ops = st.lists(
         st.tuples(
             st.just("speak"), st.integers(1, 4), st.sampled_from([1, 191]), st.integers(0, 2)
         ),
+        # a neighbour list from rover r's component (its companion, or as its autopilot)
+        # at peer k: by the raw lane, whose routes are its own code
+        st.tuples(st.just("list"), st.integers(1, 4), st.sampled_from([1, 191]), st.integers(0, 2)),
         st.tuples(st.just("gone"), st.integers(0, 2)),  # a peer drops (a stream's close)
         st.tuples(st.just("trust"), st.integers(1, 4), st.integers(0, 2)),  # the operator
     ),
@@ -251,14 +256,26 @@ route_ops = st.lists(
 )
 
 
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=200, deadline=None)
 @given(ops=route_ops)
+@example(  # rover 3's autopilot moves to the peer its companion is on, by a lane frame
+    ops=[
+        ("speak", 3, 191, 1),
+        ("speak", 3, 1, 0),
+        ("send", [(3, 0.5, 0.0)]),
+        ("list", 3, 1, 1),
+        ("send", [(3, 0.5, 0.0)]),
+    ]
+)
 def test_a_batch_follows_routes_as_they_change(ops: list[Any]) -> None:
     """`send_velocities` keeps each routed target's peer between ticks: routes made, moved,
     conflicted, trusted and dropped in between, it still writes where `send_velocity`
     writes, one by one, on a twin link fed the same."""
     t_s = [1.0]
     links = [_link(t_s), _link(t_s)]
+    for link, _ in links:
+        link.on_raw("GCSRV_NEIGHBOUR_LIST", lambda src, comp, payload: None)
+        assert link._lane is not None
     for op in ops:
         outcomes = []
         for k, (link, _) in enumerate(links):
@@ -270,6 +287,10 @@ def test_a_batch_follows_routes_as_they_change(ops: list[Any]) -> None:
             elif op[0] == "speak":
                 _, rover, component, peer = op
                 link.on_data(MOVES[peer], packer(rover, component).pack(rover_heartbeat()))
+            elif op[0] == "list":
+                _, rover, component, peer = op
+                (page,) = encode_neighbour_list(rover, 1.0, THREE_NEIGHBOURS, list_seq=1)
+                link.on_data(MOVES[peer], packer(rover, component).pack(page))
             elif op[0] == "gone":
                 link.on_peer_gone(MOVES[op[1]])
             elif MOVES[op[2]] in link._peers:
