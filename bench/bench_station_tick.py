@@ -257,7 +257,7 @@ class StationTick:
                 if nets == 1
                 else IdMap(self.controller_feed, k * PER_LINK, self.sent, k)
             )
-            inbound = Inbound(feed)
+            inbound = Inbound(feed, trusted=link.sources.unconflicted)  # as Station's
             wire_inbound(link, inbound, self.clock, raw=lane)  # as Station.__aenter__
             self.links.append(link)
             self.inbounds.append(inbound)

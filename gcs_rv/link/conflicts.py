@@ -96,6 +96,13 @@ class SourceConflicts:
             return False
         return any(key[0] == system_id for key in self._conflicted)
 
+    def unconflicted(self, system_id: int) -> bool:
+        """`not conflicted(system_id)`, for the station's check of every list it receives
+        (one call a list at 1000 rovers, not three through the link)."""
+        if not self._conflicted:
+            return True
+        return not any(key[0] == system_id for key in self._conflicted)
+
     def key_conflicted(self, key: VehicleKey) -> bool:
         return key in self._conflicted
 

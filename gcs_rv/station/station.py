@@ -119,7 +119,7 @@ class Station:
             config.root, config.profile.core_config(config.detect_faults)
         )
         self.feed = CoreFeed(self.controller, self.recorder)
-        self.inbound = Inbound(self.feed, trusted=lambda system: not link.conflicted(system))
+        self.inbound = Inbound(self.feed, trusted=link.sources.unconflicted)
         self.phase = Phase.WAITING
         self.result: StepResult | None = None
         self.record = Record()

@@ -76,6 +76,8 @@ def test_the_tracker_follows_the_rule(seq: list[tuple[str, Key, str]], max_sourc
         want = [SourceConflict(k, peers) for k, peers in ref.conflicted.items()]
         assert sorted(tracker.conflicts(), key=repr) == sorted(want, key=repr)
         assert all(tracker.trusted(k) == p for k, p in ref.trusted.items())
+        for system in (1, 2, 3):
+            assert tracker.unconflicted(system) is not tracker.conflicted(system)
 
 
 def test_a_steady_source_then_a_second_one_that_keeps_speaking_is_a_conflict() -> None:
