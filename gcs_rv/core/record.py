@@ -7,6 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from gcs_rv.core.controller import StepResult
+from gcs_rv.core.model import RoverState
 
 
 @dataclass(slots=True)
@@ -18,15 +19,30 @@ class Record:
     max_speed_m_s: float = 0.0
     started_s: float | None = None
     gathered_s: float | None = None
+    # each rover's (target_id, state) in the last view noted: a view equal to it adds nothing
+    _last: dict[int, tuple[int | None, RoverState]] = field(
+        default_factory=dict, repr=False, compare=False
+    )
 
     def note(self, result: StepResult) -> None:
+        """Why `_last`: at 1000 rovers nearly every view repeats its rover's last one, and
+        reading the two lists (two setdefaults and an enum's `.value` a view) was ~0.45 ms a
+        tick; a repeated (target, state) is skipped on one dict read and one tuple compare
+        (tests/core/test_record.py holds it equal to the plain note). The lists are this
+        record's own: they only grow here."""
+        last = self._last
         for v in result.views:
-            if v.target_id is not None:
-                seq = self.targets.setdefault(v.rover_id, [])
-                if not seq or seq[-1] != v.target_id:
-                    seq.append(v.target_id)
-            states = self.states.setdefault(v.rover_id, [])
-            if not states or states[-1] != v.state.value:
-                states.append(v.state.value)
+            rover, target, state = v.rover_id, v.target_id, v.state
+            seen = (target, state)
+            if last.get(rover) == seen:
+                continue  # states[-1] is this state; targets[-1] this target, or it is None
+            last[rover] = seen
+            if target is not None:
+                seq = self.targets.setdefault(rover, [])
+                if not seq or seq[-1] != target:
+                    seq.append(target)
+            states = self.states.setdefault(rover, [])
+            if not states or states[-1] != state.value:
+                states.append(state.value)
         if result.gathered and self.gathered_s is None:
             self.gathered_s = result.t_s
