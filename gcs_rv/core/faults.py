@@ -98,7 +98,7 @@ class FaultMonitor:
         still_rule, progress_rule = self._check_still, self._check_progress
         drop_still, drop_progress = self._still.pop, self._progress.pop
         for rover, inputs in sorted(rovers.items()):
-            if inputs.state in STILL:
+            if inputs[0] in STILL:  # (its state)
                 drop_progress(rover, None)  # it got there, or holds for its children
                 reason = still_rule(rover, inputs, now_s)
             else:
@@ -121,13 +121,13 @@ class FaultMonitor:
 
     def _check_still(self, rover: RoverId, inputs: RoverInputs, now_s: float) -> str | None:
         cfg = self.config
-        if inputs.state not in STILL:
+        state, _, speed, _, _ = inputs  # (unpacked once: a rule runs for every rover)
+        if state not in STILL:
             self._still.pop(rover, None)
             return None
         still = self._still.get(rover)
         if still is None:
             still = self._still[rover] = _Still(since_t_s=now_s)
-        speed = inputs.ground_speed_m_s
         if now_s - still.since_t_s < cfg.settle_s or speed is None:
             return None
         if speed <= cfg.moving_speed_m_s:
@@ -136,7 +136,7 @@ class FaultMonitor:
         if still.fast_since_t_s is None:
             still.fast_since_t_s = now_s
         if now_s - still.fast_since_t_s >= cfg.still_window_s:
-            return f"moves at {speed:.2f} m/s while it should hold still ({inputs.state})"
+            return f"moves at {speed:.2f} m/s while it should hold still ({state})"
         return None
 
     def _check_progress(
@@ -148,23 +148,25 @@ class FaultMonitor:
         re-parented rover gets a whole window toward its new parent (paper-3: R2 re-parented
         to a far R3 was called faulty before it could close 2 dB on it) while a fault cannot
         hide behind a tree that flaps between two parents."""
-        cfg = self.config
-        obs = inputs.to_target
-        target = inputs.target
+        state, target, _, obs, avoiding = inputs  # (unpacked once: ~460 rovers a tick)
         prog = self._progress.get(rover)
-        if inputs.state in STILL or inputs.state is _ARRIVED:
+        if state in STILL or state is _ARRIVED:
             self._progress.pop(rover, None)  # it got there, or holds for its children
             return None
-        judged = inputs.state is _MOVING and target in stationary and obs is not None
-        if not judged or inputs.avoiding or obs is None or target is None:
+        judged = state is _MOVING and target in stationary and obs is not None
+        if not judged or avoiding or obs is None or target is None:
             # Not judged now (and Proposition 2's caveat: with obstacle avoidance in the
             # loop a detour is no evidence of a fault): the clock pauses.
-            if prog is not None and inputs.avoiding:
+            if prog is not None and avoiding:
                 prog.best_t_s = now_s
             return None
+        cfg = self.config
         # Closeness grows as the rover closes in: minus the range, or the RSSI.
-        sample = -obs.range_m if obs.range_m is not None else obs.rssi_dbm
-        gain = cfg.min_range_gain_m if obs.range_m is not None else cfg.min_rssi_gain_db
+        range_m = obs.range_m
+        if range_m is not None:
+            sample, gain = -range_m, cfg.min_range_gain_m
+        else:
+            sample, gain = obs.rssi_dbm, cfg.min_rssi_gain_db
         if prog is None:
             self._progress[rover] = _Progress(target, sample, now_s, sample, now_s, level_t_s=now_s)
             return None
@@ -206,13 +208,14 @@ class FaultMonitor:
         remainder, tau = math.remainder, math.tau
         found: dict[tuple[RoverId, RoverId], str] = {}
         live: set[tuple[RoverId, RoverId]] = set()
-        for child, inputs in rovers.items():
-            parent, obs = inputs.target, inputs.to_target
-            if inputs.state is not _WAITING or parent is None or obs is None:
+        settled = self._settled
+        for child, (state, parent, _, obs, _) in rovers.items():  # (unpacked: every rover)
+            if state is not _WAITING or parent is None or obs is None:
                 continue
-            if rovers.get(parent) is None or rovers[parent].state not in STILL:
+            held = rovers.get(parent)
+            if held is None or held.state not in STILL:
                 continue
-            if not (self._settled(child, now_s) and self._settled(parent, now_s)):
+            if not (settled(child, now_s) and settled(parent, now_s)):
                 continue
             key = (child, parent)
             live.add(key)
