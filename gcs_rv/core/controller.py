@@ -43,6 +43,7 @@ DRIVEN = frozenset({RoverState.MOVING, RoverState.FOLLOWING})
 _MOVING = RoverState.MOVING  # (a global reads faster than an enum's member, per rover)
 _NO_COMMAND = VelocityCommand(0, 0.0, 0.0)  # a place held in `_commands`' output
 _UNREAD = Neighbour(0, 0.0, 0.0)  # a pair not in the step's memo yet
+_UNJUDGED = frozenset({RoverState.FAULTY, RoverState.LOST})  # not told to the fault monitor
 _WITH_LEADER = frozenset({RoverState.MOVING, RoverState.MERGED})
 # commanded, and with nobody leading told to hold still whatever they sense
 _HELD = frozenset(
@@ -308,7 +309,7 @@ class RendezvousController:
         inputs: dict[RoverId, RoverInputs] = {}
         telemetry, avoided_t_s, leading = self._latest.telemetry, self._avoided_t_s, self._leading
         window_s = self.config.faults.still_window_s  # steered round something this lately
-        moving, excluded = RoverState.MOVING, (RoverState.FAULTY, RoverState.LOST)
+        moving, excluded, any_avoided = RoverState.MOVING, _UNJUDGED, bool(avoided_t_s)
         seen, read = self._seen, self._sight.get  # (the memo read first: most pairs are in it)
         make = tuple.__new__
         for rover, role in sorted(h.roles.items()):
@@ -323,7 +324,7 @@ class RendezvousController:
                 sight = read((rover, target), _UNREAD)
                 if sight is _UNREAD:
                     sight = seen(rover, target)
-            avoiding = bool(avoided_t_s) and now_s - avoided_t_s.get(rover, -math.inf) <= window_s
+            avoiding = any_avoided and now_s - avoided_t_s.get(rover, -math.inf) <= window_s
             speed = tel.ground_speed_m_s if tel is not None else None
             # RoverInputs(state, ...) without its generated __new__'s frame: all five given
             inputs[rover] = make(RoverInputs, (state, target, speed, sight, avoiding))
@@ -483,11 +484,16 @@ class RendezvousController:
         """What each rover senses of its target, read at once into this step's memo: the
         pairs the encounters, the fault check and the commands ask first (a thousand a tick
         at 1000 rovers; `Topology.sensed_many` equals `sensed` pair by pair)."""
-        pairs = [(r, role.target) for r, role in h.roles.items() if role.target is not None]
-        if pairs:
-            rovers, targets = map(list, zip(*pairs, strict=True))
+        rovers: list[RoverId] = []
+        targets: list[RoverId] = []
+        for r, role in h.roles.items():
+            target = role.target
+            if target is not None:
+                rovers.append(r)
+                targets.append(target)
+        if rovers:
             got = self.topology.sensed_many(rovers, targets, self._now)
-            self._sight.update(zip(pairs, got, strict=True))
+            self._sight.update(zip(zip(rovers, targets, strict=True), got, strict=True))
 
     def _seen(self, a: RoverId, b: RoverId) -> Neighbour | None:
         """`Topology.sensed(a, b)` at this step's time, read once a step."""

@@ -1,7 +1,8 @@
 """What the controller tells the fault monitor of each rover (`_fault_inputs`, which reads the
 step's memo first and the topology only for a pair not in it) equals the same read plainly
 from the views and the topology, on random fleets, with and without the memo, with rovers
-that steered round obstacles lately and rovers that set off early."""
+that steered round obstacles lately and rovers that set off early; and the memo itself holds
+what the topology senses of each pair it keeps, every rover's target among them."""
 
 from __future__ import annotations
 
@@ -51,7 +52,15 @@ def test_the_fault_inputs_equal_the_plain_reading(n: int, seed: int, early: bool
             c.start()
         feed(c, pos, rng, t_s)
         c.step(t_s)
+        # the step's memo (`_read_targets` fills it at once) holds what `sensed` says, pair
+        # by pair, each under its own (rover, target) order
+        memo = dict(c._sight)
+        assert memo == {(a, b): c.topology.sensed(a, b, t_s) for a, b in memo}
         if c.hierarchy is not None:
+            views = c.hierarchy.views()
+            assert {(v.rover_id, v.target_id) for v in views if v.target_id is not None} <= set(
+                memo
+            )
             for r in range(1, n + 1):  # some detours, lately or long ago
                 if rng.random() < 0.2:
                     c._avoided_t_s[r] = t_s - float(rng.choice([0.0, 1.0, 10.0]))
