@@ -117,3 +117,22 @@ def test_random_fleets_reach_every_branch_of_the_loop() -> None:
             states |= {v.state for v in c.step(0.5 * k).views}
     assert {RoverState.MOVING, RoverState.WAITING, RoverState.ROOT} <= states
     assert states & {RoverState.MERGED, RoverState.ARRIVED}
+
+
+def test_a_bearing_of_minus_pi_is_driven_as_pi() -> None:
+    """wrap_rad's one special case, which random bearings never hit: the loop's drive gives
+    what `_command` gives (sin(pi) and sin(-pi) differ in sign)."""
+    c = RendezvousController(1, SIM.core_config())
+    rssi = SIM.rssi_at(4.0)
+    for k in range(40):
+        t_s = 0.5 * k
+        if k == 10:
+            c.start()
+        c.add_report(NeighbourReport(1, t_s, (Neighbour(2, 0.0, rssi, 4.0),)))
+        c.add_report(NeighbourReport(2, t_s, (Neighbour(1, -math.pi, rssi, 4.0),)))
+        result = c.step(t_s)
+    views = {v.rover_id: v for v in result.views}
+    assert views[2].state is RoverState.MOVING
+    cmd = next(cmd for cmd in result.commands if cmd.rover_id == 2)
+    assert cmd == c._command(views[2], t_s)
+    assert cmd.vy_m_s > 0.0
