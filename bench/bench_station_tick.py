@@ -262,6 +262,9 @@ class StationTick:
             self.links.append(link)
             self.inbounds.append(inbound)
         self.record = Record()
+        self.engaged, self.held = set(self.rovers), set[int]()  # every rover, as after start
+        self.where = [(0, 0), *(split(r) for r in self.rovers)]  # core id -> link, system id
+        self.commanded: dict[int, Any] = {}
         self.recorder = NoRecorder()
         self.stages_s = (0.0, 0.0, 0.0, 0.0)
         # each rover's autopilot and companion, each its own peer, with its own codec
@@ -332,13 +335,24 @@ class StationTick:
             {s for s, c in keys if c == AUTOPILOT and 1 <= s <= 250}
             for keys in (link.registry.keys() for link in links)
         ]
+        # as Station._send: the commands to engaged rovers with an autopilot heard, not held
+        # (none here) and not claimed by two sources, each by its link (the bench's id map)
+        barred = [self.held | link.sources.conflicted_systems() for link in links]
+        engaged, where = self.engaged, self.where
         setpoints: list[list[tuple[int, float, float]]] = [[] for _ in links]
+        sending = []
         for cmd in result.commands:
-            k, sysid = split(cmd.rover_id)
-            if sysid in aps[k]:
+            k, sysid = where[cmd.rover_id]
+            if cmd.rover_id in engaged and sysid in aps[k] and sysid not in barred[k]:
                 setpoints[k].append((sysid, cmd.vx_m_s, cmd.vy_m_s))
-        for link, batch in zip(links, setpoints, strict=True):  # as Station._send
-            link.send_velocities(batch)
+                sending.append(cmd)
+        for link, batch in zip(links, setpoints, strict=True):
+            if batch:
+                link.send_velocities(batch)
+        if sending:
+            self.commanded.update({c.rover_id: c for c in sending})
+            fastest = max(c.speed_m_s for c in sending)
+            self.record.max_speed_m_s = max(self.record.max_speed_m_s, fastest)
         t4 = cpu_s()
         self.stages_s = (t1 - t0, t2 - t1, t3 - t2, t4 - t3)
         return result

@@ -96,6 +96,10 @@ class SourceConflicts:
             return False
         return any(key[0] == system_id for key in self._conflicted)
 
+    def conflicted_systems(self) -> set[int]:
+        """The systems `conflicted` says yes for (one set a tick, not one call a rover)."""
+        return {key[0] for key in self._conflicted}
+
     def unconflicted(self, system_id: int) -> bool:
         """`not conflicted(system_id)`, for the station's check of every list it receives
         (one call a list at 1000 rovers, not three through the link)."""

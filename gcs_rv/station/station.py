@@ -355,21 +355,24 @@ class Station:
         return ""
 
     def _send(self, result: StepResult) -> None:
+        """Each command to its rover, but not to one held, one never set to GUIDED and armed
+        in this run, one whose autopilot was never heard, or one whose id two sources claim
+        (who would it reach? the rover stops by itself, Rover's 3 s). Sets, once a tick:
+        1000 commands a tick at 1000 rovers."""
         aps = self.autopilot_ids()
-        sending = []
-        for cmd in result.commands:
-            if cmd.rover_id in self._held or cmd.rover_id not in self._engaged:
-                continue  # held, or never set to GUIDED and armed in this run
-            if cmd.rover_id not in aps:
-                continue
-            if self.link.conflicted(cmd.rover_id):
-                continue  # who would it reach? (the rover stops by itself, Rover's 3 s)
-            sending.append(cmd)
-        if sending:
-            self.link.send_velocities([(c.rover_id, c.vx_m_s, c.vy_m_s) for c in sending])
-        for cmd in sending:
-            self.commanded[cmd.rover_id] = cmd
-            self.record.max_speed_m_s = max(self.record.max_speed_m_s, cmd.speed_m_s)
+        barred = self._held | self.link.sources.conflicted_systems()
+        engaged = self._engaged
+        sending = [
+            c
+            for c in result.commands
+            if c.rover_id in engaged and c.rover_id in aps and c.rover_id not in barred
+        ]
+        if not sending:
+            return
+        self.link.send_velocities([(c.rover_id, c.vx_m_s, c.vy_m_s) for c in sending])
+        self.commanded.update({c.rover_id: c for c in sending})
+        fastest = max(c.speed_m_s for c in sending)
+        self.record.max_speed_m_s = max(self.record.max_speed_m_s, fastest)
 
     async def _statuses(self) -> None:
         """Each companion hears its rover's role (its target, for eq. 10 at the rover)."""
