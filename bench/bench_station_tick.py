@@ -263,6 +263,7 @@ class StationTick:
             self.inbounds.append(inbound)
         self.record = Record()
         self.engaged, self.held = set(self.rovers), set[int]()  # every rover, as after start
+        self.engaged_ids = set(range(1, min(n, PER_LINK) + 1))  # the same, by system id
         self.where = [(0, 0), *(split(r) for r in self.rovers)]  # core id -> link, system id
         self.commanded: dict[int, Any] = {}
         self.recorder = NoRecorder()
@@ -330,6 +331,9 @@ class StationTick:
             if records:
                 self.recorder.event(published.t_s, dataclasses.asdict(published))
         self.record.note(result)
+        for inbound in self.inbounds:  # Station._engage_late: every rover engaged already
+            late = [s for s in inbound.rovers if s not in self.engaged_ids]
+            assert not late, late
         t3 = cpu_s()
         aps = [  # Station.autopilot_ids
             {s for s, c in keys if c == AUTOPILOT and 1 <= s <= 250}

@@ -300,10 +300,14 @@ class Station:
 
     def _engage_late(self, now_s: float) -> None:
         """Engage every ready rover the run has not engaged yet (in the background)."""
-        waiting = [
-            r for r in self.with_lists() if r not in self._engaged and r not in self._engaging
-        ]
-        for rover in sorted(waiting):  # the ready ones among them, as `ready_rovers` orders them
+        # who is not engaged is asked first: once a run is up that is nobody, and then no
+        # rover's lists are judged fresh at all (1000 a tick at 1000 rovers)
+        engaged, engaging = self._engaged, self._engaging
+        waiting = [r for r in self.inbound.rovers if r not in engaged and r not in engaging]
+        if not waiting:
+            return
+        fresh = self.with_lists()
+        for rover in sorted(r for r in waiting if r in fresh):  # as `ready_rovers` orders them
             autopilot = self.link.registry.get((rover, AUTOPILOT)) if 1 <= rover <= 250 else None
             if autopilot is None or autopilot.lost:
                 continue

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import types
 from collections.abc import Hashable
+from typing import Any
 
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -79,3 +80,37 @@ def test_a_command_goes_out_as_the_rule_says(
     fastest = max((commands[r - 1].speed_m_s for r in want), default=0.0)
     assert station.record.max_speed_m_s == fastest
     assert all(link.conflicted(r) for r in claimed & heard)  # (the setup makes conflicts)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    listed_s=st.dictionaries(st.sampled_from(list(ROVERS)), st.floats(0.0, 12.0)),
+    engaged=st.sets(st.sampled_from(list(ROVERS))),
+)
+def test_late_engagement_tries_the_rovers_not_engaged_whose_lists_are_fresh(
+    listed_s: dict[int, float], engaged: set[int]
+) -> None:
+    """`_engage_late` asks who is not engaged first, then which of them has fresh lists:
+    the rovers it tries are those of `ready_rovers` (a live autopilot, fresh lists) not yet
+    engaged, in order."""
+    link_clock = lambda: 0.0  # noqa: E731  # (the autopilots heard now: none lost)
+    link = Link(LinkConfig("udpin:127.0.0.1:0"), link_clock, link_clock)
+    link._transport = Wire()  # type: ignore[assignment]  # no socket here
+    for rover in ROVERS:
+        link.on_data(_peer(rover), packer(rover, 1).pack(rover_heartbeat()))
+    wall_s = [0.0]
+    station = Station(link, StationConfig(root=1, profile=FIELD), clock=lambda: wall_s[0])
+    wall_s[0] = 10.0 / station.config.speedup  # station time 10 s: lists from 0 to 12 s
+    for rover, t_s in listed_s.items():  # each rover's last list, at t_s of station time
+        station.inbound.rover(rover).last_list_s = t_s
+    station._engaged = set(engaged)
+    tried: list[int] = []
+
+    def spawn(coro: Any) -> None:
+        tried.append(coro.cr_frame.f_locals["rover"])
+        coro.close()
+
+    station._spawn = spawn  # type: ignore[method-assign]
+    station._engage_late(station.now_s())
+    assert tried == [r for r in station.ready_rovers() if r not in engaged]
+    assert station.now_s() == 10.0
