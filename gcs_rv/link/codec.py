@@ -31,33 +31,21 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 from types import ModuleType
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any
 
 from gcs_rv.link.signing import SignatureChecker, SigningConfig, Verdict, timestamp_from_unix
 from gcs_rv.protocol import FieldValueError
 from gcs_rv.protocol.fastcodec import FramePacker, fast_decoder
 from gcs_rv.protocol.validate import VALIDATORS
 
+if TYPE_CHECKING:
+    from gcs_rv.link.outbound import VelocityFramer
+
 # A frame kept as bytes: (source system, source component, sequence number, message id,
 # payload). A plain tuple: one is built for every such frame.
 RawFrame = tuple[int, int, int, int, bytes | bytearray]
 # what the raw lane checks a type by: its CRC extra byte and its payload check
 RawCheck = tuple[bytes, Callable[[bytes | bytearray], bool]]
-
-
-class SetpointFramer(Protocol):
-    """Frames a velocity setpoint with the sequence number and source given (outbound.py's
-    `VelocityFramer`)."""
-
-    def frame(
-        self,
-        seq: int,
-        src_system: int,
-        src_component: int,
-        system_id: int,
-        vx_m_s: float,
-        vy_m_s: float,
-    ) -> bytes: ...
 
 
 _MAGIC = re.compile(b"[\xfd\xfe]")
@@ -185,7 +173,7 @@ class PeerCodec:
         return data
 
     def pack_setpoint(
-        self, framer: SetpointFramer, system_id: int, vx_m_s: float, vy_m_s: float
+        self, framer: VelocityFramer, system_id: int, vx_m_s: float, vy_m_s: float
     ) -> bytes:
         """`framer.frame` of this setpoint with our sequence number, counted as `pack` counts
         (unsigned links only: a signature needs pymavlink's path)."""

@@ -15,7 +15,7 @@ import types
 from typing import Any
 
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from gcs_rv import protocol as p
@@ -215,28 +215,16 @@ def test_frame_packer_frames_as_pymavlink_packs(msg: Any, seq: int, src: int, co
     tx = D.MAVLink(None, src, comp)
     tx.seq = seq
     fields = [getattr(msg, f) for f in SETPOINT.fieldnames]
-    assert packer.frame(packer.payload(*fields), seq, src, comp) == msg.pack(tx)
-
-
-@settings(max_examples=300, deadline=None)
-@given(
-    msg=messages(D.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED),
-    seq=st.integers(0, 255),
-    src=st.integers(0, 255),
-    comp=st.integers(0, 255),
-)
-def test_a_sealed_pack_is_the_frame_pymavlink_packs(
-    msg: Any, seq: int, src: int, comp: int
-) -> None:
-    """`seal(sealed.pack(...))`: header, fields and CRC extra in one pack, for a message whose
-    last field on the wire is not 0 (then MAVLink 2 trims nothing)."""
-    assume(msg.coordinate_frame != 0)
-    packer = FramePacker(D, "SET_POSITION_TARGET_LOCAL_NED")
-    tx = D.MAVLink(None, src, comp)
-    tx.seq = seq
-    wire = [getattr(msg, f) for f in packer.wire_names]
-    packed = packer.sealed.pack(*packer.head, seq, src, comp, *packer.ids, *wire, packer.crc_extra)
-    assert packer.seal(packed) == msg.pack(tx)
+    frame = msg.pack(tx)
+    assert packer.frame(packer.payload(*fields), seq, src, comp) == frame
+    # `seal(sealed.pack(...))`: header, fields and CRC extra in one pack, for a message whose
+    # last field on the wire is not 0 (then MAVLink 2 trims nothing)
+    if msg.coordinate_frame != 0:
+        wire = [getattr(msg, f) for f in packer.wire_names]
+        packed = packer.sealed.pack(
+            *packer.head, seq, src, comp, *packer.ids, *wire, packer.crc_extra
+        )
+        assert packer.seal(packed) == frame
 
 
 def test_an_all_zero_payload_keeps_one_byte_as_pymavlink_does() -> None:

@@ -9,7 +9,6 @@ own `conflicted`, over random holds, engagements, silent autopilots and conflict
 from __future__ import annotations
 
 import types
-from collections.abc import Hashable
 from typing import Any
 
 from hypothesis import given, settings
@@ -20,21 +19,9 @@ from gcs_rv.link import Link, LinkConfig
 from gcs_rv.station.profiles import FIELD
 from gcs_rv.station.station import Station, StationConfig
 from tests.link.helpers import packer, rover_heartbeat
+from tests.link.test_fast_send import Wire
 
 ROVERS = range(1, 7)
-
-
-class Wire:
-    datagram = True
-    local_address = None
-
-    def __init__(self) -> None:
-        self.fixed_peers: list[Hashable] = []
-        self.written: list[tuple[Hashable, bytes]] = []
-
-    def write(self, peer: Hashable, data: bytes) -> bool:
-        self.written.append((peer, data))
-        return True
 
 
 def _peer(rover: int, second: bool = False) -> tuple[str, int]:
