@@ -19,7 +19,7 @@ from gcs_rv.core.control import ControlConfig, correct_bearing, speed_toward, st
 from gcs_rv.core.encounter import EncounterConfig, Encounters
 from gcs_rv.core.faults import SIGHTED, FaultConfig, FaultMonitor, RoverInputs
 from gcs_rv.core.goal import GoalDrive
-from gcs_rv.core.hierarchy import Hierarchy
+from gcs_rv.core.hierarchy import EXCLUDED, Hierarchy
 from gcs_rv.core.model import (
     Event,
     EventKind,
@@ -43,7 +43,6 @@ DRIVEN = frozenset({RoverState.MOVING, RoverState.FOLLOWING})
 _MOVING = RoverState.MOVING  # (a global reads faster than an enum's member, per rover)
 _NO_COMMAND = VelocityCommand(0, 0.0, 0.0)  # a place held in `_commands`' output
 _UNREAD = Neighbour(0, 0.0, 0.0)  # a pair not in the step's memo yet
-_UNJUDGED = frozenset({RoverState.FAULTY, RoverState.LOST})  # not told to the fault monitor
 _WITH_LEADER = frozenset({RoverState.MOVING, RoverState.MERGED})
 # commanded, and with nobody leading told to hold still whatever they sense
 _HELD = frozenset(
@@ -309,7 +308,7 @@ class RendezvousController:
         inputs: dict[RoverId, RoverInputs] = {}
         telemetry, avoided_t_s, leading = self._latest.telemetry, self._avoided_t_s, self._leading
         window_s = self.config.faults.still_window_s  # steered round something this lately
-        moving, excluded, any_avoided = RoverState.MOVING, _UNJUDGED, bool(avoided_t_s)
+        moving, excluded, any_avoided = RoverState.MOVING, EXCLUDED, bool(avoided_t_s)
         seen, read = self._seen, self._sight.get  # (the memo read first: most pairs are in it)
         make = tuple.__new__
         for rover, role in sorted(h.roles.items()):
