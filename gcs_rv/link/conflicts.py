@@ -92,20 +92,16 @@ class SourceConflicts:
 
     def conflicted(self, system_id: int) -> bool:
         """Is any component of this system claimed by two sources (and not yet resolved)?"""
-        if not self._conflicted:  # asked for every list received: the usual answer, at once
-            return False
-        return any(key[0] == system_id for key in self._conflicted)
+        return not self.unconflicted(system_id)
 
     def conflicted_systems(self) -> set[int]:
         """The systems `conflicted` says yes for (one set a tick, not one call a rover)."""
         return {key[0] for key in self._conflicted}
 
     def unconflicted(self, system_id: int) -> bool:
-        """`not conflicted(system_id)`, for the station's check of every list it receives
-        (one call a list at 1000 rovers, not three through the link)."""
-        if not self._conflicted:
-            return True
-        return not any(key[0] == system_id for key in self._conflicted)
+        """`not conflicted(system_id)`: the station asks it of every list it receives (one
+        call a list at 1000 rovers), so the usual answer, no conflict at all, comes at once."""
+        return not self._conflicted or system_id not in self.conflicted_systems()
 
     def key_conflicted(self, key: VehicleKey) -> bool:
         return key in self._conflicted

@@ -76,8 +76,11 @@ def test_the_tracker_follows_the_rule(seq: list[tuple[str, Key, str]], max_sourc
         want = [SourceConflict(k, peers) for k, peers in ref.conflicted.items()]
         assert sorted(tracker.conflicts(), key=repr) == sorted(want, key=repr)
         assert all(tracker.trusted(k) == p for k, p in ref.trusted.items())
+        claimed = {k[0] for k in ref.conflicted}
+        assert tracker.conflicted_systems() == claimed
         for system in (1, 2, 3):
-            assert tracker.unconflicted(system) is not tracker.conflicted(system)
+            assert tracker.unconflicted(system) is (system not in claimed)
+            assert tracker.conflicted(system) is (system in claimed)
 
 
 def test_a_steady_source_then_a_second_one_that_keeps_speaking_is_a_conflict() -> None:
