@@ -220,13 +220,8 @@ class Link:
             verdict = sources_observe(comp_key, peer)
             if verdict is not OK and not self._on_conflict(verdict, comp_key, p):
                 continue
-            if src not in p.systems:
-                p.systems.add(src)
-                self._routes[src] = peer
-                self._setpoint_routes.clear()
-            if component_routes.get(comp_key) != peer:
-                component_routes[comp_key] = peer
-                self._setpoint_routes.clear()
+            if src not in p.systems or component_routes.get(comp_key) != peer:
+                self._learn_route(peer, p, comp_key)
             event = registry_observe(msg, now_s)
             if event is not None:
                 if isinstance(event, VehicleAppeared) and self.sources.key_conflicted(comp_key):
@@ -253,16 +248,21 @@ class Link:
         verdict = self.sources.observe(key, peer)
         if verdict is not OK and not self._on_conflict(verdict, key, p):
             return
+        if src not in p.systems or self._component_routes.get(key) != peer:
+            self._learn_route(peer, p, key)
+        self.registry.observe_frame(key, seq, now_s)
+        self._hand_raw(self._raw_sinks[msg_id][1], src, comp, payload)
+
+    def _learn_route(self, peer: PeerId, p: _Peer, key: tuple[int, int]) -> None:
+        """A delivered frame of `key` came from `peer`: it routes the system, if the peer had
+        not spoken for it, and the component. (Asked only when one of them is new: the
+        usual frame changes nothing.) The setpoints' routes are made again."""
+        src = key[0]
         if src not in p.systems:
             p.systems.add(src)
             self._routes[src] = peer
-            self._setpoint_routes.clear()
-        routes = self._component_routes
-        if routes.get(key) != peer:
-            routes[key] = peer
-            self._setpoint_routes.clear()
-        self.registry.observe_frame(key, seq, now_s)
-        self._hand_raw(self._raw_sinks[msg_id][1], src, comp, payload)
+        self._component_routes[key] = peer
+        self._setpoint_routes.clear()
 
     def _hand_raw(self, sink: RawSink, src: int, comp: int, payload: bytes | bytearray) -> None:
         try:
@@ -450,14 +450,18 @@ class Link:
 
     def _targets(self, system_id: int | None, component_id: int | None) -> list[PeerId]:
         """The peers `send` writes to: the route of this system (component), else all."""
-        route = None
-        if system_id is not None:
-            route = (
-                self._component_routes.get((system_id, component_id))
-                if component_id is not None
-                else None
-            ) or self._routes.get(system_id)
+        route = self._route(system_id, component_id)
         return [route] if route is not None else list(self._peers)
+
+    def _route(self, system_id: int | None, component_id: int | None) -> PeerId | None:
+        """The peer this system (component) is reached by, if any is known."""
+        if system_id is None:
+            return None
+        return (
+            self._component_routes.get((system_id, component_id))
+            if component_id is not None
+            else None
+        ) or self._routes.get(system_id)
 
     def send_velocity(
         self,
@@ -532,7 +536,7 @@ class Link:
         """Where `send_velocity` writes this system's setpoint, as (peer, codec): its route,
         kept in `_setpoint_routes` until a route or peer changes, else every peer (not kept:
         a new peer is one more)."""
-        route = self._component_routes.get((system_id, 1)) or self._routes.get(system_id)
+        route = self._route(system_id, 1)
         if route is None:
             return [(peer, p.codec) for peer, p in self._peers.items()]
         hit = self._setpoint_routes[system_id] = (route, self._peers[route].codec)

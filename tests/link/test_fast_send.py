@@ -270,12 +270,12 @@ route_ops = st.lists(
 def test_a_batch_follows_routes_as_they_change(ops: list[Any]) -> None:
     """`send_velocities` keeps each routed target's peer between ticks: routes made, moved,
     conflicted, trusted and dropped in between, it still writes where `send_velocity`
-    writes, one by one, on a twin link fed the same."""
+    writes, one by one, on a twin link fed the same. The first link takes the lists by the
+    raw lane, the twin as messages: the routes they learn must be the same too."""
     t_s = [1.0]
     links = [_link(t_s), _link(t_s)]
-    for link, _ in links:
-        link.on_raw("GCSRV_NEIGHBOUR_LIST", lambda src, comp, payload: None)
-        assert link._lane is not None
+    links[0][0].on_raw("GCSRV_NEIGHBOUR_LIST", lambda src, comp, payload: None)
+    assert links[0][0]._lane is not None and links[1][0]._lane is None
     for op in ops:
         outcomes = []
         for k, (link, _) in enumerate(links):
@@ -296,6 +296,9 @@ def test_a_batch_follows_routes_as_they_change(ops: list[Any]) -> None:
             elif MOVES[op[2]] in link._peers:
                 link.trust_source(op[1], 1, MOVES[op[2]])
         assert outcomes[:1] == outcomes[1:]
+        lane, plain = links[0][0], links[1][0]
+        assert lane._component_routes == plain._component_routes
+        assert lane._routes == plain._routes
     assert links[0][1].written == links[1][1].written
 
 
