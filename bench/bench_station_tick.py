@@ -62,7 +62,7 @@ from gcs_rv.protocol import NeighbourEntry, encode_neighbour_list, load_dialect
 from gcs_rv.station.collector import tune_collector
 from gcs_rv.station.inputs import AUTOPILOT, COMPANION, Inbound
 from gcs_rv.station.recording import CoreFeed, NoRecorder
-from gcs_rv.station.station import _from_core
+from gcs_rv.station.station import _from_core, sendable
 from gcs_rv.station.wiring import wire_inbound
 
 D = load_dialect()
@@ -335,28 +335,26 @@ class StationTick:
             late = [s for s in inbound.rovers if s not in self.engaged_ids]
             assert not late, late
         t3 = cpu_s()
-        aps = [  # Station.autopilot_ids
-            {s for s, c in keys if c == AUTOPILOT and 1 <= s <= 250}
-            for keys in (link.registry.keys() for link in links)
-        ]
-        # as Station._send: the commands to engaged rovers with an autopilot heard, not held
-        # (none here) and not claimed by two sources, each by its link (the bench's id map)
-        barred = [self.held | link.sources.conflicted_systems() for link in links]
-        engaged, where = self.engaged, self.where
+        # as Station._send, by the core's ids: the autopilots heard (Station.autopilot_ids),
+        # and none held (none here) or claimed by two sources, over the bench's links
+        heard: set[int] = set()
+        barred = set(self.held)
+        for k, link in enumerate(links):
+            base = k * PER_LINK
+            keys = link.registry.keys()
+            heard.update(base + s for s, c in keys if c == AUTOPILOT and 1 <= s <= 250)
+            barred.update(base + s for s in link.sources.conflicted_systems())
+        sending = sendable(result.commands, self.engaged, heard, barred)
         setpoints: list[list[tuple[int, float, float]]] = [[] for _ in links]
-        sending = []
-        for cmd in result.commands:
+        where = self.where
+        for cmd in sending:
             k, sysid = where[cmd.rover_id]
-            if cmd.rover_id in engaged and sysid in aps[k] and sysid not in barred[k]:
-                setpoints[k].append((sysid, cmd.vx_m_s, cmd.vy_m_s))
-                sending.append(cmd)
+            setpoints[k].append((sysid, cmd.vx_m_s, cmd.vy_m_s))
         for link, batch in zip(links, setpoints, strict=True):
             if batch:
                 link.send_velocities(batch)
-        if sending:
-            self.commanded.update({c.rover_id: c for c in sending})
-            fastest = max(c.speed_m_s for c in sending)
-            self.record.max_speed_m_s = max(self.record.max_speed_m_s, fastest)
+        self.commanded.update({c.rover_id: c for c in sending})
+        self.record.note_sent(sending)
         t4 = cpu_s()
         self.stages_s = (t1 - t0, t2 - t1, t3 - t2, t4 - t3)
         return result

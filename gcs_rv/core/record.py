@@ -4,10 +4,11 @@ Pure: fed the core's step results; the station and the in-process simulator both
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from gcs_rv.core.controller import StepResult
-from gcs_rv.core.model import RoverState
+from gcs_rv.core.model import RoverState, VelocityCommand
 
 
 @dataclass(slots=True)
@@ -46,3 +47,9 @@ class Record:
                 states.append(state.value)
         if result.gathered and self.gathered_s is None:
             self.gathered_s = result.t_s
+
+    def note_sent(self, commands: Sequence[VelocityCommand]) -> None:
+        """Commands sent at one tick: the fastest of the run is kept."""
+        if commands:
+            fastest = max(c.speed_m_s for c in commands)
+            self.max_speed_m_s = max(self.max_speed_m_s, fastest)

@@ -18,7 +18,8 @@ import enum
 import math
 import time
 from collections import deque
-from collections.abc import Callable, Coroutine, Mapping
+from collections.abc import Callable, Coroutine, Iterable, Mapping
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass
 from typing import Any
 
@@ -359,24 +360,16 @@ class Station:
         return ""
 
     def _send(self, result: StepResult) -> None:
-        """Each command to its rover, but not to one held, one never set to GUIDED and armed
-        in this run, one whose autopilot was never heard, or one whose id two sources claim
-        (who would it reach? the rover stops by itself, Rover's 3 s). Sets, once a tick:
-        1000 commands a tick at 1000 rovers."""
-        aps = self.autopilot_ids()
+        """Each command `sendable` lets through to its rover; a rover barred is held, or its
+        id is claimed by two sources (who would it reach? the rover stops by itself, Rover's
+        3 s)."""
         barred = self._held | self.link.sources.conflicted_systems()
-        engaged = self._engaged
-        sending = [
-            c
-            for c in result.commands
-            if c.rover_id in engaged and c.rover_id in aps and c.rover_id not in barred
-        ]
+        sending = sendable(result.commands, self._engaged, self.autopilot_ids(), barred)
         if not sending:
             return
         self.link.send_velocities([(c.rover_id, c.vx_m_s, c.vy_m_s) for c in sending])
         self.commanded.update({c.rover_id: c for c in sending})
-        fastest = max(c.speed_m_s for c in sending)
-        self.record.max_speed_m_s = max(self.record.max_speed_m_s, fastest)
+        self.record.note_sent(sending)
 
     async def _statuses(self) -> None:
         """Each companion hears its rover's role (its target, for eq. 10 at the rover)."""
@@ -540,6 +533,22 @@ class Station:
     def moving(self) -> bool:
         views = self.result.views if self.result else ()
         return self.phase in DRIVING and any(v.state is RoverState.MOVING for v in views)
+
+
+def sendable(
+    commands: Iterable[VelocityCommand],
+    engaged: AbstractSet[int],
+    autopilots: AbstractSet[int],
+    barred: AbstractSet[int],
+) -> list[VelocityCommand]:
+    """The commands a station sends: to rovers set to GUIDED and armed in this run, whose
+    autopilot it has heard, not barred. (Sets made once a tick, one test a command: 1000
+    commands a tick at 1000 rovers; the tick bench sends by it too.)"""
+    return [
+        c
+        for c in commands
+        if c.rover_id in engaged and c.rover_id in autopilots and c.rover_id not in barred
+    ]
 
 
 def _from_core(event: Event) -> StationEvent:

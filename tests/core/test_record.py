@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gcs_rv.core.controller import StepResult
-from gcs_rv.core.model import RoverState, RoverView
+from gcs_rv.core.model import RoverState, RoverView, VelocityCommand
 from gcs_rv.core.record import Record
 from gcs_rv.core.tree import shortest_path_tree
 
@@ -71,3 +71,12 @@ def test_a_target_given_again_after_none_is_not_repeated() -> None:
         rec.note(StepResult(0.0, (), (), (view,), _TREE, False, False))
     assert rec.targets == {1: [2, 3, 2]}
     assert rec.states == {1: ["moving"]}
+
+
+def test_the_fastest_command_sent_is_kept_across_ticks() -> None:
+    rec = Record()
+    rec.note_sent([])
+    assert rec.max_speed_m_s == 0.0
+    rec.note_sent([VelocityCommand(1, 0.3, 0.4), VelocityCommand(2, 0.1, 0.0)])
+    rec.note_sent([VelocityCommand(1, 0.2, 0.0)])
+    assert rec.max_speed_m_s == 0.5
