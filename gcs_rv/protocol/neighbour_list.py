@@ -246,12 +246,6 @@ class NeighbourListAssembler:
         list whose page the caller keeps; is it delivered (`_add` of page 0 of 1)?"""
         return self._pages.add_whole
 
-    def add_wholes(
-        self, rover_ids: Sequence[int], list_seqs: Sequence[int], times_s: Sequence[float]
-    ) -> list[bool]:
-        """`whole_adder()` of each one-page list, in order, at once: which are delivered."""
-        return self._pages.add_wholes(rover_ids, list_seqs, times_s)
-
     def add_page(self, page: NeighbourListPage, now_s: float) -> NeighbourList | None:
         done = self._add(_page_columns(page), now_s)
         return None if done is None else done.to_list()

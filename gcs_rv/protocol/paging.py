@@ -11,7 +11,6 @@ comes in as `now_s` so tests drive it with a fake clock.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Generic, TypeVar
 
@@ -141,14 +140,6 @@ class PageAssembler(Generic[P]):
         src.delivered_seq = seq
         self.stats.completed += 1
         return True
-
-    def add_wholes(
-        self, sources: Sequence[int], seqs: Sequence[int], times_s: Sequence[float]
-    ) -> list[bool]:
-        """`add_whole` of each set of one page, in order (a station's tick of one-page lists
-        at once): which are delivered."""
-        add = self.add_whole
-        return [add(s, q, t) for s, q, t in zip(sources, seqs, times_s, strict=True)]
 
     def forget(self, source: int) -> None:
         """Drop all state of a source (for instance when the registry marks it lost)."""

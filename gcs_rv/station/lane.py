@@ -122,7 +122,7 @@ def drain(inbound: Inbound, kept: list[Kept]) -> None:
 
 
 def _drain_whole(inbound: Inbound, pages: Pages, times: list[float]) -> None:
-    """`drain` of pages that are all one-page lists: the assembler takes them in one call (a
+    """`drain` of pages that are all one-page lists: the assembler takes each (`whole_adder`; a
     page with a bad yaw never reaches it), the lists that pass go to the core as one block."""
     drops = inbound.counted_drops
     rows = np.flatnonzero(~pages.bad_yaw)
@@ -130,10 +130,14 @@ def _drain_whole(inbound: Inbound, pages: Pages, times: list[float]) -> None:
         drops[screening.BAD_PAGE] += len(times) - len(rows)
     at = rows.tolist()
     raw = pages.raw
-    delivered = inbound.assembler.add_wholes(
-        raw["rover_id"][rows].tolist(),
-        raw["list_seq"][rows].tolist(),
-        times if len(at) == len(times) else [times[i] for i in at],
+    add_whole = inbound.assembler.whole_adder()
+    delivered = list(
+        map(
+            add_whole,
+            raw["rover_id"][rows].tolist(),
+            raw["list_seq"][rows].tolist(),
+            times if len(at) == len(times) else [times[i] for i in at],
+        )
     )
     faults = first_faults(pages, rows)
     if all(delivered) and faults.count(None) == len(faults):  # the usual tick: all pass

@@ -158,38 +158,3 @@ def test_a_one_page_set_is_assembled_alike_by_add_and_add_whole(
             got = fast.add(ref, now_s)
         assert got == expected
         assert fast.stats == plain.stats
-
-
-@settings(max_examples=400, deadline=None)
-@given(refs=st.lists(page_ref, max_size=30))
-def test_runs_of_one_page_sets_are_assembled_alike_by_add_wholes(
-    refs: list[tuple[int, int, int, int, int, float]],
-) -> None:
-    """`add_wholes` (a tick's one-page lists in one call) delivers, drops and counts exactly
-    what `add` does page by page; each run of one-page sets between longer ones is one call."""
-    from gcs_rv.protocol.paging import PageAssembler, PageRef
-
-    plain: PageAssembler[str] = PageAssembler(1 << 16, forget_after_s=3.0)
-    batch: PageAssembler[str] = PageAssembler(1 << 16, forget_after_s=3.0)
-    now_s, expected, got = 0.0, [], []
-    run: list[tuple[int, int, float]] = []
-
-    def flush() -> None:
-        sources, seqs, times = zip(*run, strict=True) if run else ((), (), ())
-        got.extend(batch.add_wholes(sources, seqs, times))
-        run.clear()
-
-    for source, seq, index, count, meta, dt_s in refs:
-        now_s += dt_s
-        index = min(index, count - 1)
-        ref = PageRef(source, seq, index, count, meta, f"{seq}/{index}")
-        done = plain.add(ref, now_s)
-        if count == 1:
-            expected.append(done is not None)
-            run.append((source, seq, now_s))
-        else:
-            flush()
-            assert batch.add(ref, now_s) == done
-    flush()
-    assert got == expected
-    assert batch.stats == plain.stats
