@@ -276,7 +276,7 @@ class RendezvousController:
                 self.encounters.forget(rover)
                 self.monitor.forget(rover)
         h.mark(sorted(self.faulty), RoverState.FAULTY)
-        events += h.replan(self.tree, now_s, self._senses)
+        events += h.replan(self.tree, now_s, self._senses, self.topology.linked)
         events.append(
             Event(
                 now_s,

@@ -31,7 +31,7 @@ Pure: encounters and sensing come in as predicates; the caller owns the sensing.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Collection, Iterable
 from dataclasses import dataclass, field
 
 from gcs_rv.core.columns import build_many
@@ -39,6 +39,8 @@ from gcs_rv.core.model import Event, EventKind, RoverId, RoverState, RoverView
 from gcs_rv.core.tree import Tree
 
 Pairwise = Callable[[RoverId, RoverId], bool]
+# the rovers a pairwise sensing can be true of with a rover, either way round (a superset)
+Linked = Callable[[RoverId], Collection[RoverId]]
 
 HOLDING = frozenset({RoverState.MERGED, RoverState.ARRIVED, RoverState.FOLLOWING})
 DONE = frozenset({RoverState.ARRIVED, RoverState.FOLLOWING})
@@ -100,7 +102,12 @@ class Hierarchy:
 
     # -- replanning -------------------------------------------------------------------------
 
-    def replan(self, tree: Tree, t_s: float, senses: Pairwise) -> list[Event]:
+    def replan(
+        self, tree: Tree, t_s: float, senses: Pairwise, linked: Linked | None = None
+    ) -> list[Event]:
+        """Carry the plan into `tree`. `linked(rover)`, if given, names every rover that
+        `senses` can be true of with `rover`, either way round (any superset will do): a
+        rover's new holder is then sought among those alone, not among all of T."""
         events: list[Event] = []
         if tree.root != self.tree.root:
             events.append(Event(t_s, EventKind.ROOT_CHANGED, tree.root, self.tree.root))
@@ -129,27 +136,33 @@ class Hierarchy:
             gone = rover not in members and rover not in unreachable
             if gone and role.state not in EXCLUDED:
                 role.state, role.target = RoverState.LOST, None
-        self._rehome_holds(tree, senses)
+        self._rehome_holds(tree, senses, linked)
         return events
 
     def _can_hold(self, rover: RoverId) -> bool:
         role = self.roles.get(rover)
         return role is not None and role.state not in EXCLUDED | {RoverState.UNREACHABLE}
 
-    def _rehome_holds(self, tree: Tree, senses: Pairwise) -> None:
+    def _rehome_holds(self, tree: Tree, senses: Pairwise, linked: Linked | None) -> None:
         """A dropped rover whose holder can hold no more (it dropped out of T too, or is lost
         or faulty) is held for by a rover of T it senses, or that senses it, the lowest id
         first: that rover is the one whose driving off would leave it behind (the paper's
         Scenario 3 when R1 powers off just as R2's marginal link to R3 flickers). The hold
-        keeps its start: a rover is held for `hold_s` in all, however often it is rehomed."""
+        keeps its start: a rover is held for `hold_s` in all, however often it is rehomed.
+        (Asked of all of T, a homeless rover cost two `senses` per member at every replan:
+        at 1000 rovers, with a dozen homeless, half a tick; `linked` names the few it may
+        sense, or be sensed by.)"""
         homeless = sorted(
             r for r, (_, holder) in self.dropped.items() if not self._can_hold(holder)
         )
         if not homeless:
             return
-        able = [m for m in sorted(tree.members) if self._can_hold(m)]
+        members, can_hold = tree.members, self._can_hold
+        able = [m for m in sorted(members) if can_hold(m)] if linked is None else []
         for rover in homeless:
             since_s = self.dropped[rover][0]
+            if linked is not None:
+                able = [m for m in sorted(linked(rover)) if m in members and can_hold(m)]
             for other in able:
                 if other != rover and (senses(rover, other) or senses(other, rover)):
                     self.dropped[rover] = (since_s, other)

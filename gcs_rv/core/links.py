@@ -230,6 +230,12 @@ class LinkStore:
         self.rev[new[has]] = back[has]
         self.rev[back[has]] = new[has]
 
+    def partners(self, rover: RoverId) -> set[RoverId]:
+        """The rovers with a slot from `rover` or to it."""
+        n = self.n
+        src, dst = self.src[:n], self.dst[:n]
+        return set(dst[src == rover].tolist()).union(src[dst == rover].tolist())
+
     def forget(self, keep: Mask) -> None:
         """Keep only the slots where `keep`, in their order."""
         n = self.n

@@ -185,6 +185,14 @@ class Topology:
             return None
         return sample
 
+    def linked(self, rover: RoverId) -> set[RoverId]:
+        """Every rover `sensed` may answer of with `rover`, either way round: those it has
+        listed, and those that have listed it, since their links were last forgotten (for
+        any other pair, `sensed` is None)."""
+        if self._pending:
+            self._links.flush()
+        return self._links.partners(rover)
+
     def sensed_many(
         self, a: list[RoverId], b: list[RoverId], now_s: float
     ) -> list[Neighbour | None]:

@@ -7,9 +7,11 @@ it now asks `Tree.on_path`: the same test file holds `on_path` equal to membersh
 `path_to_root` on every member of random trees, so the reference does not copy it.)
 
 `replan` asks `_carry_over` of every rover of the new tree, where it now skips a rover already
-heading for its new parent (that test file holds the replans equal). `step` lists the rovers
-that count before it asks whether all have arrived, where it now stops at the first that has
-not, and `_encounters` reads the states through `RoverState`; the step test holds them equal.
+heading for its new parent, and seeks a homeless rover's new holder among all of T, where it
+now asks only the rovers it is linked with (that test file holds the replans equal). `step`
+lists the rovers that count before it asks whether all have arrived, where it now stops at
+the first that has not, and `_encounters` reads the states through `RoverState`; the step
+test holds them equal.
 
 `_unmet`, `_settle` and `views` are the step's as first written, before the settle passes
 looked only at the rovers each rule can change; `test_hierarchy_step_reference.py` holds the
@@ -18,7 +20,7 @@ steps equal.
 
 from __future__ import annotations
 
-from gcs_rv.core.hierarchy import ACTIVE, DONE, EXCLUDED, HOLDING, Hierarchy, Pairwise
+from gcs_rv.core.hierarchy import ACTIVE, DONE, EXCLUDED, HOLDING, Hierarchy, Linked, Pairwise
 from gcs_rv.core.model import Event, EventKind, RoverId, RoverState, RoverView
 from gcs_rv.core.tree import Tree
 
@@ -28,7 +30,10 @@ class ReferenceHierarchy(Hierarchy):
     every rover) and views, and the replan that carries every rover over, otherwise the
     same state machine."""
 
-    def replan(self, tree: Tree, t_s: float, senses: Pairwise) -> list[Event]:
+    def replan(
+        self, tree: Tree, t_s: float, senses: Pairwise, linked: Linked | None = None
+    ) -> list[Event]:
+        """(`linked` is not read: a homeless rover asks every member of T.)"""
         events: list[Event] = []
         if tree.root != self.tree.root:
             events.append(Event(t_s, EventKind.ROOT_CHANGED, tree.root, self.tree.root))
@@ -52,8 +57,23 @@ class ReferenceHierarchy(Hierarchy):
             gone = rover not in tree.members and rover not in tree.unreachable
             if gone and role.state not in EXCLUDED:
                 role.state, role.target = RoverState.LOST, None
-        self._rehome_holds(tree, senses)
+        self._rehome_holds_plainly(tree, senses)
         return events
+
+    def _rehome_holds_plainly(self, tree: Tree, senses: Pairwise) -> None:
+        """`_rehome_holds` as first written: each homeless rover asks every member of T."""
+        homeless = sorted(
+            r for r, (_, holder) in self.dropped.items() if not self._can_hold(holder)
+        )
+        if not homeless:
+            return
+        able = [m for m in sorted(tree.members) if self._can_hold(m)]
+        for rover in homeless:
+            since_s = self.dropped[rover][0]
+            for other in able:
+                if other != rover and (senses(rover, other) or senses(other, rover)):
+                    self.dropped[rover] = (since_s, other)
+                    break
 
     def step(self, t_s: float, met: Pairwise, senses: Pairwise) -> list[Event]:
         events: list[Event] = []

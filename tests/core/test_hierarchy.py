@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import networkx as nx
+import pytest
 
 from gcs_rv.core.hierarchy import Hierarchy
 from gcs_rv.core.model import EventKind, RoverId
@@ -303,6 +304,23 @@ def test_a_dropped_rover_whose_target_dropped_too_is_held_for_by_a_rover_it_sens
     h.replan(tree_of([(1, 4), (3, 4)]), 8.0, one_way.senses)  # the link is back
     h.step(8.0, one_way.met, one_way.senses)
     assert h.target(3) == 4 and states(h)[4] is S.WAITING and h.held_for(8.0) == {}
+
+
+@pytest.mark.parametrize("told", [False, True])
+def test_the_lowest_id_that_senses_a_homeless_rover_holds_for_it(told: bool) -> None:
+    """5 heads for 3, 3 for 2; 3 and 5 drop out of T together. 5 senses 2 and 8, so 2 must
+    hold for it, the lower id, whether the hierarchy asks all of T or only the rovers 5 is
+    linked with; in either, a set comes in some other order (8 first), as the check says."""
+    sensing = Sensing()
+    h, _ = Hierarchy.start(tree_of([(1, 2), (1, 8), (2, 3), (3, 5)]), 0.0, hold_s=10.0)
+    h.step(0.0, sensing.met, sensing.senses)
+    assert (h.target(5), h.target(3)) == (3, 2)
+    dropped = tree_with_isolated([(1, 2), (1, 8)], [3, 5])
+    linked = {5: {8, 2}}
+    assert list(dropped.members) != sorted(dropped.members) and list(linked[5]) == [8, 2]
+    sees = only_sensing((5, 8), (5, 2))
+    h.replan(dropped, 5.0, sees.senses, (lambda r: linked.get(r, set())) if told else None)
+    assert h.held_for(5.0) == {3: 2, 5: 2}
 
 
 def test_a_rehomed_hold_ends_when_the_first_one_would_have() -> None:

@@ -74,11 +74,24 @@ def replanned(
     cls: type[Hierarchy],
     plan: tuple[Tree, Tree, dict[RoverId, _Role], set[tuple[int, int]]],
     all_sensed: bool,
+    told: bool = False,
 ) -> tuple[object, ...]:
+    """The plan replanned by `cls`; if `told`, told whom each rover may sense, or be sensed
+    by, either way (the reference does not read it)."""
     old, new, roles, sensed = plan
+    everyone = set(roles) | old.members | new.members | old.unreachable | new.unreachable
+
+    def senses(a: RoverId, b: RoverId) -> bool:
+        return all_sensed or (a, b) in sensed
+
+    def linked(rover: RoverId) -> set[RoverId]:
+        if all_sensed:
+            return everyone
+        return {b for a, b in sensed if a == rover} | {a for a, b in sensed if b == rover}
+
     h = cls(tree=old, roles=copy.deepcopy(roles), hold_s=30.0)
     h.dropped = {r: (0.0, r % 7 + 1) for r in sorted(roles)[::3]}
-    events = h.replan(new, 5.0, lambda a, b: all_sensed or (a, b) in sensed)
+    events = h.replan(new, 5.0, senses, linked if told else None)
     return (
         {r: (role.state, role.target) for r, role in h.roles.items()},
         events,
@@ -89,11 +102,14 @@ def replanned(
 
 
 @settings(max_examples=300, deadline=None)
-@given(plan=plans(), all_sensed=st.booleans())
+@given(plan=plans(), all_sensed=st.booleans(), told=st.booleans())
 def test_replan_equals_the_plain_walks(
-    plan: tuple[Tree, Tree, dict[RoverId, _Role], set[tuple[int, int]]], all_sensed: bool
+    plan: tuple[Tree, Tree, dict[RoverId, _Role], set[tuple[int, int]]],
+    all_sensed: bool,
+    told: bool,
 ) -> None:
-    assert replanned(Hierarchy, plan, all_sensed) == replanned(ReferenceHierarchy, plan, all_sensed)
+    expected = replanned(ReferenceHierarchy, plan, all_sensed)
+    assert replanned(Hierarchy, plan, all_sensed, told) == expected
 
 
 def test_a_loop_of_kept_targets_is_broken_the_same_way() -> None:

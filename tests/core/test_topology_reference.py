@@ -5,7 +5,8 @@ directed link of the fleet); tests/core/topology_reference.py is the same machin
 plainly. Random fleets send random lists -- rovers falling silent and coming back, neighbours
 left out, RSSI either side of both thresholds, late (older) lists, unknown ranges, flooded
 edges -- and after every update both must say the same: the change, G with its weights, what
-each rover senses of each other, and every link's hysteresis state.
+each rover senses of each other, which rovers each is linked with, and every link's
+hysteresis state.
 """
 
 from __future__ import annotations
@@ -91,6 +92,10 @@ def run_both(ticks: list[Tick], period: float) -> None:
         change, expected = fast.update(now), plain.update(now)
         assert same_change(change, expected), f"tick {i}"
         assert state(fast, now) == state(plain, now), f"tick {i}"
+        heard = plain._heard_sets()
+        for a in ROVERS:  # every rover a list named it in, or that its lists named
+            either_way = heard.get(a, set()) | {b for b, s in heard.items() if a in s}
+            assert fast.linked(a) == either_way, f"tick {i}, rover {a}"
 
 
 @settings(max_examples=300, deadline=None)
