@@ -56,6 +56,62 @@ class _Progress:
 
 
 @dataclass(slots=True)
+class _Bearings:
+    """A child's window of bearings to its parent, `samples` (t_s, bearing_rad), oldest first.
+
+    The drift is each sample's turn from the oldest, and the oldest changes on most ticks, so
+    each tick would read the whole window again. To say at once that nothing has drifted, each
+    sample's turn from a fixed `anchor_rad` (wrapped) is kept too, in two queues whose fronts
+    are the window's highest and lowest (`high` falling, `low` rising): while those are less
+    than the threshold apart, so are all the turns, and only then is the window read whole."""
+
+    samples: deque[tuple[float, float]]
+    anchor_rad: float
+    high: deque[tuple[float, float]] = field(default_factory=deque)  # (t_s, turn), falling
+    low: deque[tuple[float, float]] = field(default_factory=deque)  # (t_s, turn), rising
+
+    def add(self, t_s: float, bearing_rad: float) -> None:
+        self.samples.append((t_s, bearing_rad))
+        turn = math.remainder(bearing_rad - self.anchor_rad, math.tau)
+        if turn != turn:  # NaN: passed over, as the drift's max passes it over
+            return
+        high, low = self.high, self.low
+        while high and high[-1][1] <= turn:
+            high.pop()
+        high.append((t_s, turn))
+        while low and low[-1][1] >= turn:
+            low.pop()
+        low.append((t_s, turn))
+
+    def expire(self, now_s: float, window_s: float) -> None:
+        for queue in (self.samples, self.high, self.low):
+            while queue and now_s - queue[0][0] > window_s:
+                queue.popleft()
+
+    def within(self, spread_rad: float) -> bool:
+        """Every sample's turn from the oldest is below `spread_rad`, as the queues say (False
+        if they cannot say: no turn kept, or the turns run across the wrap)."""
+        high, low = self.high, self.low
+        return bool(high) and high[0][1] - low[0][1] < spread_rad
+
+    def reanchor(self) -> None:
+        """Turns taken from the oldest sample again (after the window was read whole: its
+        turns from an anchor long past may have come to run across the wrap)."""
+        samples = list(self.samples)
+        self.high.clear()
+        self.low.clear()
+        self.anchor_rad = samples[0][1]
+        self.samples.clear()
+        for t_s, bearing_rad in samples:
+            self.add(t_s, bearing_rad)
+
+
+# (how far below the threshold the queues must keep the turns' spread: more than the
+# rounding of bearings of any size the sensors give)
+_SPREAD_MARGIN_RAD = 1e-6
+
+
+@dataclass(slots=True)
 class _Still:
     since_t_s: float
     fast_since_t_s: float | None = None
@@ -86,9 +142,7 @@ class FaultMonitor:
     config: FaultConfig = field(default_factory=FaultConfig)
     _progress: dict[RoverId, _Progress] = field(default_factory=dict)
     _still: dict[RoverId, _Still] = field(default_factory=dict)
-    _bearings: dict[tuple[RoverId, RoverId], deque[tuple[float, float]]] = field(
-        default_factory=dict
-    )
+    _bearings: dict[tuple[RoverId, RoverId], _Bearings] = field(default_factory=dict)
 
     def check(self, rovers: Mapping[RoverId, RoverInputs], now_s: float) -> list[Fault]:
         """Faults found at `now_s`; a rover is reported once per entry into its state."""
@@ -206,6 +260,7 @@ class FaultMonitor:
         tens of degrees -- with a bearing sensor read at 10 Hz that was a false fault."""
         cfg = self.config
         remainder, tau = math.remainder, math.tau
+        window_s, spread_rad = cfg.still_window_s, cfg.bearing_drift_rad - _SPREAD_MARGIN_RAD
         found: dict[tuple[RoverId, RoverId], str] = {}
         live: set[tuple[RoverId, RoverId]] = set()
         settled = self._settled
@@ -219,17 +274,20 @@ class FaultMonitor:
                 continue
             key = (child, parent)
             live.add(key)
-            history = self._bearings.get(key)
-            if history is None:
-                history = self._bearings[key] = deque()
-            history.append((now_s, obs.bearing_rad))
-            while history and now_s - history[0][0] > cfg.still_window_s:
-                history.popleft()
+            bearings = self._bearings.get(key)
+            if bearings is None:
+                bearings = self._bearings[key] = _Bearings(deque(), obs.bearing_rad)
+            bearings.add(now_s, obs.bearing_rad)
+            bearings.expire(now_s, window_s)
+            if bearings.within(spread_rad):
+                continue  # (then the drift below is less than the threshold)
+            history = bearings.samples
             ref = history[0][1]
             # |wrap_rad(x)| is |remainder(x, tau)| (wrap_rad moves only -pi, to pi)
             drift = max([abs(remainder(b - ref, tau)) for _, b in history])
             if drift > cfg.bearing_drift_rad:
                 found[key] = f"bearing drifted {math.degrees(drift):.0f} deg while holding still"
+            bearings.reanchor()
         for key in [k for k in self._bearings if k not in live]:
             del self._bearings[key]
         return found

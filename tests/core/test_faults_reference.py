@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -66,7 +67,7 @@ def test_the_monitor_equals_the_plain_reference(n: int, seed: int) -> None:
         assert fast.check(inputs, t_s) == plain.check(inputs, t_s)
         assert fast._progress == plain._progress
         assert fast._still == plain._still
-        assert fast._bearings == plain._bearings
+        assert {k: w.samples for k, w in fast._bearings.items()} == plain._bearings
         if rng.random() < 0.05:
             gone = int(rng.integers(1, n + 1))
             fast.forget(gone)
@@ -83,3 +84,24 @@ def test_the_fleets_find_faults_of_every_kind() -> None:
     assert any("hold still" in r for r in reasons)
     assert any("no progress" in r for r in reasons)
     assert any("bearing drifted" in r for r in reasons)
+
+
+@pytest.mark.parametrize("turn", [1.5, -1.5, math.pi, 0.9])
+def test_a_nan_bearing_in_the_window_hides_no_drift(turn: float) -> None:
+    """A child holding still reads its parent's bearing 0, 0.1, NaN, 0.2, then `turn`: the
+    fast monitor says what the reference says at every tick (a NaN read is passed over by the
+    drift, not by the rest of the window), and the reference finds the drift beyond 60 deg."""
+    fast, plain = FaultMonitor(CONFIG), faults_reference.FaultMonitor(CONFIG)
+    bearings = [0.0] * 8 + [0.1, math.nan, 0.2, turn]
+    found = []
+    for i, bearing in enumerate(bearings):
+        t_s = 0.1 * i
+        inputs = {
+            1: RoverInputs(RoverState.WAITING, 2, 0.0, Neighbour(2, bearing, -60.0, 1.0)),
+            2: RoverInputs(RoverState.WAITING, None, 0.0, None),
+        }
+        got = fast.check(inputs, t_s)
+        assert got == plain.check(inputs, t_s), f"tick {i}"
+        found += got
+    drifted = [f for f in found if "bearing drifted" in f.reason]
+    assert (len(drifted) == 1) is (abs(turn) > CONFIG.bearing_drift_rad)
