@@ -63,38 +63,41 @@ class _Bearings:
     each tick would read the whole window again. To say at once that nothing has drifted, each
     sample's turn from a fixed `anchor_rad` (wrapped) is kept too, in two queues whose fronts
     are the window's highest and lowest (`high` falling, `low` rising): while those are less
-    than the threshold apart, so are all the turns, and only then is the window read whole."""
+    than the threshold apart, so are all the turns; only when they are not is the window read
+    whole (tests/core/test_faults_reference.py holds the monitor equal to one that always
+    reads it)."""
 
     samples: deque[tuple[float, float]]
     anchor_rad: float
     high: deque[tuple[float, float]] = field(default_factory=deque)  # (t_s, turn), falling
     low: deque[tuple[float, float]] = field(default_factory=deque)  # (t_s, turn), rising
 
-    def add(self, t_s: float, bearing_rad: float) -> None:
-        self.samples.append((t_s, bearing_rad))
+    def steady(self, t_s: float, bearing_rad: float, window_s: float, spread_rad: float) -> bool:
+        """Add a sample, let go of those older than `window_s`, and say whether every turn
+        from the oldest is below `spread_rad`, as the queues tell (False if they cannot: no
+        turn kept, or the turns run across the wrap). A NaN bearing is passed over by the
+        queues, as the drift's max passes it over. (One call a pair a tick: kept to plain
+        steps.)"""
+        samples, high, low = self.samples, self.high, self.low
+        samples.append((t_s, bearing_rad))
         turn = math.remainder(bearing_rad - self.anchor_rad, math.tau)
-        if turn != turn:  # NaN: passed over, as the drift's max passes it over
-            return
-        high, low = self.high, self.low
-        while high and high[-1][1] <= turn:
-            high.pop()
-        high.append((t_s, turn))
-        while low and low[-1][1] >= turn:
-            low.pop()
-        low.append((t_s, turn))
-
-    def expire(self, now_s: float, window_s: float) -> None:
-        for queue in (self.samples, self.high, self.low):
-            while queue and now_s - queue[0][0] > window_s:
-                queue.popleft()
-
-    def within(self, spread_rad: float) -> bool:
-        """Every sample's turn from the oldest is below `spread_rad`, as the queues say (False
-        if they cannot say: no turn kept, or the turns run across the wrap)."""
-        high, low = self.high, self.low
+        if turn == turn:
+            sample = (t_s, turn)
+            while high and high[-1][1] <= turn:
+                high.pop()
+            high.append(sample)
+            while low and low[-1][1] >= turn:
+                low.pop()
+            low.append(sample)
+        while samples and t_s - samples[0][0] > window_s:
+            samples.popleft()
+        while high and t_s - high[0][0] > window_s:
+            high.popleft()
+        while low and t_s - low[0][0] > window_s:
+            low.popleft()
         return bool(high) and high[0][1] - low[0][1] < spread_rad
 
-    def reanchor(self) -> None:
+    def reanchor(self, window_s: float) -> None:
         """Turns taken from the oldest sample again (after the window was read whole: its
         turns from an anchor long past may have come to run across the wrap)."""
         samples = list(self.samples)
@@ -102,8 +105,8 @@ class _Bearings:
         self.low.clear()
         self.anchor_rad = samples[0][1]
         self.samples.clear()
-        for t_s, bearing_rad in samples:
-            self.add(t_s, bearing_rad)
+        for t_s, bearing_rad in samples:  # (all within the window of each other)
+            self.steady(t_s, bearing_rad, window_s, 0.0)
 
 
 # (how far below the threshold the queues must keep the turns' spread: more than the
@@ -277,9 +280,7 @@ class FaultMonitor:
             bearings = self._bearings.get(key)
             if bearings is None:
                 bearings = self._bearings[key] = _Bearings(deque(), obs.bearing_rad)
-            bearings.add(now_s, obs.bearing_rad)
-            bearings.expire(now_s, window_s)
-            if bearings.within(spread_rad):
+            if bearings.steady(now_s, obs.bearing_rad, window_s, spread_rad):
                 continue  # (then the drift below is less than the threshold)
             history = bearings.samples
             ref = history[0][1]
@@ -287,7 +288,7 @@ class FaultMonitor:
             drift = max([abs(remainder(b - ref, tau)) for _, b in history])
             if drift > cfg.bearing_drift_rad:
                 found[key] = f"bearing drifted {math.degrees(drift):.0f} deg while holding still"
-            bearings.reanchor()
+            bearings.reanchor(window_s)
         for key in [k for k in self._bearings if k not in live]:
             del self._bearings[key]
         return found
