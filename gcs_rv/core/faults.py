@@ -250,10 +250,6 @@ class FaultMonitor:
             return f"no progress toward {target} for {now_s - prog.best_t_s:.0f} s"
         return None
 
-    def _settled(self, rover: RoverId, now_s: float) -> bool:
-        still = self._still.get(rover)
-        return still is not None and now_s - still.since_t_s >= self.config.settle_s
-
     def _check_bearings(
         self, rovers: Mapping[RoverId, RoverInputs], now_s: float
     ) -> dict[tuple[RoverId, RoverId], str]:
@@ -266,20 +262,24 @@ class FaultMonitor:
         window_s, spread_rad = cfg.still_window_s, cfg.bearing_drift_rad - _SPREAD_MARGIN_RAD
         found: dict[tuple[RoverId, RoverId], str] = {}
         live: set[tuple[RoverId, RoverId]] = set()
-        settled = self._settled
+        still_of, settle_s, windows = self._still.get, cfg.settle_s, self._bearings
         for child, (state, parent, _, obs, _) in rovers.items():  # (unpacked: every rover)
             if state is not _WAITING or parent is None or obs is None:
                 continue
             held = rovers.get(parent)
             if held is None or held.state not in STILL:
                 continue
-            if not (settled(child, now_s) and settled(parent, now_s)):
+            # both held still for settle_s
+            mine, its = still_of(child), still_of(parent)
+            if mine is None or its is None:
+                continue
+            if not (now_s - mine.since_t_s >= settle_s and now_s - its.since_t_s >= settle_s):
                 continue
             key = (child, parent)
             live.add(key)
-            bearings = self._bearings.get(key)
+            bearings = windows.get(key)
             if bearings is None:
-                bearings = self._bearings[key] = _Bearings(deque(), obs.bearing_rad)
+                bearings = windows[key] = _Bearings(deque(), obs.bearing_rad)
             if bearings.steady(now_s, obs.bearing_rad, window_s, spread_rad):
                 continue  # (then the drift below is less than the threshold)
             history = bearings.samples
