@@ -440,13 +440,19 @@ def median_ms(values: list[float]) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rovers", default="10,60,250,1000")
-    parser.add_argument("--ticks", type=int, default=30, help="ticks per phase (creep, still)")
+    parser.add_argument(
+        "--ticks",
+        type=int,
+        default=100,
+        help="ticks per phase (creep, still): the plan's waits and holds build up over the "
+        "first seconds of a run, and their cost with them (docs/benchmarks.md)",
+    )
     parser.add_argument("--creep", type=float, default=0.05, help="creep speed, m/s")
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument(
         "--settle",
         type=int,
-        default=0,
+        default=300,
         help="ticks held still before the 5 warm-up ticks: the lists' fresh RSSI draws bring "
         "marginal edges up one by one for some seconds (docs/benchmarks.md), so that without "
         "settling every tick at 250+ rovers rebuilds the tree",
@@ -467,15 +473,16 @@ def main() -> None:
     print(
         f"one station tick; profile sim (R_m {SIM.sensing_range_m} m, ranges), mean degree "
         f"~{MEAN_DEGREE:.0f}, creep {args.creep} m/s, {args.settle} ticks settling, then "
-        f"{args.ticks} creeping + {args.ticks} still; CPU ms per tick (median); % core = "
-        f"share of one core at {RATE_HZ:.0f} Hz; load average {os.getloadavg()[0]:.1f} on "
+        f"{args.ticks} creeping + {args.ticks} still; CPU ms per tick (median; late: of the "
+        f"last third of the creeping ticks; mean: of all {2 * args.ticks}); % core = the "
+        f"mean's share of one core at {RATE_HZ:.0f} Hz; load average {os.getloadavg()[0]:.1f} on "
         f"{os.cpu_count()} cores; "
         f"garbage collector {'default' if args.default_gc else 'tuned (tune_collector)'}; "
         f"lists {'as messages' if args.no_lane else 'by the raw lane'}"
     )
     header = (
-        f"{'N':>5} {'E':>5} {'rebuilt':>8}  {'ours creep':>10} {'ours still':>10} "
-        f"{'ours rebuild':>12} {'bare':>7} {'ratio':>6} {'% core':>7}"
+        f"{'N':>5} {'E':>5} {'rebuilt':>8}  {'ours creep':>10} {'late':>6} {'ours still':>10} "
+        f"{'ours rebuild':>12} {'mean':>6} {'bare':>7} {'ratio':>6} {'% core':>7}"
     )
     print(header)
     rows = []
@@ -488,6 +495,8 @@ def main() -> None:
         still = [t.ours_s for t in timings if t.phase == "still" and not t.rebuilt]
         rebuild = [t.ours_s for t in timings if t.rebuilt]
         ours = median_ms([t.ours_s for t in creep])
+        late = median_ms([t.ours_s for t in creep[len(creep) - len(creep) // 3 :]])
+        mean_ms = 1000.0 * statistics.mean(t.ours_s for t in timings)
         bare_ms = median_ms([t.bare_s for t in creep])
         edges = statistics.mean(t.edges for t in creep)
         rows.append((n, edges, ours, median_ms(rebuild)))
@@ -500,8 +509,8 @@ def main() -> None:
         )
         print(
             f"{n:5d} {edges:5.0f} {sum(t.rebuilt for t in creep):3d}/{len(creep):<4d}  "
-            f"{ours:10.2f} {median_ms(still):10.2f} {median_ms(rebuild):12.2f} "
-            f"{bare_ms:7.2f} {ours / bare_ms:5.1f}x {ours * RATE_HZ / 10.0:6.1f}%"
+            f"{ours:10.2f} {late:6.2f} {median_ms(still):10.2f} {median_ms(rebuild):12.2f} "
+            f"{mean_ms:6.2f} {bare_ms:7.2f} {ours / bare_ms:5.1f}x {mean_ms * RATE_HZ / 10.0:6.1f}%"
         )
     print("where a creeping tick goes, us per rover (medians):")
     print(f"{'N':>5} {'receive':>9} {'step':>9} {'station':>9} {'send':>9} {'tick':>9}")
