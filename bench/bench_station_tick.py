@@ -437,6 +437,18 @@ def median_ms(values: list[float]) -> float:
     return 1000.0 * statistics.median(values) if values else math.nan
 
 
+def windows(n: int, timings: list[Timing], k: int) -> list[str]:
+    """One line a window of `k` ticks: its first tick, phase, and median ours / bare."""
+    out = []
+    for i in range(0, len(timings), k) if k > 0 else ():
+        w = timings[i : i + k]
+        ours, bare_ms = median_ms([t.ours_s for t in w]), median_ms([t.bare_s for t in w])
+        out.append(
+            f"{n:5d}  ticks {i:4d}-{i + len(w) - 1:<4d} {w[0].phase:5s} {ours:7.2f} / {bare_ms:.2f}"
+        )
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rovers", default="10,60,250,1000")
@@ -468,6 +480,14 @@ def main() -> None:
         help="lists as messages, one by one (as a recording station takes them), not by the "
         "raw lane",
     )
+    parser.add_argument(
+        "--windows",
+        type=int,
+        default=0,
+        metavar="K",
+        help="also print, for each size, the median tick of every K measured ticks in turn "
+        "(how the cost moves over the run)",
+    )
     args = parser.parse_args()
     sizes = [int(s) for s in args.rovers.split(",")]
     print(
@@ -487,10 +507,12 @@ def main() -> None:
     print(header)
     rows = []
     split_rows = []
+    window_rows: list[str] = []
     for n in sizes:
         timings, _ = run(
             n, args.ticks, args.creep, args.seed, not args.default_gc, args.settle, not args.no_lane
         )
+        window_rows += windows(n, timings, args.windows)
         creep = [t for t in timings if t.phase == "creep"]
         still = [t.ours_s for t in timings if t.phase == "still" and not t.rebuilt]
         rebuild = [t.ours_s for t in timings if t.rebuilt]
@@ -528,6 +550,9 @@ def main() -> None:
                 f"growth exponent of the {label} against E*log V: {slope:.2f} "
                 f"(1.0 = O(E log V)); between sizes {local}"
             )
+    if window_rows:
+        print(f"median tick of every {args.windows} measured ticks, ms (ours / bare):")
+        print("\n".join(window_rows))
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     print(f"peak RSS of the process: {peak_mb:.0f} MB")
 
