@@ -45,10 +45,12 @@ class Tree:
     _children: dict[RoverId, tuple[RoverId, ...]] | None = field(
         init=False, repr=False, compare=False, default=None
     )
-    # each member's (entry, exit) in a depth-first walk from the root, built on first use
+    # each member's (entry, exit) in a depth-first walk from the root, built once the climbs
+    # of `on_path` have taken as many steps as there are members
     _spans: dict[RoverId, tuple[int, int]] | None = field(
         init=False, repr=False, compare=False, default=None
     )
+    _climbed: int = field(init=False, repr=False, compare=False, default=0)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_members", frozenset(self.distance))
@@ -70,12 +72,29 @@ class Tree:
         return path
 
     def on_path(self, rover: RoverId, start: RoverId) -> bool:
-        """`rover in self.path_to_root(start)` (start itself included) in O(1): a depth-first
-        walk numbers the members once, and rover is on start's path to the root when start's
-        span lies within rover's. KeyError if start is not a member, as path_to_root."""
+        """`rover in self.path_to_root(start)` (start itself included). KeyError if start is
+        not a member, as path_to_root.
+
+        A replan asks this of about one rover of a rebuilt tree (at 1000 rovers: 1.1 times a
+        replan, some 30 steps up each), so it climbs from start; once the climbs on this tree
+        have taken as many steps as it has members, a depth-first walk numbers the members
+        and each answer is O(1): rover is on start's path when start's span lies within
+        rover's."""
         if start == self.root:
             return rover == start
-        spans = self._spans if self._spans is not None else self._walk()
+        spans = self._spans
+        if spans is None:
+            if start not in self._members:
+                raise KeyError(start)
+            budget = len(self._members) - self._climbed
+            parent, root, node, steps = self.parent, self.root, start, 0
+            while steps < budget:
+                if node in (rover, root):
+                    object.__setattr__(self, "_climbed", self._climbed + steps)
+                    return node == rover
+                node = parent[node]
+                steps += 1
+            spans = self._walk()
         enter, leave = spans[start]
         span = spans.get(rover)
         return span is not None and span[0] <= enter and leave <= span[1]

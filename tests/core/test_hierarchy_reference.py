@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -142,3 +143,12 @@ def test_on_path_is_membership_of_the_path_to_the_root(tree: Tree) -> None:
         path = tree.path_to_root(start)
         for rover in rovers:
             assert tree.on_path(rover, start) == (rover in path), (rover, start)
+
+
+def test_on_path_of_a_start_not_in_the_tree_is_a_key_error() -> None:
+    """As path_to_root: even asked of itself, before and after the depth-first numbering."""
+    tree = Tree(1, {2: 1, 3: 2}, {1: 0.0, 2: 1.0, 3: 2.0}, frozenset({7}))
+    for _ in range(3):  # (the third call's climb is past the budget: the walk numbers them)
+        with pytest.raises(KeyError):
+            tree.on_path(7, 7)
+        assert tree.on_path(1, 3) and not tree.on_path(3, 2)
