@@ -158,13 +158,14 @@ class Hierarchy:
         if not homeless:
             return
         members, can_hold = tree.members, self._can_hold
-        able = [m for m in sorted(members) if can_hold(m)] if linked is None else []
+        everyone = sorted(members) if linked is None else []  # (read only without `linked`)
         for rover in homeless:
             since_s = self.dropped[rover][0]
-            if linked is not None:
-                able = [m for m in sorted(linked(rover)) if m in members and can_hold(m)]
-            for other in able:
-                if other != rover and (senses(rover, other) or senses(other, rover)):
+            near = everyone if linked is None else sorted(linked(rover))
+            for other in near:
+                if other == rover or other not in members or not can_hold(other):
+                    continue
+                if senses(rover, other) or senses(other, rover):
                     self.dropped[rover] = (since_s, other)
                     break
 
