@@ -439,8 +439,10 @@ def median_ms(values: list[float]) -> float:
 
 def windows(n: int, timings: list[Timing], k: int) -> list[str]:
     """One line a window of `k` ticks: its first tick, phase, and median ours / bare."""
+    if k <= 0:
+        return []
     out = []
-    for i in range(0, len(timings), k) if k > 0 else ():
+    for i in range(0, len(timings), k):
         w = timings[i : i + k]
         ours, bare_ms = median_ms([t.ours_s for t in w]), median_ms([t.bare_s for t in w])
         out.append(
