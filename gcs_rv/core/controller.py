@@ -37,7 +37,7 @@ from gcs_rv.core.model import (
 )
 from gcs_rv.core.scanyaws import ScanYaws
 from gcs_rv.core.topology import Topology, TopologyChange, TopologyConfig
-from gcs_rv.core.tree import Tree, shortest_path_tree
+from gcs_rv.core.tree import Tree, shortest_path_tree, tree_of_edges
 
 DRIVEN = frozenset({RoverState.MOVING, RoverState.FOLLOWING})
 _MOVING = RoverState.MOVING  # (a global reads faster than an enum's member, per rover)
@@ -261,8 +261,8 @@ class RendezvousController:
         self._replan_due = False
         h = self.hierarchy
         keep = self.tree.parent if h is not None and self.tree.root == self.root else None
-        self.tree = shortest_path_tree(
-            self.topology.graph,
+        self.tree = tree_of_edges(
+            *self.topology.edge_arrays(),
             self.root,
             exclude=self.faulty,
             keep=keep,

@@ -185,6 +185,23 @@ class Topology:
             return None
         return sample
 
+    def edge_arrays(self) -> tuple[I64, I64, I64, F64]:
+        """G as `tree_of_edges` takes it, as `tree.edge_arrays(self.graph)` gives it (in
+        another order): its rovers, each edge once as (a, b, weight). Read from the slots that
+        hold G's direct edges, and the dicts of the others (tests/core/test_topology_reference.py
+        holds the two equal)."""
+        links, n = self._links, self._links.n
+        direct = np.flatnonzero(links.in_g[:n])
+        a, b, w = links.src[direct], links.dst[direct], links.weight[direct]
+        other = self._other
+        if other:
+            a = np.concatenate([a, np.fromiter((e[0] for e in other), np.int64, len(other))])
+            b = np.concatenate([b, np.fromiter((e[1] for e in other), np.int64, len(other))])
+            ws = (d.get("weight", 1.0) for d in other.values())
+            w = np.concatenate([w, np.fromiter(ws, np.float64, len(other))])
+        nodes = np.fromiter(self.graph, np.int64, len(self.graph))
+        return nodes, a, b, w
+
     def linked(self, rover: RoverId) -> set[RoverId]:
         """Every rover `sensed` may answer of with `rover`, either way round: those it has
         listed, and those that have listed it, since their links were last forgotten (for

@@ -15,12 +15,16 @@ Without `keep` the tree is the exact shortest-path tree.
 
 from __future__ import annotations
 
-import heapq
-from collections.abc import Iterable, Mapping
+import math
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import networkx as nx
+import numpy as np
+import numpy.typing as npt
+from scipy.sparse import csr_array
+from scipy.sparse.csgraph import dijkstra
 
 from gcs_rv.core.model import RoverId
 
@@ -28,6 +32,10 @@ from gcs_rv.core.model import RoverId
 # be resolved before a node is final.
 MIN_WEIGHT = 1e-6
 _TIE_REL = 1e-9
+I64 = npt.NDArray[np.int64]
+F64 = npt.NDArray[np.float64]
+_TABLE_MAX = 1 << 20  # rover ids below this are looked up in a table, others by bisection
+_SCAN_MAX = 1 << 17  # kept parents x edges compared at once; beyond, the edges are sorted
 
 
 @dataclass(frozen=True, slots=True)
@@ -135,32 +143,214 @@ def shortest_path_tree(
 ) -> Tree:
     """T rooted at `root` over `graph` without the rovers in `exclude`.
 
-    If the root itself is excluded or absent, every rover is unreachable. (Built for every
-    change of G: it reads networkx's plain dicts, and tests/core/tree_reference.py is the same
-    tree written plainly, which tests/core/test_tree_reference.py holds it equal to.)
+    If the root itself is excluded or absent, every rover is unreachable. (`tree_of_edges` of
+    the graph's edges; tests/core/tree_reference.py is the same tree written plainly, which
+    tests/core/test_tree_reference.py holds it equal to.)
+    """
+    return tree_of_edges(*edge_arrays(graph), root, exclude, keep, keep_tolerance)
+
+
+def edge_arrays(graph: nx.Graph[RoverId]) -> tuple[I64, I64, I64, F64]:
+    """G as `tree_of_edges` takes it: its rovers, and each edge once as (a, b, weight), the
+    weight as G holds it (1 where it has none). A rover's loop to itself is left out: no path
+    takes it."""
+    adj = _adjacency(graph)
+    a: list[RoverId] = []
+    b: list[RoverId] = []
+    w: list[float] = []
+    for u, nbrs in adj.items():
+        for v, data in nbrs.items():
+            if u < v:
+                a.append(u)
+                b.append(v)
+                w.append(float(data.get("weight", 1.0)))
+    nodes = np.fromiter(adj, np.int64, len(adj))
+    return nodes, np.array(a, np.int64), np.array(b, np.int64), np.array(w, np.float64)
+
+
+def tree_of_edges(
+    nodes: I64,
+    a: I64,
+    b: I64,
+    weight: F64,
+    root: RoverId,
+    exclude: Iterable[RoverId] = (),
+    keep: Mapping[RoverId, RoverId] | None = None,
+    keep_tolerance: float = 0.0,
+) -> Tree:
+    """T rooted at `root` over the graph of rovers `nodes` (distinct) and edges (a[i], b[i])
+    of `weight[i]` (each edge once, both ends among `nodes`), without the rovers in `exclude`.
+
+    - A path's length adds max(w, MIN_WEIGHT) of its edges (a NaN weight counts as
+      MIN_WEIGHT); an infinite weight is no edge.
+    - A rover's parent is the lowest id among its neighbours that come before it (nearer the
+      root, or as near with a lower id) whose path through them is the shortest within
+      `_TIE_REL` (relative): Dijkstra's choice, with ties to the lowest id.
+    - With `keep`, a rover keeps its previous parent u while u is still a neighbour, strictly
+      nearer the root (by more than a tie), and the path through it within `keep_tolerance`
+      of the shortest.
+    - `distance` is each rover's path length along its parents (with `keep`, a NaN weight
+      counts as NaN there).
+
+    Why this exists: the tree is rebuilt on most ticks while rovers move, and Dijkstra in
+    Python over networkx's dicts was the largest single piece of a 1000-rover tick (1.9 ms of
+    it); here scipy's Dijkstra finds the lengths, and the rest is array operations.
     """
     excluded = set(exclude)
-    adj = _adjacency(graph)
-    if root not in adj or root in excluded:
-        nodes = frozenset(n for n in adj if n not in excluded)
-        return Tree(root=root, parent={}, distance={}, unreachable=nodes)
-    dist, parent, weight, nan = _dijkstra(adj, root, excluded)
+    ids = np.sort(nodes)  # rover ids[k] is index k: the indices' order is the ids'
+    n = len(ids)
+    index_of = _indexer(ids)
+    at = int(index_of(np.array([root], np.int64))[0]) if n else -1
+    if at < 0 or root in excluded:
+        gone = frozenset(r for r in nodes.tolist() if r not in excluded)
+        return Tree(root=root, parent={}, distance={}, unreachable=gone)
+    out = np.isin(ids, np.fromiter(excluded, np.int64, len(excluded))) if excluded else None
+    ia, ib = index_of(a), index_of(b)
+    w = np.asarray(weight, dtype=np.float64)
+    w_min = np.where(w > MIN_WEIGHT, w, MIN_WEIGHT)  # (NaN > MIN_WEIGHT is False)
+    live = (w_min < math.inf) & (ia != ib)
+    if out is not None:
+        live &= ~out[ia] & ~out[ib]
+    if not live.all():
+        ia, ib, w, w_min = ia[live], ib[live], w[live], w_min[live]
+    m = len(ia)
+    src, dst = np.concatenate([ia, ib]), np.concatenate([ib, ia])  # each edge both ways
+    w2 = np.concatenate([w_min, w_min])
+    dist, pred = dijkstra(
+        csr_array((w2, (src, dst)), shape=(n, n)),
+        directed=True,
+        indices=at,
+        return_predecessors=True,
+    )
+    reached = dist < math.inf
+    d_src, d_dst = dist[src], dist[dst]
+    ties = np.flatnonzero(
+        (d_dst < math.inf)
+        & (d_src + w2 <= d_dst + _TIE_REL * d_dst)
+        & ((d_src < d_dst) | ((d_src == d_dst) & (src < dst)))
+    )
+    # each rover's lowest-id tie, and its edge: the least of src * ways + the way's number
+    ways = max(2 * m, 1)
+    code = np.full(n, n * ways, dtype=np.int64)
+    np.minimum.at(code, dst[ties], src[ties] * ways + ties)
+    parent, way = np.divmod(code, ways)
+    parent[at] = -1
+    # (none, unless so far out that a MIN_WEIGHT edge adds nothing: scipy's predecessor is
+    # among the ties, as near as its rover, which then may come first in order of distance)
+    lost = np.flatnonzero(reached & (parent == n))
+    for v in lost.tolist():
+        parent[v] = pred[v]
+        way[v] = np.flatnonzero((src == pred[v]) & (dst == v))[0]
+    edge = way % max(m, 1)  # (way i and i + m are one edge)
     if keep:
-        _keep(adj, root, dist, parent, weight, keep, 1.0 + keep_tolerance)
-        dist = _path_lengths(root, parent, _edge_weights(adj, parent) if nan else weight)
+        _keep(ids, index_of, dist, parent, edge, ia, ib, w, keep, 1.0 + keep_tolerance)
+    members = np.flatnonzero(reached)
+    members = members[np.lexsort((members, dist[members]))]  # parents before their children
+    kids = members[1:]  # (the root is first: its distance is 0, every other's more)
+    up, path_edge = parent[kids], edge[kids]
+    path_w = np.maximum(w[path_edge], MIN_WEIGHT) if keep else w_min[path_edge]
+    lengths = dist[kids]
+    if not np.array_equal(dist[up] + path_w, lengths):  # a tie or a kept parent: walk them
+        lengths = _path_lengths(at, kids, up, path_w, n, ordered=not len(lost))
+    rovers = ids[kids].tolist()
+    distance = {root: 0.0}
+    distance.update(zip(rovers, lengths.tolist(), strict=True))
     return Tree(
-        root=root, parent=parent, distance=dist, unreachable=_unreached(adj, dist, excluded)
+        root=root,
+        parent=dict(zip(rovers, ids[up].tolist(), strict=True)),
+        distance=distance,
+        unreachable=frozenset(ids[~reached if out is None else ~reached & ~out].tolist()),
     )
 
 
-def _unreached(
-    adj: Adjacency, dist: Mapping[RoverId, float], excluded: set[RoverId]
-) -> frozenset[RoverId]:
-    """G's rovers neither reached nor excluded (none, when the counts say so: dist holds only
-    rovers of G that are not excluded)."""
-    if len(dist) == len(adj) - sum(1 for n in excluded if n in adj):
-        return frozenset()
-    return frozenset(n for n in adj if n not in dist and n not in excluded)
+def _indexer(ids: I64) -> Callable[[I64], I64]:
+    """Rover ids (sorted, distinct) -> their indices in `ids`, -1 for any other: by a table
+    while the ids are small (system ids), else by bisection."""
+    n = len(ids)
+    if n and ids[0] >= 0 and ids[-1] < _TABLE_MAX:
+        table = np.full(int(ids[-1]) + 2, -1, dtype=np.int64)  # (the last: any id past)
+        table[ids] = np.arange(n)
+        top = len(table) - 1
+
+        def by_table(x: I64) -> I64:
+            return table[np.clip(x, -1, top)]
+
+        return by_table
+
+    def by_bisection(x: I64) -> I64:
+        at = np.minimum(np.searchsorted(ids, x), max(n - 1, 0))
+        return np.where((ids[at] == x) if n else np.zeros(len(x), np.bool_), at, -1)
+
+    return by_bisection
+
+
+def _keep(
+    ids: I64,
+    index_of: Callable[[I64], I64],
+    dist: F64,
+    parent: I64,
+    edge: I64,
+    ia: I64,
+    ib: I64,
+    w: F64,
+    keep: Mapping[RoverId, RoverId],
+    slack: float,
+) -> None:
+    """A rover v keeps its previous parent u while u is still a neighbour, strictly nearer
+    the root (by more than a tie), and the path through it within `slack` times the shortest
+    (in `parent` and its `edge`, by index; edge i is (ia[i], ib[i]) of weight w[i])."""
+    v = index_of(np.fromiter(keep.keys(), np.int64, len(keep)))
+    u = index_of(np.fromiter(keep.values(), np.int64, len(keep)))
+    asked = (v >= 0) & (u >= 0)  # (the root is never nearer than itself: never kept)
+    v, u = v[asked], u[asked]
+    v, u = v[parent[v] != u], u[parent[v] != u]  # (most keep the parent chosen again)
+    d_u, d_v = dist[u], dist[v]
+    nearer = d_u + _TIE_REL * d_v < d_v  # (by more than a tie; an unreached one: never)
+    v, u = v[nearer], u[nearer]
+    if not len(v):
+        return
+    # the edge of each pair (u, v), if any: the keys of the few pairs against every edge's
+    n = len(ids)
+    keys = np.minimum(ia, ib) * n + np.maximum(ia, ib)
+    want = np.minimum(u, v) * n + np.maximum(u, v)
+    if len(want) * len(keys) <= _SCAN_MAX:
+        hit = want[:, None] == keys[None, :]
+        found = hit.any(1)
+        e = hit.argmax(1)
+    else:
+        by_key = np.argsort(keys)
+        k = np.minimum(np.searchsorted(keys[by_key], want), max(len(keys) - 1, 0))
+        e = by_key[k] if len(keys) else k
+        found = keys[e] == want if len(keys) else np.zeros(len(want), np.bool_)
+    v, u, e = v[found], u[found], e[found]
+    weight = np.maximum(w[e], MIN_WEIGHT)  # (NaN stays NaN: never kept)
+    kept = dist[u] + weight <= dist[v] * slack + _TIE_REL
+    parent[v[kept]] = u[kept]
+    edge[v[kept]] = e[kept]
+
+
+def _path_lengths(root: int, kids: I64, up: I64, weight: F64, n: int, ordered: bool) -> F64:
+    """Each of `kids`' path length along its parent `up` to `root`, each the sum of its
+    parent's and `weight` (its edge's). If `ordered`, every parent comes before its kids;
+    else a parent that does not has its chain walked first."""
+    rows = zip(kids.tolist(), up.tolist(), weight.tolist(), strict=True)
+    length: list[float | None] = [None] * n
+    length[root] = 0.0
+    if ordered:
+        for v, u, w in rows:
+            length[v] = length[u] + w
+    else:
+        parent, edge_w = [-1] * n, [0.0] * n
+        for v, u, w in rows:
+            parent[v], edge_w[v] = u, w
+        for v in kids.tolist():
+            chain, u = [v], parent[v]
+            while (d := length[u]) is None:
+                chain.append(u)
+                u = parent[u]
+            for x in reversed(chain):
+                d = length[x] = d + edge_w[x]
+    return np.array([length[v] for v in kids.tolist()], dtype=np.float64)
 
 
 Adjacency = dict[RoverId, dict[RoverId, dict[str, Any]]]
@@ -170,92 +360,3 @@ def _adjacency(graph: nx.Graph[RoverId]) -> Adjacency:
     """The plain dicts behind `graph.adj` (networkx's own algorithms read them so), to be read
     only: `graph.adj[u]` builds a view per node and iterates through it in Python."""
     return graph._adj  # type: ignore[attr-defined,no-any-return]
-
-
-def _dijkstra(
-    adj: Adjacency, root: RoverId, excluded: set[RoverId]
-) -> tuple[dict[RoverId, float], dict[RoverId, RoverId], dict[RoverId, float], bool]:
-    """Distances and parents, each rover's weight to its parent as `_path_lengths` adds it
-    (max(w, MIN_WEIGHT)), and whether a NaN weight was read: it counts as MIN_WEIGHT here,
-    but as NaN along a path, so then those weights are not the ones to add."""
-    dist: dict[RoverId, float] = {root: 0.0}
-    parent: dict[RoverId, RoverId] = {}
-    weight: dict[RoverId, float] = {}
-    closed = set(excluded)  # done, or never to be reached
-    heap: list[tuple[float, RoverId]] = [(0.0, root)]
-    pop, push, get, close = heapq.heappop, heapq.heappush, dist.get, closed.add
-    nan = False
-    while heap:
-        d_u, u = pop(heap)
-        if u in closed:
-            continue
-        close(u)
-        for v, data in adj[u].items():
-            if v in closed:
-                continue
-            w = data.get("weight", 1.0)  # (a NaN weight counts as MIN_WEIGHT here)
-            if not w > MIN_WEIGHT:
-                nan = nan or w != w
-                w = MIN_WEIGHT
-            d_v = d_u + w
-            best = get(v)
-            if best is None or d_v < best - _TIE_REL * best:
-                dist[v] = d_v
-                parent[v] = u
-                weight[v] = w
-                push(heap, (d_v, v))
-            elif u < parent[v] and d_v <= best + _TIE_REL * best:
-                parent[v] = u
-                weight[v] = w
-    return dist, parent, weight, nan
-
-
-def _keep(
-    adj: Adjacency,
-    root: RoverId,
-    dist: Mapping[RoverId, float],
-    parent: dict[RoverId, RoverId],
-    weight: dict[RoverId, float],
-    keep: Mapping[RoverId, RoverId],
-    slack: float,
-) -> None:
-    """A rover keeps its previous parent u while u is still a neighbour, strictly nearer the
-    root, and the path through it within `slack` times the shortest."""
-    get, now = dist.get, parent.get
-    for v, u in keep.items():
-        if now(v) == u:
-            continue  # (kept already: Dijkstra chose it again)
-        d_u, d_v = get(u), get(v)
-        if v == root or d_u is None or d_v is None or not d_u < d_v:
-            continue
-        data = adj[u].get(v)
-        if data is None:
-            continue
-        w = max(data.get("weight", 1.0), MIN_WEIGHT)  # (and as NaN here: never kept)
-        if d_u + w <= d_v * slack + _TIE_REL:
-            parent[v] = u
-            weight[v] = w
-
-
-def _path_lengths(
-    root: RoverId, parent: Mapping[RoverId, RoverId], weight: Mapping[RoverId, float]
-) -> dict[RoverId, float]:
-    """Length of each rover's path to the root along `parent` (parents are nearer the root),
-    in the order of `parent`, each the sum of its parent's and `weight` (its edge's)."""
-    dist: dict[RoverId, float] = {root: 0.0}
-    for v in parent:
-        if v in dist:
-            continue
-        chain = []
-        while v not in dist:
-            chain.append(v)
-            v = parent[v]
-        d = dist[v]
-        for w in reversed(chain):
-            d = dist[w] = d + weight[w]
-    return dist
-
-
-def _edge_weights(adj: Adjacency, parent: Mapping[RoverId, RoverId]) -> dict[RoverId, float]:
-    """Each rover's weight to its parent as G holds it, max(w, MIN_WEIGHT) (NaN stays NaN)."""
-    return {v: max(float(adj[u][v].get("weight", 1.0)), MIN_WEIGHT) for v, u in parent.items()}

@@ -5,8 +5,8 @@ directed link of the fleet); tests/core/topology_reference.py is the same machin
 plainly. Random fleets send random lists -- rovers falling silent and coming back, neighbours
 left out, RSSI either side of both thresholds, late (older) lists, unknown ranges, flooded
 edges -- and after every update both must say the same: the change, G with its weights, what
-each rover senses of each other, which rovers each is linked with, and every link's
-hysteresis state.
+each rover senses of each other, which rovers each is linked with, G's edges as the tree reads
+them, and every link's hysteresis state.
 """
 
 from __future__ import annotations
@@ -16,8 +16,10 @@ import math
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from gcs_rv.core.links import F64, I64
 from gcs_rv.core.model import Neighbour, NeighbourReport
 from gcs_rv.core.topology import Topology, TopologyChange, TopologyConfig
+from gcs_rv.core.tree import edge_arrays
 from tests.core import topology_reference as ref
 
 CFG = dict(sense_up_dbm=-70.0, sense_down_dbm=-80.0, debounce_s=0.3, stale_s=0.5, lost_s=0.8)
@@ -96,6 +98,14 @@ def run_both(ticks: list[Tick], period: float) -> None:
         for a in ROVERS:  # every rover a list named it in, or that its lists named
             either_way = heard.get(a, set()) | {b for b, s in heard.items() if a in s}
             assert fast.linked(a) == either_way, f"tick {i}, rover {a}"
+        assert as_edges(fast.edge_arrays()) == as_edges(edge_arrays(fast.graph)), f"tick {i}"
+
+
+def as_edges(arrays: tuple[I64, I64, I64, F64]) -> tuple[list[int], list[tuple[int, int, str]]]:
+    """G's rovers, sorted, and its edges, each (lower id, higher id, repr of the weight)."""
+    nodes, a, b, w = (x.tolist() for x in arrays)
+    edges = [(min(x, y), max(x, y), repr(float(z))) for x, y, z in zip(a, b, w, strict=True)]
+    return sorted(nodes), sorted(edges)
 
 
 @settings(max_examples=300, deadline=None)

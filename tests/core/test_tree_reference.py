@@ -1,26 +1,30 @@
 """The shortest-path tree equals its plain reference (tests/core/tree_reference.py) exactly:
-the same parents, distances and unreachable rovers, bit for bit and in the same order, with
-ties, tiny, missing and NaN weights, excluded rovers and the `keep` rule."""
+the same parents, distances and unreachable rovers, bit for bit (in whatever order each finds
+them), with ties, tiny, missing, NaN and infinite weights, excluded rovers and the `keep`
+rule."""
 
 from __future__ import annotations
 
 import math
 import random
+from unittest.mock import patch
 
 import networkx as nx
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from gcs_rv.core import tree as tree_module
 from gcs_rv.core.tree import MIN_WEIGHT, Tree, shortest_path_tree
 from tests.core import tree_reference
 
-WEIGHTS = ("range", "equal", "ticks", "tiny", "int", "missing", "nan")
+WEIGHTS = ("range", "equal", "ticks", "tiny", "int", "missing", "nan", "inf")
 
 
 def random_graph(n: int, seed: int, kind: str) -> nx.Graph[int]:
     """A random geometric graph on 1..n whose weights are of one kind: ranges, all equal,
-    rounded to a coarse tick (many ties), some below MIN_WEIGHT, ints, some missing, or some NaN
-    (Dijkstra reads NaN as MIN_WEIGHT, a path's length as NaN)."""
+    rounded to a coarse tick (many ties), some below MIN_WEIGHT, ints, some missing, some NaN
+    (Dijkstra reads NaN as MIN_WEIGHT, a path's length with `keep` as NaN), or some infinite
+    (no edge)."""
     rng = random.Random(seed)
     radius = 1.8 / math.sqrt(n)
     pos = {i: (rng.random(), rng.random()) for i in rng.sample(range(1, n + 1), n)}
@@ -41,6 +45,7 @@ def random_graph(n: int, seed: int, kind: str) -> nx.Graph[int]:
                     "int": float(rng.randint(1, 3)),
                     "missing": d,
                     "nan": d if rng.random() < 0.8 else math.nan,
+                    "inf": d if rng.random() < 0.8 else math.inf,
                 }[kind]
                 g.add_edge(a, b, weight=int(w) if kind == "int" else w)
     return g
@@ -48,10 +53,10 @@ def random_graph(n: int, seed: int, kind: str) -> nx.Graph[int]:
 
 def same(a: Tree, b: Tree) -> None:
     assert a.root == b.root
-    assert [(k, v) for k, v in a.parent.items()] == [(k, v) for k, v in b.parent.items()]
-    assert [(k, repr(v)) for k, v in a.distance.items()] == [
+    assert sorted(a.parent.items()) == sorted(b.parent.items())
+    assert sorted((k, repr(v)) for k, v in a.distance.items()) == sorted(
         (k, repr(v)) for k, v in b.distance.items()
-    ]
+    )
     assert a.unreachable == b.unreachable
     assert a.members == b.members
     for rover in list(a.members)[:20]:
@@ -108,3 +113,64 @@ def test_the_tree_equals_the_plain_reference(
         fast = shortest_path_tree(g, root, exclude, keep, tolerance)
         plain = tree_reference.shortest_path_tree(g, root, exclude, keep, tolerance)
         same(fast, plain)
+        with patch.object(tree_module, "_SCAN_MAX", 0):  # kept parents' edges found by sorting
+            same(shortest_path_tree(g, root, exclude, keep, tolerance), plain)
+
+
+def test_ties_far_out_go_only_to_rovers_found_first() -> None:
+    """Past 1000 (units of weight) a MIN_WEIGHT edge is within a tie: two rovers as far from
+    the root, joined by one, tie each other. Only the one Dijkstra finds first (the lower id)
+    may be the other's parent, or the two would be each other's."""
+    g: nx.Graph[int] = nx.Graph()
+    g.add_edge(9, 1, weight=1e6)
+    g.add_edge(9, 2, weight=1e6)
+    g.add_edge(1, 2, weight=MIN_WEIGHT / 10)
+    tree = shortest_path_tree(g, 9)
+    assert dict(tree.parent) == {1: 9, 2: 1}
+    same(tree, tree_reference.shortest_path_tree(g, 9))
+
+
+def test_a_rover_as_far_as_its_parent_by_rounding_still_has_it() -> None:
+    """So far out that a MIN_WEIGHT edge adds nothing (1e12 + 1e-6 is 1e12), rover 2 is as far
+    as rover 3, through which alone it is reached: 3 is its parent, though 2 has the lower id."""
+    g: nx.Graph[int] = nx.Graph()
+    g.add_edge(1, 3, weight=1e12)
+    g.add_edge(3, 2, weight=MIN_WEIGHT)
+    tree = shortest_path_tree(g, 1)
+    assert dict(tree.parent) == {3: 1, 2: 3}
+    assert tree.distance[2] == tree.distance[3] == 1e12
+    same(tree, tree_reference.shortest_path_tree(g, 1))
+    # and walked along the parents (a kept parent makes 5's path longer than the shortest),
+    # where 2 comes before its parent in order of distance
+    g.add_edge(1, 5, weight=1.0)
+    g.add_edge(1, 6, weight=0.5)
+    g.add_edge(6, 5, weight=0.6)
+    tree = shortest_path_tree(g, 1, keep={5: 6}, keep_tolerance=0.2)
+    assert dict(tree.parent) == {3: 1, 2: 3, 6: 1, 5: 6}
+    assert tree.distance[2] == 1e12 and tree.distance[5] == 0.5 + 0.6
+    same(tree, tree_reference.shortest_path_tree(g, 1, keep={5: 6}, keep_tolerance=0.2))
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    n=st.integers(1, 60),
+    seed=st.integers(0, 2**32 - 1),
+    kind=st.sampled_from(WEIGHTS),
+    shift=st.sampled_from([2**40, -(2**40), -30]),
+)
+def test_ids_too_big_for_a_table_make_the_same_tree(
+    n: int, seed: int, kind: str, shift: int
+) -> None:
+    """Rover ids past the table's (or below 0) are looked up by bisection: the tree is the
+    reference's, as with small ids."""
+    g = nx.relabel_nodes(random_graph(n, seed, kind), lambda r: r + shift)
+    nodes = sorted(g.nodes)
+    absent = nodes[-1] + 1
+    keep = {v: min(g.adj[v]) for v in nodes if g.adj[v]}
+    keep.update({absent: nodes[0], nodes[0]: absent})  # ids not in G: never kept
+    for root in (nodes[seed % len(nodes)], absent):
+        for k in (None, keep):
+            same(
+                shortest_path_tree(g, root, {nodes[-1]}, k, 0.2),
+                tree_reference.shortest_path_tree(g, root, {nodes[-1]}, k, 0.2),
+            )

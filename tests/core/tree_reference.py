@@ -2,12 +2,19 @@
 faster): Dijkstra over networkx's adjacency, then the `keep` rule, then each path's length
 walked along the parents. tests/core/test_tree_reference.py holds the fast one equal to it.
 
+Two rules were added when the fast tree came to be made by scipy's Dijkstra (the order it
+finds rovers in is not this one's, and within `_TIE_REL` its lengths may differ in the last
+bit): `distance` is always the length walked along the parents (before, without `keep` it was
+Dijkstra's own), and an edge of infinite weight is no edge (before, it reached a rover at an
+infinite distance).
+
 Kept plain on purpose: do not optimise it.
 """
 
 from __future__ import annotations
 
 import heapq
+import math
 from collections.abc import Iterable, Mapping
 from typing import Any
 
@@ -35,17 +42,23 @@ def shortest_path_tree(
     dist, parent = _dijkstra(graph, root, excluded)
     if keep:
         for v, u in keep.items():
-            if v == root or u not in dist or v not in dist or not graph.has_edge(u, v):
+            if v == root or u not in dist or v not in dist or not _edge(graph, u, v):
                 continue
             via = dist[u] + _weight(graph, u, v)
-            if dist[u] < dist[v] and via <= dist[v] * (1.0 + keep_tolerance) + _TIE_REL:
+            nearer = dist[u] + _TIE_REL * dist[v] < dist[v]  # (by more than a tie)
+            if nearer and via <= dist[v] * (1.0 + keep_tolerance) + _TIE_REL:
                 parent[v] = u
-        dist = _path_lengths(graph, root, parent)
+    dist = _path_lengths(graph, root, parent, nan_as_min=not keep)
     return Tree(root=root, parent=parent, distance=dist, unreachable=frozenset(nodes - set(dist)))
 
 
 def _weight(graph: nx.Graph[RoverId], u: RoverId, v: RoverId) -> float:
     return max(float(_adjacency(graph)[u][v].get("weight", 1.0)), MIN_WEIGHT)
+
+
+def _edge(graph: nx.Graph[RoverId], u: RoverId, v: RoverId) -> bool:
+    """An edge of G that a path may take: not of infinite weight."""
+    return graph.has_edge(u, v) and _weight(graph, u, v) != math.inf
 
 
 def _adjacency(graph: nx.Graph[RoverId]) -> dict[RoverId, dict[RoverId, dict[str, Any]]]:
@@ -71,6 +84,8 @@ def _dijkstra(
             if v in excluded or v in done:
                 continue
             w = float(data.get("weight", 1.0))  # _weight, inlined: this runs for every edge
+            if w == math.inf:
+                continue  # no edge
             d_v = d_u + (w if w > MIN_WEIGHT else MIN_WEIGHT)
             best = dist.get(v)
             if best is None or d_v < best - _TIE_REL * best:
@@ -82,10 +97,15 @@ def _dijkstra(
 
 
 def _path_lengths(
-    graph: nx.Graph[RoverId], root: RoverId, parent: Mapping[RoverId, RoverId]
+    graph: nx.Graph[RoverId], root: RoverId, parent: Mapping[RoverId, RoverId], nan_as_min: bool
 ) -> dict[RoverId, float]:
-    """Length of each rover's path to the root along `parent` (parents are nearer the root)."""
+    """Length of each rover's path to the root along `parent` (parents are nearer the root),
+    a NaN weight counted as MIN_WEIGHT if `nan_as_min` (as Dijkstra counts it), else as NaN."""
     dist: dict[RoverId, float] = {root: 0.0}
+
+    def weight(u: RoverId, v: RoverId) -> float:
+        w = _weight(graph, u, v)
+        return MIN_WEIGHT if nan_as_min and w != w else w
 
     def length(v: RoverId) -> float:
         chain = []
@@ -93,7 +113,7 @@ def _path_lengths(
             chain.append(v)
             v = parent[v]
         for w in reversed(chain):
-            dist[w] = dist[parent[w]] + _weight(graph, parent[w], w)
+            dist[w] = dist[parent[w]] + weight(parent[w], w)
         return dist[chain[0]] if chain else dist[v]
 
     for v in parent:
