@@ -17,11 +17,11 @@ The monitor only reads what the rovers sense and report of themselves (no positi
 from __future__ import annotations
 
 import math
-from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
+from gcs_rv.core.bearing_windows import BearingWindows
 from gcs_rv.core.model import Neighbour, RoverId, RoverState
 
 
@@ -56,65 +56,6 @@ class _Progress:
 
 
 @dataclass(slots=True)
-class _Bearings:
-    """A child's window of bearings to its parent, `samples` (t_s, bearing_rad), oldest first.
-
-    The drift is each sample's turn from the oldest, and the oldest changes on most ticks, so
-    each tick would read the whole window again. To say at once that nothing has drifted, each
-    sample's turn from a fixed `anchor_rad` (wrapped) is kept too, in two queues whose fronts
-    are the window's highest and lowest (`high` falling, `low` rising): while those are less
-    than the threshold apart, so are all the turns; only when they are not is the window read
-    whole (tests/core/test_faults_reference.py holds the monitor equal to one that always
-    reads it)."""
-
-    samples: deque[tuple[float, float]]
-    anchor_rad: float
-    high: deque[tuple[float, float]] = field(default_factory=deque)  # (t_s, turn), falling
-    low: deque[tuple[float, float]] = field(default_factory=deque)  # (t_s, turn), rising
-
-    def steady(self, t_s: float, bearing_rad: float, window_s: float, spread_rad: float) -> bool:
-        """Add a sample, let go of those older than `window_s`, and say whether every turn
-        from the oldest is below `spread_rad`, as the queues tell (False if they cannot: no
-        turn kept, or the turns run across the wrap). A NaN bearing is passed over by the
-        queues, as the drift's max passes it over. (One call a pair a tick: kept to plain
-        steps.)"""
-        samples, high, low = self.samples, self.high, self.low
-        samples.append((t_s, bearing_rad))
-        turn = math.remainder(bearing_rad - self.anchor_rad, math.tau)
-        if turn == turn:
-            sample = (t_s, turn)
-            while high and high[-1][1] <= turn:
-                high.pop()
-            high.append(sample)
-            while low and low[-1][1] >= turn:
-                low.pop()
-            low.append(sample)
-        while samples and t_s - samples[0][0] > window_s:
-            samples.popleft()
-        while high and t_s - high[0][0] > window_s:
-            high.popleft()
-        while low and t_s - low[0][0] > window_s:
-            low.popleft()
-        return bool(high) and high[0][1] - low[0][1] < spread_rad
-
-    def reanchor(self, window_s: float) -> None:
-        """Turns taken from the oldest sample again (after the window was read whole: its
-        turns from an anchor long past may have come to run across the wrap)."""
-        samples = list(self.samples)
-        self.high.clear()
-        self.low.clear()
-        self.anchor_rad = samples[0][1]
-        self.samples.clear()
-        for t_s, bearing_rad in samples:  # (all within the window of each other)
-            self.steady(t_s, bearing_rad, window_s, 0.0)
-
-
-# (how far below the threshold the queues must keep the turns' spread: more than the
-# rounding of bearings of any size the sensors give)
-_SPREAD_MARGIN_RAD = 1e-6
-
-
-@dataclass(slots=True)
 class _Still:
     since_t_s: float
     fast_since_t_s: float | None = None
@@ -145,7 +86,10 @@ class FaultMonitor:
     config: FaultConfig = field(default_factory=FaultConfig)
     _progress: dict[RoverId, _Progress] = field(default_factory=dict)
     _still: dict[RoverId, _Still] = field(default_factory=dict)
-    _bearings: dict[tuple[RoverId, RoverId], _Bearings] = field(default_factory=dict)
+    _windows: BearingWindows = field(init=False)  # (child, parent) -> its bearings
+
+    def __post_init__(self) -> None:
+        self._windows = BearingWindows(self.config.still_window_s)
 
     def check(self, rovers: Mapping[RoverId, RoverInputs], now_s: float) -> list[Fault]:
         """Faults found at `now_s`; a rover is reported once per entry into its state."""
@@ -173,8 +117,12 @@ class FaultMonitor:
     def forget(self, rover: RoverId) -> None:
         self._progress.pop(rover, None)
         self._still.pop(rover, None)
-        for key in [k for k in self._bearings if rover in k]:
-            del self._bearings[key]
+        for key in [k for k in self._windows.pairs() if rover in k]:
+            self._windows.drop(key)
+
+    def bearing_windows(self) -> dict[tuple[RoverId, RoverId], list[tuple[float, float]]]:
+        """Each watched (child, parent)'s bearings, (t_s, bearing_rad) oldest first."""
+        return {k: self._windows.samples(k) for k in self._windows.pairs()}
 
     def _check_still(self, rover: RoverId, inputs: RoverInputs, now_s: float) -> str | None:
         cfg = self.config
@@ -258,11 +206,9 @@ class FaultMonitor:
         child a metre away sees a braking parent (or sees it while braking itself) swing by
         tens of degrees -- with a bearing sensor read at 10 Hz that was a false fault."""
         cfg = self.config
-        remainder, tau = math.remainder, math.tau
-        window_s, spread_rad = cfg.still_window_s, cfg.bearing_drift_rad - _SPREAD_MARGIN_RAD
-        found: dict[tuple[RoverId, RoverId], str] = {}
-        live: set[tuple[RoverId, RoverId]] = set()
-        still_of, settle_s, windows = self._still.get, cfg.settle_s, self._bearings
+        keys: list[tuple[RoverId, RoverId]] = []
+        bearings: list[float] = []
+        still_of, settle_s = self._still.get, cfg.settle_s
         for child, (state, parent, _, obs, _) in rovers.items():  # (unpacked: every rover)
             if state is not _WAITING or parent is None or obs is None:
                 continue
@@ -275,20 +221,18 @@ class FaultMonitor:
                 continue
             if not (now_s - mine.since_t_s >= settle_s and now_s - its.since_t_s >= settle_s):
                 continue
-            key = (child, parent)
-            live.add(key)
-            bearings = windows.get(key)
-            if bearings is None:
-                bearings = windows[key] = _Bearings(deque(), obs.bearing_rad)
-            if bearings.steady(now_s, obs.bearing_rad, window_s, spread_rad):
-                continue  # (then the drift below is less than the threshold)
-            history = bearings.samples
+            keys.append((child, parent))
+            bearings.append(obs.bearing_rad)
+        windows = self._windows
+        near = windows.near(windows.add(now_s, keys, bearings), cfg.bearing_drift_rad)
+        found: dict[tuple[RoverId, RoverId], str] = {}
+        remainder, tau = math.remainder, math.tau
+        for i in near.tolist():  # (in the order of `rovers`)
+            key = keys[i]
+            history = windows.samples(key)
             ref = history[0][1]
             # |wrap_rad(x)| is |remainder(x, tau)| (wrap_rad moves only -pi, to pi)
             drift = max([abs(remainder(b - ref, tau)) for _, b in history])
             if drift > cfg.bearing_drift_rad:
                 found[key] = f"bearing drifted {math.degrees(drift):.0f} deg while holding still"
-            bearings.reanchor(window_s)
-        for key in [k for k in self._bearings if k not in live]:
-            del self._bearings[key]
         return found

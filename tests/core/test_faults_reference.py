@@ -6,6 +6,7 @@ detours change now and then, with windows short enough that faults are found."""
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Mapping
 
 import numpy as np
 import pytest
@@ -67,11 +68,18 @@ def test_the_monitor_equals_the_plain_reference(n: int, seed: int) -> None:
         assert fast.check(inputs, t_s) == plain.check(inputs, t_s)
         assert fast._progress == plain._progress
         assert fast._still == plain._still
-        assert {k: w.samples for k, w in fast._bearings.items()} == plain._bearings
+        assert windows(fast.bearing_windows()) == windows(plain._bearings)
         if rng.random() < 0.05:
             gone = int(rng.integers(1, n + 1))
             fast.forget(gone)
             plain.forget(gone)
+
+
+def windows(
+    of: Mapping[tuple[int, int], Iterable[tuple[float, float]]],
+) -> dict[tuple[int, int], list[tuple[float, str]]]:
+    """Each window's samples, the bearings as repr (a NaN equals a NaN)."""
+    return {k: [(t, repr(b)) for t, b in w] for k, w in of.items()}
 
 
 def test_the_fleets_find_faults_of_every_kind() -> None:
