@@ -57,7 +57,11 @@ class BearingWindows:
         live = set(keys)
         for key in [k for k in self._rows if k not in live]:
             self.drop(key)
-        rows = [self._row(key, check) for key in keys]
+        get = self._rows.get
+        rows = [get(key) for key in keys]  # (a new pair's row: None until it is given one)
+        if None in rows:
+            pairs = zip(keys, rows, strict=True)
+            rows = [self._row(key, check) if r is None else r for key, r in pairs]
         at = np.array(rows, dtype=np.int64)
         self._let_go(at, now_s)
         if len(at) and check - int(self._start[at].min()) >= len(self._times):
