@@ -181,7 +181,8 @@ class FramePacker:
             raise ValueError(f"{name} has array fields")
         self.available = crc_available(dialect)
         self.msg_id: int = cls.id
-        self._crc = dialect.mcrf4xx
+        self.crc: Callable[[Any, int], int] = dialect.mcrf4xx
+        """MAVLink's CRC (X.25, CRC-16/MCRF4XX): (bytes, initial value) -> the CRC."""
         self._crc_extra = bytes([cls.crc_extra])
         self._pack = cls.unpacker.pack
         wire = [cls.fieldnames.index(f) for f in cls.ordered_fieldnames]
@@ -220,7 +221,7 @@ class FramePacker:
             )
             + payload
         )
-        crc: int = self._crc(body[1:] + self._crc_extra, 0xFFFF)
+        crc: int = self.crc(body[1:] + self._crc_extra, 0xFFFF)
         return body + crc.to_bytes(2, "little")
 
     def seal(self, packed: bytes) -> bytes:
@@ -228,5 +229,5 @@ class FramePacker:
         CRC extra included) in the CRC extra's place. For a caller whose last field on the
         wire is never 0, so that MAVLink 2 trims nothing (else the length byte would be
         wrong): `frame(payload(*fields), ...)` then gives the same bytes."""
-        crc: int = self._crc(memoryview(packed)[1:], 0xFFFF)
+        crc: int = self.crc(memoryview(packed)[1:], 0xFFFF)
         return packed[:-1] + crc.to_bytes(2, "little")
