@@ -179,7 +179,8 @@ def tree_of_edges(
     keep_tolerance: float = 0.0,
 ) -> Tree:
     """T rooted at `root` over the graph of rovers `nodes` (distinct) and edges (a[i], b[i])
-    of `weight[i]` (each edge once, both ends among `nodes`), without the rovers in `exclude`.
+    of `weight[i]` (each edge once; one with an end not among `nodes` is left out), without
+    the rovers in `exclude`.
 
     - A path's length adds max(w, MIN_WEIGHT) of its edges (a NaN weight counts as
       MIN_WEIGHT); an infinite weight is no edge.
@@ -208,7 +209,8 @@ def tree_of_edges(
     ia, ib = index_of(a), index_of(b)
     w = np.asarray(weight, dtype=np.float64)
     w_min = np.where(w > MIN_WEIGHT, w, MIN_WEIGHT)  # (NaN > MIN_WEIGHT is False)
-    live = (w_min < math.inf) & (ia != ib)
+    # (an edge with an end not among `nodes`, index -1, is no edge)
+    live = (w_min < math.inf) & (ia != ib) & (ia >= 0) & (ib >= 0)
     if out is not None:
         live &= ~out[ia] & ~out[ib]
     if not live.all():

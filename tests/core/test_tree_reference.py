@@ -10,11 +10,12 @@ import random
 from unittest.mock import patch
 
 import networkx as nx
+import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gcs_rv.core import tree as tree_module
-from gcs_rv.core.tree import MIN_WEIGHT, Tree, shortest_path_tree
+from gcs_rv.core.tree import MIN_WEIGHT, Tree, edge_arrays, shortest_path_tree, tree_of_edges
 from tests.core import tree_reference
 
 WEIGHTS = ("range", "equal", "ticks", "tiny", "int", "missing", "nan", "inf")
@@ -174,3 +175,19 @@ def test_ids_too_big_for_a_table_make_the_same_tree(
                 shortest_path_tree(g, root, {nodes[-1]}, k, 0.2),
                 tree_reference.shortest_path_tree(g, root, {nodes[-1]}, k, 0.2),
             )
+
+
+def test_an_edge_to_a_rover_not_in_g_is_no_edge() -> None:
+    """Edges given with an end that is not among the rovers are left out: the tree is the
+    one without them."""
+    g = random_graph(40, 7, "range")
+    nodes, a, b, w = edge_arrays(g)
+    stray = np.array([1, 41, 99], dtype=np.int64)  # (41 and 99 are not rovers of G)
+    with_stray = tree_of_edges(
+        nodes,
+        np.concatenate([a, stray]),
+        np.concatenate([b, [41, 2, 3]]),
+        np.concatenate([w, [0.01, 0.01, 0.01]]),
+        1,
+    )
+    same(with_stray, tree_of_edges(nodes, a, b, w, 1))
