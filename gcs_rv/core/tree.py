@@ -35,7 +35,6 @@ _TIE_REL = 1e-9
 I64 = npt.NDArray[np.int64]
 F64 = npt.NDArray[np.float64]
 _TABLE_MAX = 1 << 20  # rover ids below this are looked up in a table, others by bisection
-_SCAN_MAX = 1 << 17  # kept parents x edges compared at once; beyond, the edges are sorted
 
 
 @dataclass(frozen=True, slots=True)
@@ -310,20 +309,14 @@ def _keep(
     nearer = d_u + _TIE_REL * d_v < d_v  # (by more than a tie; an unreached one: never)
     v, u = v[nearer], u[nearer]
     if not len(v):
-        return
-    # the edge of each pair (u, v), if any: the keys of the few pairs against every edge's
+        return  # (so there is an edge: with none, only the root is reached)
+    # the edge of each pair (u, v), if any: its key looked up among the edges' keys, sorted
     n = len(ids)
     keys = np.minimum(ia, ib) * n + np.maximum(ia, ib)
     want = np.minimum(u, v) * n + np.maximum(u, v)
-    if len(want) * len(keys) <= _SCAN_MAX:
-        hit = want[:, None] == keys[None, :]
-        found = hit.any(1)
-        e = hit.argmax(1)
-    else:
-        by_key = np.argsort(keys)
-        k = np.minimum(np.searchsorted(keys[by_key], want), max(len(keys) - 1, 0))
-        e = by_key[k] if len(keys) else k
-        found = keys[e] == want if len(keys) else np.zeros(len(want), np.bool_)
+    by_key = np.argsort(keys)
+    e = by_key[np.minimum(np.searchsorted(keys, want, sorter=by_key), len(keys) - 1)]
+    found = keys[e] == want
     v, u, e = v[found], u[found], e[found]
     weight = np.maximum(w[e], MIN_WEIGHT)  # (NaN stays NaN: never kept)
     kept = dist[u] + weight <= dist[v] * slack + _TIE_REL

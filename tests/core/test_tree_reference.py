@@ -7,14 +7,12 @@ from __future__ import annotations
 
 import math
 import random
-from unittest.mock import patch
 
 import networkx as nx
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from gcs_rv.core import tree as tree_module
 from gcs_rv.core.tree import MIN_WEIGHT, Tree, edge_arrays, shortest_path_tree, tree_of_edges
 from tests.core import tree_reference
 
@@ -114,8 +112,6 @@ def test_the_tree_equals_the_plain_reference(
         fast = shortest_path_tree(g, root, exclude, keep, tolerance)
         plain = tree_reference.shortest_path_tree(g, root, exclude, keep, tolerance)
         same(fast, plain)
-        with patch.object(tree_module, "_SCAN_MAX", 0):  # kept parents' edges found by sorting
-            same(shortest_path_tree(g, root, exclude, keep, tolerance), plain)
 
 
 def test_ties_far_out_go_only_to_rovers_found_first() -> None:

@@ -2,11 +2,12 @@
 faster): Dijkstra over networkx's adjacency, then the `keep` rule, then each path's length
 walked along the parents. tests/core/test_tree_reference.py holds the fast one equal to it.
 
-Two rules were added when the fast tree came to be made by scipy's Dijkstra (the order it
+Three rules changed when the fast tree came to be made by scipy's Dijkstra (the order it
 finds rovers in is not this one's, and within `_TIE_REL` its lengths may differ in the last
 bit): `distance` is always the length walked along the parents (before, without `keep` it was
-Dijkstra's own), and an edge of infinite weight is no edge (before, it reached a rover at an
-infinite distance).
+Dijkstra's own); a kept parent is nearer the root by more than a tie (before, by anything);
+and an edge of infinite weight is no edge (before, it reached a rover at an infinite
+distance).
 
 Kept plain on purpose: do not optimise it.
 """
