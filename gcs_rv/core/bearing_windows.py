@@ -61,7 +61,7 @@ class BearingWindows:
         rows = [get(key) for key in keys]  # (a new pair's row: None until it is given one)
         if None in rows:
             pairs = zip(keys, rows, strict=True)
-            rows = [self._row(key, check) if r is None else r for key, r in pairs]
+            rows = [self._new_row(key, check) if r is None else r for key, r in pairs]
         at = np.array(rows, dtype=np.int64)
         self._let_go(at, now_s)
         if len(at) and check - int(self._start[at].min()) >= len(self._times):
@@ -96,13 +96,12 @@ class BearingWindows:
         times, bearings = self._times.tolist(), self._bearings[row].tolist()
         return [(times[c % columns], bearings[c % columns]) for c in calls]
 
-    def _row(self, key: Pair, check: int) -> int:
-        row = self._rows.get(key)
-        if row is None:
-            if not self._free:
-                self._grow()
-            row = self._rows[key] = self._free.pop()
-            self._start[row] = check
+    def _new_row(self, key: Pair, check: int) -> int:
+        """A row for a pair not watched before `check`: its window starts there."""
+        if not self._free:
+            self._grow()
+        row = self._rows[key] = self._free.pop()
+        self._start[row] = check
         return row
 
     def _let_go(self, at: I64, now_s: float) -> None:
