@@ -37,7 +37,7 @@ from gcs_rv.core.model import (
 )
 from gcs_rv.core.scanyaws import ScanYaws
 from gcs_rv.core.topology import Topology, TopologyChange, TopologyConfig
-from gcs_rv.core.tree import Tree, shortest_path_tree, tree_of_edges
+from gcs_rv.core.tree import Tree, tree_of_edges
 
 DRIVEN = frozenset({RoverState.MOVING, RoverState.FOLLOWING})
 _MOVING = RoverState.MOVING  # (a global reads faster than an enum's member, per rover)
@@ -131,7 +131,7 @@ class RendezvousController:
         self.monitor = FaultMonitor(self.config.faults)
         self.root = root
         self.faulty: set[RoverId] = set()
-        self.tree = shortest_path_tree(self.topology.graph, root)
+        self.tree = tree_of_edges(*self.topology.edge_arrays(), root)
         self.hierarchy: Hierarchy | None = None
         self.goal: GoalDrive | None = None
         self._latest = _Latest()
