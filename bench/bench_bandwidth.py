@@ -11,8 +11,9 @@ MAVLink 2 frames at the rates the programs use, read from their code and configu
   (`sitl.sensors.SonarConfig`) capped by `obstacles.max_rate_hz`, and every link-state advert
   it floods (`flooding.forward_to_station`), as counted by the flooding simulation below;
 - station -> rover: its HEARTBEAT to each of the rover's two peers (autopilot, companion),
-  SET_POSITION_TARGET_LOCAL_NED at `StationConfig.control_rate_hz`, GCSRV_RENDEZVOUS_STATUS
-  to the companion at `status_rate_hz`;
+  SET_POSITION_TARGET_LOCAL_NED at `StationConfig.control_rate_hz` (a rover that drives; one
+  that holds gets its stop at 2 Hz once its first second is past: an upper bound),
+  GCSRV_RENDEZVOUS_STATUS to the companion at `status_rate_hz`;
 - companion <-> companion: Algorithm 2 (`companion.flooding.Flooder`, the profile's period,
   refresh and age) among `--fleet` companions on a seeded random geometric graph of mean
   degree `--degree`, each round's pages packed into datagrams as `MeshRadio` packs them and
@@ -165,7 +166,10 @@ def companion_flow(
 
 
 def station_flow(config: StationConfig) -> Flow:
-    """What the station sends one rover each second (to its autopilot and its companion)."""
+    """What the station sends one rover each second (to its autopilot and its companion), as
+    to a rover that drives: a setpoint every tick. One that holds gets its stop every tick
+    for its first second and then at 1 / HOLD_RESEND_S (2 Hz, gcs_rv/station/pacing.py), so
+    the setpoints here are an upper bound."""
     codec = PeerCodec(D, 255, 190, datagram=True)
     period_s = LinkConfig("udpin:0.0.0.0:14550").heartbeat_period_s or math.inf
     flow: Flow = {}

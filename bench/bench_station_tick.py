@@ -10,11 +10,13 @@ lists decoded, screened and handed to the topology at once, at the drain, which 
 the receive; gcs_rv/station/lane.py), or with `--no-lane` as messages, one by one (as a
 recording station takes them); then the tick itself: flooded-graph expiry,
 `RendezvousController.step` (topology with hysteresis, the tree rebuilt when G changed,
-Algorithm 1, the control law), the station's event publication and run record, and every
-rover's SET_POSITION_TARGET_LOCAL_NED built and packed by the link (`Link.send_velocities`).
-Sockets are replaced by an in-memory transport: syscalls are not counted. The baseline is bare
-pymavlink `parse_buffer` on the same frames, timed in the same tick, so the ratio is what a
-whole tick costs over merely decoding it.
+Algorithm 1, the control law), the station's event publication and run record, and each
+SET_POSITION_TARGET_LOCAL_NED the station sends built and packed by the link
+(`Link.send_velocities`): every drive, and a held rover's stop as Station's pacer lets it go
+(every tick for a second, then at 2 Hz: gcs_rv/station/pacing.py). Sockets are replaced by
+an in-memory transport: syscalls are not counted. The baseline is bare pymavlink
+`parse_buffer` on the same frames, timed in the same tick, so the ratio is what a whole tick
+costs over merely decoding it.
 
 The fleet is a seeded random geometric graph (profile "sim": neighbours within R_m = 5 m,
 ranges known, so the tree is Dijkstra's) whose square is sized for a mean degree of about 6.
@@ -61,6 +63,7 @@ from gcs_rv.link import Link, LinkConfig, PeerCodec
 from gcs_rv.protocol import NeighbourEntry, encode_neighbour_list, load_dialect
 from gcs_rv.station.collector import tune_collector
 from gcs_rv.station.inputs import AUTOPILOT, COMPANION, Inbound
+from gcs_rv.station.pacing import SetpointPacer
 from gcs_rv.station.recording import CoreFeed, NoRecorder
 from gcs_rv.station.station import _from_core, sendable
 from gcs_rv.station.wiring import wire_inbound
@@ -266,6 +269,7 @@ class StationTick:
         self.engaged_ids = set(range(1, min(n, PER_LINK) + 1))  # the same, by system id
         self.where = [(0, 0), *(split(r) for r in self.rovers)]  # core id -> link, system id
         self.commanded: dict[int, Any] = {}
+        self.pacer = SetpointPacer(DT_S)  # as Station's, at the bench's 10 Hz
         self.recorder = NoRecorder()
         self.stages_s = (0.0, 0.0, 0.0, 0.0)
         # each rover's autopilot and companion, each its own peer, with its own codec
@@ -344,7 +348,7 @@ class StationTick:
             keys = link.registry.keys()
             heard.update(base + s for s, c in keys if c == AUTOPILOT and 1 <= s <= 250)
             barred.update(base + s for s in link.sources.conflicted_systems())
-        sending = sendable(result.commands, self.engaged, heard, barred)
+        sending = self.pacer.due(sendable(result.commands, self.engaged, heard, barred), now)
         setpoints: list[list[tuple[int, float, float]]] = [[] for _ in links]
         where = self.where
         for cmd in sending:
@@ -377,6 +381,7 @@ class Timing:
     phase: str
     edges: int
     stages_s: tuple[float, float, float, float]  # receive, step, station, send
+    setpoints: int  # frames the tick sent (the held rovers' stops paced)
 
 
 def run(
@@ -410,6 +415,7 @@ def run(
                 a, b = g_edges[len(g_edges) // 2]
                 drop = (a - 1, b - 1)
         datagrams = station.frames(neighbour_lists(fleet, rng, drop), seq=i)
+        written = sum(t.frames for t in station.transports)
         t0 = cpu_s()
         result = station.tick(datagrams)
         t1 = cpu_s()
@@ -425,11 +431,13 @@ def run(
                     phase,
                     graph.number_of_edges(),
                     station.stages_s,
+                    sum(t.frames for t in station.transports) - written,
                 )
             )
         station.now_s += DT_S
     sent = sum(t.frames for t in station.transports)
-    assert sent >= n * (len(plan) - warm), (sent, n)  # every rover got a setpoint every tick
+    # every rover's command of every tick went out, or was a held rover's stop paced
+    assert sent + station.pacer.paced >= n * (len(plan) - warm), (sent, station.pacer.paced, n)
     return out, station.controller_feed.controller.tree_rebuilds
 
 
@@ -528,16 +536,24 @@ def main() -> None:
             1000.0 * n_ms / n
             for n_ms in (median_ms([t.stages_s[i] for t in creep]) for i in range(4))
         ]
+        sent = statistics.mean(t.setpoints for t in creep)
         split_rows.append(
             f"{n:5d} " + " ".join(f"{us:9.1f}" for us in stages) + f" {1000.0 * ours / n:9.1f}"
+            f" {sent:9.0f}"
         )
         print(
             f"{n:5d} {edges:5.0f} {sum(t.rebuilt for t in creep):3d}/{len(creep):<4d}  "
             f"{ours:10.2f} {late:6.2f} {median_ms(still):10.2f} {median_ms(rebuild):12.2f} "
             f"{mean_ms:6.2f} {bare_ms:7.2f} {ours / bare_ms:5.1f}x {mean_ms * RATE_HZ / 10.0:6.1f}%"
         )
-    print("where a creeping tick goes, us per rover (medians):")
-    print(f"{'N':>5} {'receive':>9} {'step':>9} {'station':>9} {'send':>9} {'tick':>9}")
+    print(
+        "where a creeping tick goes, us per rover (medians), and the setpoints it sent (mean: "
+        "every drive, a held rover's stop at 2 Hz once its first second is past)"
+    )
+    print(
+        f"{'N':>5} {'receive':>9} {'step':>9} {'station':>9} {'send':>9} {'tick':>9} "
+        f"{'setpoints':>9}"
+    )
     print("\n".join(split_rows))
     if len(rows) >= 2:
         x = np.log([e * math.log(n) for n, e, _, _ in rows])

@@ -2,9 +2,9 @@
 
 It owns the rendezvous controller (the pure core) and one `Link`; handlers feed the core what
 the rovers say, and a tick task steps the core at `control_rate_hz` and sends each rover in the
-plan its body-frame velocity (zero for those that hold), and each companion its role. The
-operator's actions (start, pause, resume, abort, leader, goal, mode, arm) are coroutines here.
-The station never reads a position for control.
+plan its body-frame velocity (zero for those that hold, paced: pacing.py), and each companion
+its role. The operator's actions (start, pause, resume, abort, leader, goal, mode, arm) are
+coroutines here. The station never reads a position for control.
 
 Time: `now_s()` is the station's clock in the simulated time scale (monotonic x speedup), so
 every rate and timeout of the core matches a simulator run `speedup` times faster.
@@ -34,6 +34,7 @@ from gcs_rv.link.transport import PeerId
 from gcs_rv.protocol import RendezvousStatus, encode_rendezvous_status
 from gcs_rv.station.clock import VehicleClock
 from gcs_rv.station.inputs import AUTOPILOT, COMPANION, Inbound
+from gcs_rv.station.pacing import SetpointPacer
 from gcs_rv.station.profiles import FIELD, Profile
 from gcs_rv.station.recording import CoreFeed, NoRecorder, RunRecorder
 from gcs_rv.station.truth import TruthState
@@ -126,7 +127,8 @@ class Station:
         self.record = Record()
         self.events: deque[StationEvent] = deque(maxlen=5000)
         self.events_total = 0  # ever published (the deque keeps the last 5000)
-        self.commanded: dict[int, VelocityCommand] = {}
+        self.commanded: dict[int, VelocityCommand] = {}  # the last sent to each rover
+        self.pacer = SetpointPacer(1.0 / config.control_rate_hz)
         self._listeners: list[Callable[[StationEvent], None]] = []
         self._removers: list[Callable[[], None]] = []
         self._tasks: list[asyncio.Task[None]] = []
@@ -360,11 +362,14 @@ class Station:
         return ""
 
     def _send(self, result: StepResult) -> None:
-        """Each command `sendable` lets through to its rover; a rover barred is held, or its
-        id is claimed by two sources (who would it reach? the rover stops by itself, Rover's
-        3 s)."""
+        """Each command `sendable` lets through to its rover, as the pacer lets it go (a held
+        rover's stop: every tick for a second, then at 2 Hz; gcs_rv/station/pacing.py); a
+        rover barred is held, or its id is claimed by two sources (who would it reach? the
+        rover stops by itself, Rover's 3 s)."""
         barred = self._held | self.link.sources.conflicted_systems()
-        sending = sendable(result.commands, self._engaged, self.autopilot_ids(), barred)
+        sending = self.pacer.due(
+            sendable(result.commands, self._engaged, self.autopilot_ids(), barred), result.t_s
+        )
         if not sending:
             return
         self.link.send_velocities([(c.rover_id, c.vx_m_s, c.vy_m_s) for c in sending])

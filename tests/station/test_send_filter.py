@@ -51,7 +51,7 @@ def test_a_command_goes_out_as_the_rule_says(
     station = Station(link, StationConfig(root=1, profile=FIELD), clock=clock)
     station._engaged, station._held = set(engaged), set(held)
     commands = tuple(VelocityCommand(r, 0.1 * r, -0.05 * r) for r in ROVERS)
-    station._send(types.SimpleNamespace(commands=commands))  # type: ignore[arg-type]
+    station._send(types.SimpleNamespace(commands=commands, t_s=10.0))  # type: ignore[arg-type]
     aps = station.autopilot_ids()
     want = [
         c.rover_id
