@@ -67,11 +67,12 @@ def _byte_in(lo: int, hi: int) -> bytes:
 
 
 # A bearing, int16 little-endian in -18000..18000 (0xB9B0..0x4650): a high byte of 0x00-0x45
-# or 0xBA-0xFF, or at the edges 0x46 with a low byte up to 0x50, 0xB9 with one from 0xB0.
+# or 0xBA-0xFF (one class, one branch: the bearings of nearly every entry, either sign), or
+# at the edges 0x46 with a low byte up to 0x50, 0xB9 with one from 0xB0.
 _BEARING = (
-    b"(?:." + _byte_in(0x00, 0x45) + b"|" + _byte_in(0x00, 0x50) + b"\x46"
-    b"|" + _byte_in(0xB0, 0xFF) + b"\xb9|." + _byte_in(0xBA, 0xFF) + b")"
-)
+    b"(?:.[" + re.escape(b"\x00") + b"-" + re.escape(b"\x45") + re.escape(b"\xba") + b"-"
+    + re.escape(b"\xff") + b"]|" + _byte_in(0x00, 0x50) + b"\x46|" + _byte_in(0xB0, 0xFF) + b"\xb9)"
+)  # fmt: skip
 
 
 def _page_rule(count: int) -> re.Pattern[bytes]:

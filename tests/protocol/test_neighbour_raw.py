@@ -158,3 +158,17 @@ def test_the_batch_decodes_as_the_message_decoder(batch: list[bytes]) -> None:
             assert [type(x) for x in got.ranges_m] == [type(x) for x in want.ranges_m]
             assert (got.yaw_rad is None) == (want.yaw_rad is None)
             assert all(not math.isnan(b) for b in got.bearings_rad)
+
+
+def test_every_bearing_is_checked_as_its_message() -> None:
+    """All 65536 int16 bearings, as the only entry of an otherwise sound page: the check on
+    the bytes passes exactly those the message's check passes (-18000..18000 cdeg)."""
+    sound = [7] * 30, [-6000] * 30, [100] * 30, [50] * 30
+    ids, rssi, distance, quality = sound
+    for bearing in range(-32768, 32768):
+        payload = CLS.unpacker.pack(
+            1000, 7, bearing, *[0] * 29, *rssi, *distance, 3, 0, 1, 1, *ids, *quality, 0
+        )
+        assert check_payload(payload) is (-18000 <= bearing <= 18000), bearing
+        if bearing in EDGES_I16:  # the message's own check draws the line there too
+            assert check_payload(payload) is not raises(check_neighbour_page, decoded(payload))
