@@ -271,10 +271,9 @@ class RendezvousController:
         if h is None:
             return
         self.tree_rebuilds += 1
-        for rover in list(h.roles):
-            if rover not in self.topology.graph and rover not in self.faulty:
-                self.encounters.forget(rover)
-                self.monitor.forget(rover)
+        for rover in sorted(h.roles.keys() - self.topology.graph.nodes - self.faulty):
+            self.encounters.forget(rover)  # (out of G, not faulty; as sets: 1000 a rebuild)
+            self.monitor.forget(rover)
         h.mark(sorted(self.faulty), RoverState.FAULTY)
         events += h.replan(self.tree, now_s, self._senses, self.topology.linked)
         events.append(

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections.abc import Callable
 
 import numpy as np
 import pytest
@@ -100,6 +102,31 @@ def test_a_rover_that_goes_silent_is_lost_and_the_rest_gather() -> None:
     assert trace.gathered_at_s is not None
     for rover in (2, 3, 5):
         assert w.distance(rover, 1) <= 0.1 + 1e-9
+
+
+def test_a_lost_rover_leaves_no_record_in_the_encounters_or_the_fault_monitor() -> None:
+    """Rover 5 goes silent while it drives to the leader (the fault monitor judges its
+    progress), rover 4 after it met rover 2: once each is out of G the rebuild forgets what
+    the monitor and the encounters kept of it (a rover id heard again starts afresh)."""
+    w = world()
+    c = RendezvousController(1, dataclasses.replace(sim_config(), detect_faults=True))
+    kept: list[bool] = []
+
+    def silence(rover: int) -> Callable[[PointWorld], None]:
+        def hook(world: PointWorld) -> None:
+            kept.append(any(rover in pair for pair in c.encounters._met))
+            kept.append(rover in c.monitor._progress or rover in c.monitor._still)
+            world.silent.add(rover)
+
+        return hook
+
+    trace = run(w, c, 0.1, 300.0, hooks={3.0: silence(5), 16.0: silence(4)})
+    assert trace.gathered_at_s is not None
+    assert kept == [False, True, True, True]  # something to forget of each
+    for rover in (4, 5):
+        assert trace.final_state(rover) is RoverState.LOST
+        assert not any(rover in pair for pair in c.encounters._met)
+        assert rover not in c.monitor._progress and rover not in c.monitor._still
 
 
 def test_bearings_are_corrected_for_the_turn_since_the_scan() -> None:
