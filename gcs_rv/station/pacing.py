@@ -12,6 +12,10 @@ rover goes every tick, whatever it is: a body-frame heading is re-applied by eve
 
 A stop begins a new run (sent every tick again) when the rover was sent a drive since its
 last stop, or sent nothing for longer than `resend_s` and a tick (barred, held, not engaged).
+Each rover's burst runs a few ticks longer by its id (rover id modulo the ticks in
+`resend_s`), so that rovers told to hold at the same tick -- every parent, at the start --
+are resent at different ticks: a fifth of them each tick at 10 Hz, not all of them every
+fifth tick (on the radio, and in the tick's time).
 """
 
 from __future__ import annotations
@@ -36,14 +40,16 @@ class SetpointPacer:
         if not (period_s > 0.0 and burst_s >= 0.0 and resend_s > 0.0):
             raise ValueError(f"not a pace: period {period_s} s, burst {burst_s} s, {resend_s} s")
         self.burst_s = burst_s
+        self._period_s = period_s
+        self._phases = max(round(resend_s / period_s), 1)  # the ticks a resend is spread over
         self._due_s = resend_s - period_s / 2.0  # since the last stop sent
         self._gap_s = resend_s + period_s  # nothing sent this long: a new run
-        self._runs: dict[int, list[float]] = {}  # rover -> [run began, last stop sent], s
+        self._runs: dict[int, list[float]] = {}  # rover -> [its burst ends, last stop sent], s
         self.paced = 0  # stops not sent, ever
 
     def due(self, commands: Iterable[VelocityCommand], now_s: float) -> list[VelocityCommand]:
         out: list[VelocityCommand] = []
-        runs, burst_s, due_s, gap_s = self._runs, self.burst_s, self._due_s, self._gap_s
+        runs, due_s, gap_s = self._runs, self._due_s, self._gap_s
         held = 0
         for cmd in commands:
             rover = cmd.rover_id
@@ -54,8 +60,8 @@ class SetpointPacer:
                 continue
             run = runs.get(rover)
             if run is None or now_s - run[1] > gap_s:
-                runs[rover] = [now_s, now_s]
-            elif now_s - run[0] < burst_s or now_s - run[1] >= due_s:
+                runs[rover] = [now_s + self._burst_of(rover), now_s]
+            elif now_s < run[0] or now_s - run[1] >= due_s:
                 run[1] = now_s
             else:
                 held += 1
@@ -63,3 +69,7 @@ class SetpointPacer:
             out.append(cmd)
         self.paced += held
         return out
+
+    def _burst_of(self, rover: int) -> float:
+        """How long this rover's stop goes out every tick: `burst_s` and its phase."""
+        return self.burst_s + (rover % self._phases) * self._period_s

@@ -36,7 +36,7 @@ def sent_at(pacer: SetpointPacer, ticks: list[tuple[float, list[VelocityCommand]
 
 def test_a_held_rover_hears_every_tick_for_a_second_then_every_half_second() -> None:
     pacer = SetpointPacer(PERIOD_S)
-    ticks = [(k * PERIOD_S, [stop(4)]) for k in range(30)]
+    ticks = [(k * PERIOD_S, [stop(5)]) for k in range(30)]  # (5: no extra phase at 10 Hz)
     got = sent_at(pacer, ticks)
     assert got == pytest.approx([k * PERIOD_S for k in range(10)] + [1.4, 1.9, 2.4, 2.9])
     assert pacer.paced == 30 - len(got)
@@ -47,7 +47,7 @@ def test_ticks_a_little_early_or_late_still_resend_at_2_hz(tick_s: float) -> Non
     """A resend is due half a tick early: ticks 1 % early (five of them 0.495 s) do not push a
     stop to every sixth tick (0.59 s, under 2 Hz)."""
     pacer = SetpointPacer(PERIOD_S)
-    got = sent_at(pacer, [(k * tick_s, [stop(4)]) for k in range(60)])
+    got = sent_at(pacer, [(k * tick_s, [stop(5)]) for k in range(60)])
     after = [t for t in got if t >= HOLD_BURST_S]
     gaps = [b - a for a, b in pairwise(got[9:])]
     assert len(after) >= 8 and max(gaps) <= HOLD_RESEND_S + 0.01
@@ -55,7 +55,7 @@ def test_ticks_a_little_early_or_late_still_resend_at_2_hz(tick_s: float) -> Non
 
 def test_drives_go_every_tick_and_a_drive_restarts_the_burst() -> None:
     pacer = SetpointPacer(PERIOD_S)
-    plan = [stop(2)] * 15 + [VelocityCommand(2, 0.0, -0.1)] + [stop(2)] * 12
+    plan = [stop(10)] * 15 + [VelocityCommand(10, 0.0, -0.1)] + [stop(10)] * 12
     got = sent_at(pacer, [(k * PERIOD_S, [c]) for k, c in enumerate(plan)])
     first = [k * PERIOD_S for k in range(10)] + [1.4]
     drive = [1.5]
@@ -67,11 +67,30 @@ def test_a_rover_sent_nothing_for_a_while_starts_a_new_run() -> None:
     """Barred or not engaged for a second (so not among the commands): its next stop goes out
     every tick again, as after a drive."""
     pacer = SetpointPacer(PERIOD_S)
-    ticks = [(k * PERIOD_S, [stop(3)] if not 15 <= k < 25 else []) for k in range(40)]
+    ticks = [(k * PERIOD_S, [stop(15)] if not 15 <= k < 25 else []) for k in range(40)]
     got = sent_at(pacer, ticks)
     assert got == pytest.approx(
         [k * PERIOD_S for k in range(10)] + [1.4] + [k * PERIOD_S for k in range(25, 35)] + [3.9]
     )
+
+
+def test_rovers_held_at_once_are_resent_at_different_ticks() -> None:
+    """Ten rovers told to hold at the same tick (every parent, at the start): once their
+    bursts are over two of them are resent each tick, not all ten every fifth tick, and each
+    still every half second at least."""
+    pacer = SetpointPacer(PERIOD_S)
+    sent: dict[int, list[float]] = {r: [] for r in range(1, 11)}
+    per_tick = []
+    for k in range(40):
+        out = pacer.due([stop(r) for r in range(1, 11)], k * PERIOD_S)
+        per_tick.append(len(out))
+        for c in out:
+            sent[c.rover_id].append(k * PERIOD_S)
+    assert per_tick[:10] == [10] * 10  # the first second: everyone
+    assert per_tick[15:] == [2] * 25
+    for times in sent.values():
+        assert max(b - a for a, b in pairwise(times)) <= HOLD_RESEND_S + 1e-9
+        assert times[9] == pytest.approx(0.9)  # the whole first second
 
 
 def test_rovers_are_paced_each_on_its_own_and_the_order_is_kept() -> None:
@@ -167,6 +186,7 @@ def test_the_station_sends_by_the_pacer() -> None:
         (msg,) = dialect.parse_buffer(data)
         assert msg.get_type() == "SET_POSITION_TARGET_LOCAL_NED"
         per_peer[to] = per_peer.get(to, 0) + 1
-    assert per_peer == {peers[1]: 14, peers[2]: 30}  # 10 in the burst, then 1.4, 1.9, 2.4, 2.9
+    # rover 1: 11 in its burst (1 s and its phase, a tick), then 1.5, 2.0, 2.5
+    assert per_peer == {peers[1]: 14, peers[2]: 30}
     assert station.pacer.paced == 16
     assert station.commanded[1] == stop(1) and station.commanded[2].vx_m_s == 0.2
