@@ -203,7 +203,8 @@ class VelocityFramer:
     tuple of fields, then a second pack of them, cost 2.0 us a setpoint against 1.3 here.
     The fields are `_velocity_fields`' in wire order (`packer.wire_names`), split once round
     the three a setpoint sets (vx, vy, target_system). The coordinate frame is the last field
-    on the wire and never 0 (VelocityFrame), so MAVLink 2 trims nothing: `seal`'s rule holds.
+    on the wire and never 0 (VelocityFrame), so MAVLink 2 trims nothing and `packer.sealed`
+    makes the frame (its docstring says how).
     """
 
     def __init__(
@@ -243,8 +244,8 @@ class VelocityFramer:
             system_id,
             *self._after,
         )
-        # `packer.seal(packed)`, written in: the CRC (of all but the magic) in the CRC
-        # extra's place (a call less a setpoint: 1.55 -> 1.30 us, with the link's own work)
+        # the CRC (of all but the magic) in the CRC extra's place, here rather than in a
+        # method of the packer's (a call less a setpoint: 1.55 -> 1.30 us, with the link's work)
         return packed[:-1] + self._crc(packed[1:], 0xFFFF).to_bytes(2, "little")
 
 

@@ -193,9 +193,13 @@ class FramePacker:
         self.wire_names: tuple[str, ...] = tuple(cls.ordered_fieldnames)
         """The fields' names in wire order."""
         self.sealed = struct.Struct(_HEADER_V2_PACK.format + cls.unpacker.format.lstrip("<") + "B")
-        """Header, the payload's fields in wire order and the CRC extra, packed at once:
-        `seal` makes a frame of its bytes. Its arguments begin with `head`, then the
-        sequence number, source system and component, `ids`, and end with `crc_extra`."""
+        """Header, the payload's fields in wire order and the CRC extra, packed at once. Its
+        arguments begin with `head`, then the sequence number, source system and component,
+        `ids`, and end with `crc_extra`. The frame is its bytes with MAVLink's CRC (of all
+        but the magic, the CRC extra included) in the CRC extra's place, for a caller whose
+        last field on the wire is never 0, so that MAVLink 2 trims nothing (else the length
+        byte would be wrong): `frame(payload(*fields), ...)` then gives the same bytes
+        (outbound.VelocityFramer)."""
         self.head = (_V2, cls.unpacker.size, 0, 0)  # magic, length, flags: all but seq on
         self.ids = (self.msg_id & 0xFFFF, self.msg_id >> 16)
         self.crc_extra: int = cls.crc_extra
@@ -223,11 +227,3 @@ class FramePacker:
         )
         crc: int = self.crc(body[1:] + self._crc_extra, 0xFFFF)
         return body + crc.to_bytes(2, "little")
-
-    def seal(self, packed: bytes) -> bytes:
-        """`sealed.pack(...)`'s bytes -> the frame: MAVLink's CRC (of all but the magic, the
-        CRC extra included) in the CRC extra's place. For a caller whose last field on the
-        wire is never 0, so that MAVLink 2 trims nothing (else the length byte would be
-        wrong): `frame(payload(*fields), ...)` then gives the same bytes."""
-        crc: int = self.crc(memoryview(packed)[1:], 0xFFFF)
-        return packed[:-1] + crc.to_bytes(2, "little")

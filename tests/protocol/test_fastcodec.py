@@ -217,14 +217,14 @@ def test_frame_packer_frames_as_pymavlink_packs(msg: Any, seq: int, src: int, co
     fields = [getattr(msg, f) for f in SETPOINT.fieldnames]
     frame = msg.pack(tx)
     assert packer.frame(packer.payload(*fields), seq, src, comp) == frame
-    # `seal(sealed.pack(...))`: header, fields and CRC extra in one pack, for a message whose
-    # last field on the wire is not 0 (then MAVLink 2 trims nothing)
+    # `sealed.pack(...)`, the CRC in the CRC extra's place: header, fields and CRC extra in one
+    # pack, for a message whose last field on the wire is not 0 (then MAVLink 2 trims nothing)
     if msg.coordinate_frame != 0:
         wire = [getattr(msg, f) for f in packer.wire_names]
         packed = packer.sealed.pack(
             *packer.head, seq, src, comp, *packer.ids, *wire, packer.crc_extra
         )
-        assert packer.seal(packed) == frame
+        assert packed[:-1] + packer.crc(packed[1:], 0xFFFF).to_bytes(2, "little") == frame
 
 
 def test_an_all_zero_payload_keeps_one_byte_as_pymavlink_does() -> None:
