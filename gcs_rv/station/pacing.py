@@ -54,8 +54,7 @@ class SetpointPacer:
         for cmd in commands:
             rover = cmd.rover_id
             if cmd.vx_m_s or cmd.vy_m_s:  # a drive (or NaN, which the link refuses)
-                if runs:
-                    runs.pop(rover, None)
+                runs.pop(rover, None)  # its next stop begins a new run
                 out.append(cmd)
                 continue
             run = runs.get(rover)
