@@ -310,7 +310,7 @@ class RendezvousController:
         moving, excluded, any_avoided = RoverState.MOVING, EXCLUDED, bool(avoided_t_s)
         seen, read = self._seen, self._sight.get  # (the memo read first: most pairs are in it)
         make = tuple.__new__
-        for rover, role in sorted(h.roles.items()):
+        for rover, role in h.ordered():
             state, target = role.state, role.target
             if state in excluded:
                 continue
@@ -482,13 +482,7 @@ class RendezvousController:
         """What each rover senses of its target, read at once into this step's memo: the
         pairs the encounters, the fault check and the commands ask first (a thousand a tick
         at 1000 rovers; `Topology.sensed_many` equals `sensed` pair by pair)."""
-        rovers: list[RoverId] = []
-        targets: list[RoverId] = []
-        for r, role in h.roles.items():
-            target = role.target
-            if target is not None:
-                rovers.append(r)
-                targets.append(target)
+        rovers, targets = h.targeting()
         if rovers:
             got = self.topology.sensed_many(rovers, targets, self._now)
             self._sight.update(zip(zip(rovers, targets, strict=True), got, strict=True))

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Collection, Iterable
 from dataclasses import dataclass, field
+from typing import Any
 
 from gcs_rv.core.columns import build_many
 from gcs_rv.core.model import Event, EventKind, RoverId, RoverState, RoverView
@@ -50,12 +51,63 @@ EXCLUDED = frozenset({RoverState.FAULTY, RoverState.LOST})
 _MOVING, _WAITING = RoverState.MOVING, RoverState.WAITING
 _MERGED, _FOLLOWING = RoverState.MERGED, RoverState.FOLLOWING
 _ARRIVED = RoverState.ARRIVED
+_MISSING = object()  # nothing kept (`Hierarchy._recall`)
 
 
-@dataclass(slots=True)
+@dataclass(frozen=True, slots=True)
 class _Role:
+    """A rover's place in the plan: a value (a change is a new `_Role`, written to `roles`)."""
+
     state: RoverState
     target: RoverId | None = None
+
+
+_IDLE = _Role(RoverState.IDLE)  # a rover the plan has no role for yet
+
+
+class Roles(dict[RoverId, _Role]):
+    """The plan's roles: a dict that counts its writes (`version`), so that what is made of
+    the roles alone -- the views, the rovers in order, the unmet counts -- is made once and
+    kept until they change (at 1000 rovers most ticks change no role). Reads are a dict's;
+    every way to write one is counted, and a `_Role` cannot be changed in place."""
+
+    __slots__ = ("version",)
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.version = 0
+
+    def __setitem__(self, key: RoverId, value: _Role) -> None:
+        self.version += 1
+        super().__setitem__(key, value)
+
+    def __delitem__(self, key: RoverId) -> None:
+        self.version += 1
+        super().__delitem__(key)
+
+    def __ior__(self, other: Any) -> Roles:  # type: ignore[override,misc]  # (counted too)
+        self.update(other)
+        return self
+
+    def pop(self, *args: Any) -> Any:
+        self.version += 1
+        return super().pop(*args)
+
+    def popitem(self) -> tuple[RoverId, _Role]:
+        self.version += 1
+        return super().popitem()
+
+    def clear(self) -> None:
+        self.version += 1
+        super().clear()
+
+    def setdefault(self, key: RoverId, default: Any = None) -> Any:
+        self.version += 1
+        return super().setdefault(key, default)
+
+    def update(self, *args: Any, **kwargs: Any) -> None:
+        self.version += 1
+        super().update(*args, **kwargs)
 
 
 @dataclass(slots=True)
@@ -63,11 +115,53 @@ class Hierarchy:
     """The rendezvous plan over the current tree; `replan` on change, `step` every tick."""
 
     tree: Tree
-    roles: dict[RoverId, _Role] = field(default_factory=dict)
+    roles: Roles = field(default_factory=Roles)  # (a plain dict given is copied into one)
     gathered: bool = False
     hold_s: float = 30.0
     # rovers that dropped out of T mid-plan: when, and the target that holds for them
     dropped: dict[RoverId, tuple[float, RoverId]] = field(default_factory=dict)
+    # name -> what was made of the roles alone (and of a key): (roles, version, key, value)
+    _kept: dict[str, tuple[Roles, int, object, Any]] = field(
+        default_factory=dict, init=False, repr=False
+    )
+
+    def __post_init__(self) -> None:
+        if type(self.roles) is not Roles:
+            self.roles = Roles(self.roles)
+
+    def _recall(self, name: str, key: object = None) -> Any:
+        """What `_remember(name, value, key)` kept, while the roles are the same dict at the
+        same version and `key` is (or equals) the one given then; else `_MISSING`."""
+        kept = self._kept.get(name)
+        roles = self.roles
+        if kept is None or kept[0] is not roles or kept[1] != roles.version:
+            return _MISSING
+        if kept[2] is not key and kept[2] != key:
+            return _MISSING
+        return kept[3]
+
+    def _remember(self, name: str, value: Any, key: object = None) -> Any:
+        self._kept[name] = (self.roles, self.roles.version, key, value)
+        return value
+
+    def ordered(self) -> list[tuple[RoverId, _Role]]:
+        """`sorted(self.roles.items())`, made once while no role changes (several loops a
+        tick walk the roles in rover order). Not to be changed by the caller."""
+        got = self._recall("ordered")
+        if got is _MISSING:
+            got = self._remember("ordered", sorted(self.roles.items()))
+        return got  # type: ignore[no-any-return]
+
+    def targeting(self) -> tuple[list[RoverId], list[RoverId]]:
+        """Every rover with a target, in rover order, and its target; made once while no role
+        changes. Not to be changed by the caller."""
+        got = self._recall("targeting")
+        if got is _MISSING:
+            pairs = [
+                (rover, role.target) for rover, role in self.ordered() if role.target is not None
+            ]
+            got = self._remember("targeting", ([r for r, _ in pairs], [t for _, t in pairs]))
+        return got  # type: ignore[no-any-return]
 
     @classmethod
     def start(cls, tree: Tree, t_s: float, hold_s: float = 30.0) -> tuple[Hierarchy, list[Event]]:
@@ -88,8 +182,10 @@ class Hierarchy:
 
     def mark(self, rovers: Iterable[RoverId], state: RoverState) -> None:
         """Record rovers excluded from the tree (faulty or lost); call `replan` after."""
+        role = _Role(state)
         for rover in rovers:
-            self.roles[rover] = _Role(state)
+            if self.roles.get(rover) != role:  # (the faulty are marked at every rebuild)
+                self.roles[rover] = role
             self.dropped.pop(rover, None)
 
     def held_for(self, t_s: float) -> dict[RoverId, RoverId]:
@@ -132,10 +228,13 @@ class Hierarchy:
             self._set(rover, state, target, t_s, events)
         self._break_cycles(tree, t_s, events)
         members, unreachable = tree.members, tree.unreachable  # (a property: read once)
-        for rover, role in self.roles.items():
-            gone = rover not in members and rover not in unreachable
-            if gone and role.state not in EXCLUDED:
-                role.state, role.target = RoverState.LOST, None
+        lost = [
+            rover
+            for rover, role in self.roles.items()
+            if rover not in members and rover not in unreachable and role.state not in EXCLUDED
+        ]
+        for rover in lost:
+            self.roles[rover] = _Role(RoverState.LOST)
         self._rehome_holds(tree, senses, linked)
         return events
 
@@ -197,7 +296,12 @@ class Hierarchy:
         Each rover's walk stops at a rover already known to lead to the root (`sound`): a
         reset only changes the targets of rovers on a loop, never on a sound chain, so what
         was sound stays sound and each target is followed about once, O(V) in all
-        (tests/core/test_hierarchy_reference.py holds it equal to the plain walk)."""
+        (tests/core/test_hierarchy_reference.py holds it equal to the plain walk). After a
+        walk no loop is left; it is not walked again until a role or a parent changed (at
+        1000 rovers most rebuilds change neither)."""
+        key = (tree.root, tree.parent)
+        if self._recall("no loops", key) is True:
+            return  # no role and no parent changed since a walk that found no loop
         sound: set[RoverId] = set()
         roles = self.roles
         root = tree.root
@@ -220,6 +324,7 @@ class Hierarchy:
                 continue
             walk = list(seen)
             self._reset_loop(walk[walk.index(rover) :], tree, t_s, events)
+        self._remember("no loops", True, key)  # (what was reset heads for its tree parent)
 
     def _reset_loop(self, loop: list[RoverId], tree: Tree, t_s: float, events: list[Event]) -> None:
         """Every rover of a loop of targets heads for its tree parent again."""
@@ -260,7 +365,7 @@ class Hierarchy:
         )
 
     def _encounters(self, t_s: float, met: Pairwise, events: list[Event]) -> None:
-        for rover, role in sorted(self.roles.items()):
+        for rover, role in self.ordered():
             state, target = role.state, role.target
             if target is None:
                 continue
@@ -276,8 +381,16 @@ class Hierarchy:
 
         A rover has settled when it has met its target and all of its own children have met
         it; a merged rover still waiting for children keeps its own target waiting too. A
-        dropped rover still held for counts as a child on its way.
+        dropped rover still held for counts as a child on its way. Made again only when a
+        role or the holds changed; not to be changed by the caller.
         """
+        held = self.held_for(t_s)
+        got = self._recall("unmet", held)
+        if got is _MISSING:
+            got = self._remember("unmet", self._count_unmet(held), held)
+        return got  # type: ignore[no-any-return]
+
+    def _count_unmet(self, held: dict[RoverId, RoverId]) -> dict[RoverId, int]:
         unmet: dict[RoverId, int] = {}
         holding: list[tuple[RoverId, _Role]] = []  # (states do not change in here)
         for rover, role in self.roles.items():
@@ -286,7 +399,7 @@ class Hierarchy:
                 holding.append((rover, role))
             elif target is not None and (state is _MOVING or state is _WAITING):
                 unmet[target] = unmet.get(target, 0) + 1
-        for target in self.held_for(t_s).values():
+        for target in held.values():
             unmet[target] = unmet.get(target, 0) + 1
         blocked: set[RoverId] = set()
         grew = bool(holding)
@@ -321,7 +434,7 @@ class Hierarchy:
             if role.state is RoverState.MOVING and role.target is not None:
                 on_way.setdefault(role.target, []).append(rover)
         out: dict[RoverId, tuple[RoverId, ...]] = {}
-        for rover, role in sorted(self.roles.items()):
+        for rover, role in self.ordered():
             if role.state is not RoverState.WAITING or role.target is None:
                 continue
             children = on_way.get(rover, [])
@@ -340,7 +453,7 @@ class Hierarchy:
         # The waiting rule changes only moving and waiting rovers, the departure rule looks
         # only at merged and following ones: which those are does not change in between.
         escorted: list[tuple[RoverId, _Role]] = []
-        for rover, role in sorted(self.roles.items()):
+        for rover, role in self.ordered():
             state = role.state
             if state is _MOVING:
                 if unmet.get(rover, 0):
@@ -385,15 +498,14 @@ class Hierarchy:
         events: list[Event],
         why: str = "",
     ) -> None:
-        role = self.roles.get(rover)
-        if role is None:
-            role = self.roles[rover] = _Role(RoverState.IDLE)
+        role = self.roles.get(rover) or _IDLE
         if role.target != target and target is not None:
             events.append(Event(t_s, EventKind.RETARGETED, rover, target, why))
         if role.state is not state:
             detail = f"{role.state} -> {state}" + (f" ({why})" if why else "")
             events.append(Event(t_s, EventKind.STATE_CHANGED, rover, target, detail))
-        role.state, role.target = state, target
+        if role is _IDLE or role.state is not state or role.target != target:
+            self.roles[rover] = _Role(state, target)
 
     def follow_leader(self, following: bool, t_s: float) -> list[Event]:
         """Arrived rovers track the leader while it drives to a goal, and hold after."""
@@ -403,7 +515,7 @@ class Hierarchy:
             if following
             else (RoverState.FOLLOWING, RoverState.ARRIVED)
         )
-        for rover, role in sorted(self.roles.items()):
+        for rover, role in self.ordered():
             if role.state is old:
                 self._set(rover, new, role.target, t_s, events)
         return events
@@ -411,13 +523,23 @@ class Hierarchy:
     # -- views ------------------------------------------------------------------------------
 
     def views(self) -> list[RoverView]:
-        rovers = sorted(self.roles)
-        roles = list(map(self.roles.__getitem__, rovers))
+        """Each rover's view, in rover order: made again only when a role or the tree's
+        parents changed (a new list each call)."""
+        parent = self.tree.parent
+        got = self._recall("views", parent)
+        if got is _MISSING:
+            got = self._remember("views", self._make_views(), parent)
+        return list(got)
+
+    def _make_views(self) -> list[RoverView]:
+        ordered = self.ordered()
+        rovers = [rover for rover, _ in ordered]
+        roles = [role for _, role in ordered]
         children: dict[RoverId, list[RoverId]] = {}  # each list in ascending order
-        for rover, role in zip(rovers, roles, strict=True):
+        for rover, role in ordered:
             if role.target is not None and role.state not in EXCLUDED:
                 children.setdefault(role.target, []).append(rover)
-        # column by column: built for every rover every tick
+        # column by column: for every rover, whenever a role changed
         return build_many(
             RoverView,
             rovers,

@@ -20,7 +20,16 @@ steps equal.
 
 from __future__ import annotations
 
-from gcs_rv.core.hierarchy import ACTIVE, DONE, EXCLUDED, HOLDING, Hierarchy, Linked, Pairwise
+from gcs_rv.core.hierarchy import (
+    ACTIVE,
+    DONE,
+    EXCLUDED,
+    HOLDING,
+    Hierarchy,
+    Linked,
+    Pairwise,
+    _Role,
+)
 from gcs_rv.core.model import Event, EventKind, RoverId, RoverState, RoverView
 from gcs_rv.core.tree import Tree
 
@@ -53,10 +62,10 @@ class ReferenceHierarchy(Hierarchy):
             state, target = self._carry_over(rover, tree, senses)
             self._set(rover, state, target, t_s, events)
         self._break_cycles(tree, t_s, events)
-        for rover, role in self.roles.items():
+        for rover, role in list(self.roles.items()):
             gone = rover not in tree.members and rover not in tree.unreachable
             if gone and role.state not in EXCLUDED:
-                role.state, role.target = RoverState.LOST, None
+                self.roles[rover] = _Role(RoverState.LOST)
         self._rehome_holds_plainly(tree, senses)
         return events
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import networkx as nx
 import pytest
 
-from gcs_rv.core.hierarchy import Hierarchy
+from gcs_rv.core.hierarchy import Hierarchy, _Role
 from gcs_rv.core.model import EventKind, RoverId
 from gcs_rv.core.model import RoverState as S
 from gcs_rv.core.tree import Tree, shortest_path_tree
@@ -142,9 +142,7 @@ def test_replan_never_leaves_targets_in_a_loop() -> None:
     # Targets kept from before (2 merged beside 3, 3 beside 4, 4 heading for 2) that form a
     # loop under the new tree 1-2-4, 1-3 are reset to tree parents.
     h, _ = Hierarchy.start(tree_of([(1, 2), (2, 4), (1, 3)]), 0.0)
-    h.roles[2].state, h.roles[2].target = S.MERGED, 3
-    h.roles[3].state, h.roles[3].target = S.MERGED, 4
-    h.roles[4].state, h.roles[4].target = S.MOVING, 2
+    h.roles[2], h.roles[3], h.roles[4] = _Role(S.MERGED, 3), _Role(S.MERGED, 4), _Role(S.MOVING, 2)
     events = h.replan(tree_of([(1, 2), (2, 4), (1, 3)]), 2.0, Sensing().senses)
     for rover in (2, 3, 4):
         seen, r = set(), rover

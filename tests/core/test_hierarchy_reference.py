@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from gcs_rv.core.hierarchy import Hierarchy, _Role
+from gcs_rv.core.hierarchy import Hierarchy, Roles, _Role
 from gcs_rv.core.model import RoverId, RoverState
 from gcs_rv.core.tree import Tree
 from tests.core.hierarchy_reference import ReferenceHierarchy
@@ -90,7 +90,7 @@ def replanned(
             return everyone
         return {b for a, b in sensed if a == rover} | {a for a, b in sensed if b == rover}
 
-    h = cls(tree=old, roles=copy.deepcopy(roles), hold_s=30.0)
+    h = cls(tree=old, roles=Roles(copy.deepcopy(roles)), hold_s=30.0)
     h.dropped = {r: (0.0, r % 7 + 1) for r in sorted(roles)[::3]}
     events = h.replan(new, 5.0, senses, linked if told else None)
     return (

@@ -13,7 +13,7 @@ import random
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from gcs_rv.core.hierarchy import Hierarchy, Pairwise, _Role
+from gcs_rv.core.hierarchy import Hierarchy, Pairwise, Roles, _Role
 from gcs_rv.core.model import RoverId
 from gcs_rv.core.tree import Tree
 from tests.core.hierarchy_reference import ReferenceHierarchy
@@ -30,7 +30,7 @@ def stepped(cls: type[Hierarchy], plan: Plan, seed: int, ticks: int) -> list[obj
     old, new, roles, sensed = plan
     rng = random.Random(seed)
     rovers = sorted(old.members | old.unreachable | new.members | new.unreachable | set(roles))
-    h = cls(tree=old, roles=copy.deepcopy(roles), hold_s=3.0)
+    h = cls(tree=old, roles=Roles(copy.deepcopy(roles)), hold_s=3.0)
     h.dropped = {r: (0.0, rng.choice(rovers)) for r in rovers if rng.random() < 0.2}
     out: list[object] = [h.replan(new, 1.0, among(sensed))]
     p_met = rng.choice([0.1, 0.5, 0.9])
