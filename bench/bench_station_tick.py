@@ -44,8 +44,10 @@ import argparse
 import dataclasses
 import math
 import os
+import platform
 import resource
 import statistics
+import sys
 import time
 from collections.abc import Hashable
 from dataclasses import dataclass, field
@@ -508,7 +510,9 @@ def main() -> None:
         f"mean's share of one core at {RATE_HZ:.0f} Hz; load average {os.getloadavg()[0]:.1f} on "
         f"{os.cpu_count()} cores; "
         f"garbage collector {'default' if args.default_gc else 'tuned (tune_collector)'}; "
-        f"lists {'as messages' if args.no_lane else 'by the raw lane'}"
+        f"lists {'as messages' if args.no_lane else 'by the raw lane'}; "
+        f"Python {platform.python_version()} at {os.path.realpath(sys.executable)} (how it "
+        "was built moves every figure: docs/benchmarks.md, tenth round)"
     )
     header = (
         f"{'N':>5} {'E':>5} {'rebuilt':>8}  {'ours creep':>10} {'late':>6} {'ours still':>10} "
