@@ -144,23 +144,22 @@ class Hierarchy:
         self._kept[name] = (self.roles, self.roles.version, key, value)
         return value
 
-    def ordered(self) -> list[tuple[RoverId, _Role]]:
+    def ordered(self) -> tuple[tuple[RoverId, _Role], ...]:
         """`sorted(self.roles.items())`, made once while no role changes (several loops a
-        tick walk the roles in rover order). Not to be changed by the caller."""
+        tick walk the roles in rover order)."""
         got = self._recall("ordered")
         if got is _MISSING:
-            got = self._remember("ordered", sorted(self.roles.items()))
+            got = self._remember("ordered", tuple(sorted(self.roles.items())))
         return got  # type: ignore[no-any-return]
 
-    def targeting(self) -> tuple[list[RoverId], list[RoverId]]:
+    def targeting(self) -> tuple[tuple[RoverId, ...], tuple[RoverId, ...]]:
         """Every rover with a target, in rover order, and its target; made once while no role
-        changes. Not to be changed by the caller."""
+        changes."""
         got = self._recall("targeting")
         if got is _MISSING:
-            pairs = [
-                (rover, role.target) for rover, role in self.ordered() if role.target is not None
-            ]
-            got = self._remember("targeting", ([r for r, _ in pairs], [t for _, t in pairs]))
+            pairs = [(r, role.target) for r, role in self.ordered() if role.target is not None]
+            rovers, targets = tuple(r for r, _ in pairs), tuple(t for _, t in pairs)
+            got = self._remember("targeting", (rovers, targets))
         return got  # type: ignore[no-any-return]
 
     @classmethod
@@ -300,7 +299,7 @@ class Hierarchy:
         walk no loop is left; it is not walked again until a role or a parent changed (at
         1000 rovers most rebuilds change neither)."""
         key = (tree.root, tree.parent)
-        if self._recall("no loops", key) is True:
+        if self._recall("no loops", key) is not _MISSING:
             return  # no role and no parent changed since a walk that found no loop
         sound: set[RoverId] = set()
         roles = self.roles
@@ -324,7 +323,7 @@ class Hierarchy:
                 continue
             walk = list(seen)
             self._reset_loop(walk[walk.index(rover) :], tree, t_s, events)
-        self._remember("no loops", True, key)  # (what was reset heads for its tree parent)
+        self._remember("no loops", None, key)  # (what was reset heads for its tree parent)
 
     def _reset_loop(self, loop: list[RoverId], tree: Tree, t_s: float, events: list[Event]) -> None:
         """Every rover of a loop of targets heads for its tree parent again."""

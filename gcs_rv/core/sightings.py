@@ -11,6 +11,8 @@ other sample (a list given as a report or as columns, or one its slot keeps itse
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from gcs_rv.core.blocks import ListBlock
@@ -21,8 +23,8 @@ from gcs_rv.core.model import Neighbour, RoverId
 
 def read_many(
     links: LinkStore,
-    a: list[RoverId],
-    b: list[RoverId],
+    a: Sequence[RoverId],
+    b: Sequence[RoverId],
     now_s: float,
     stale_s: float,
 ) -> list[Neighbour | None]:

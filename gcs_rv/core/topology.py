@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from itertools import chain, repeat
 from operator import attrgetter
@@ -211,7 +211,7 @@ class Topology:
         return self._links.partners(rover)
 
     def sensed_many(
-        self, a: list[RoverId], b: list[RoverId], now_s: float
+        self, a: Sequence[RoverId], b: Sequence[RoverId], now_s: float
     ) -> list[Neighbour | None]:
         """`sensed(a[i], b[i], now_s)` for each i, read at once (gcs_rv/core/sightings.py)."""
         links = self._links

@@ -67,8 +67,8 @@ def test_the_views_follow_a_role_written_to_the_dict_and_a_new_tree() -> None:
     # the same roles under a tree whose parents differ: the views say the new parents
     h.tree = Tree(1, {2: 1, 3: 4, 4: 1}, {1: 0.0, 2: 1.0, 3: 2.0, 4: 1.0}, frozenset())
     assert {v.rover_id: v.parent_id for v in h.views()}[3] == 4
-    assert h.ordered() == sorted(h.roles.items())
-    assert h.targeting() == ([2, 3, 4], [1, 4, 1])
+    assert h.ordered() == tuple(sorted(h.roles.items()))
+    assert h.targeting() == ((2, 3, 4), (1, 4, 1))
 
 
 def test_a_loop_written_after_a_clean_walk_is_found_by_the_next_replan() -> None:
@@ -99,13 +99,13 @@ def test_a_walk_that_found_no_loop_holds_for_its_tree_alone() -> None:
 
 def fresh(h: Hierarchy, t_s: float) -> tuple[object, ...]:
     """What `h` keeps, made plainly from its roles, tree and holds as they are now."""
-    ordered = sorted(h.roles.items())
+    ordered = tuple(sorted(h.roles.items()))
     with_target = [(r, role.target) for r, role in ordered if role.target is not None]
     plain = ReferenceHierarchy(tree=h.tree, roles=Roles(h.roles), hold_s=h.hold_s)
     plain.dropped = dict(h.dropped)
     return (
         ordered,
-        ([r for r, _ in with_target], [t for _, t in with_target]),
+        (tuple(r for r, _ in with_target), tuple(t for _, t in with_target)),
         plain.views(),
         plain._unmet(t_s),
     )
