@@ -7,8 +7,6 @@ roles, events and held-for rovers after. `Tree.on_path` against `path_to_root` o
 
 from __future__ import annotations
 
-import copy
-
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -90,7 +88,7 @@ def replanned(
             return everyone
         return {b for a, b in sensed if a == rover} | {a for a, b in sensed if b == rover}
 
-    h = cls(tree=old, roles=Roles(copy.deepcopy(roles)), hold_s=30.0)
+    h = cls(tree=old, roles=Roles(roles), hold_s=30.0)
     h.dropped = {r: (0.0, r % 7 + 1) for r in sorted(roles)[::3]}
     events = h.replan(new, 5.0, senses, linked if told else None)
     return (

@@ -7,7 +7,6 @@ every tick, and the same early departures."""
 
 from __future__ import annotations
 
-import copy
 import random
 
 from hypothesis import given, settings
@@ -30,7 +29,7 @@ def stepped(cls: type[Hierarchy], plan: Plan, seed: int, ticks: int) -> list[obj
     old, new, roles, sensed = plan
     rng = random.Random(seed)
     rovers = sorted(old.members | old.unreachable | new.members | new.unreachable | set(roles))
-    h = cls(tree=old, roles=Roles(copy.deepcopy(roles)), hold_s=3.0)
+    h = cls(tree=old, roles=Roles(roles), hold_s=3.0)
     h.dropped = {r: (0.0, rng.choice(rovers)) for r in rovers if rng.random() < 0.2}
     out: list[object] = [h.replan(new, 1.0, among(sensed))]
     p_met = rng.choice([0.1, 0.5, 0.9])
