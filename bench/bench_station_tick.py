@@ -56,6 +56,7 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+from scipy.spatial import cKDTree
 
 from gcs_rv.core.blocks import ListBlock
 from gcs_rv.core.model import ObstacleAdvice, ReportColumns, Telemetry
@@ -211,34 +212,38 @@ class Fleet:
 def pairs_within(
     pos: np.ndarray[Any, np.dtype[np.float64]], range_m: float
 ) -> tuple[np.ndarray[Any, np.dtype[np.intp]], np.ndarray[Any, np.dtype[np.intp]]]:
-    diff = pos[:, None, :] - pos[None, :, :]
-    dist = np.hypot(diff[..., 0], diff[..., 1])
-    i, j = np.nonzero(np.triu(dist <= range_m, k=1))
-    return i, j
+    """Each pair of rovers (i < j) within `range_m` of each other, by a k-d tree: O(E) memory,
+    where a matrix of all distances was O(N^2) (docs/benchmarks.md, eleventh round)."""
+    pairs = cKDTree(pos).query_pairs(range_m, output_type="ndarray")
+    pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+    return pairs[:, 0].astype(np.intp), pairs[:, 1].astype(np.intp)
 
 
 def neighbour_lists(
     fleet: Fleet, rng: np.random.Generator, drop: tuple[int, int] | None
 ) -> dict[int, list[NeighbourEntry]]:
-    """What each rover's companion lists (every rover within R_m), by the core's ids."""
+    """What each rover's companion lists (every rover within R_m, by id), by the core's ids.
+
+    Only the pairs within R_m are made (`pairs_within`): the matrices of every pair's
+    distance, bearing and noise this was first made of came to some 50 MB a tick at 1000
+    rovers, written between two ticks, and so took the station's own data out of the caches
+    before each tick it timed (docs/benchmarks.md, eleventh round)."""
     pos = fleet.positions_m
-    n = len(pos)
-    diff = pos[None, :, :] - pos[:, None, :]  # [a, b] = b - a
-    dist = np.hypot(diff[..., 0], diff[..., 1])
-    np.fill_diagonal(dist, np.inf)
-    bearing = np.arctan2(diff[..., 1], diff[..., 0])  # yaw 0: x forward, y right
-    noise = rng.normal(0.0, RSSI_SIGMA_DB, (n, n))
-    lists: dict[int, list[NeighbourEntry]] = {}
-    for a in range(n):
-        near = np.nonzero(dist[a] <= SIM.sensing_range_m)[0]
-        entries = []
-        for b in near:
-            if drop is not None and (a, int(b)) == drop:
-                continue
-            d = float(dist[a, b])
-            rssi = max(SIM.rssi_at(d) + float(noise[a, b]), -120.0)
-            entries.append(NeighbourEntry(int(b) + 1, float(bearing[a, b]), rssi, d, 1.0))
-        lists[a + 1] = entries
+    i, j = pairs_within(pos, SIM.sensing_range_m)
+    a, b = np.concatenate([i, j]), np.concatenate([j, i])  # each pair both ways
+    order = np.lexsort((b, a))  # by rover, then by neighbour (the order the lists name them)
+    a, b = a[order], b[order]
+    diff = pos[b] - pos[a]
+    dist = np.hypot(diff[:, 0], diff[:, 1])
+    bearing = np.arctan2(diff[:, 1], diff[:, 0])  # yaw 0: x forward, y right
+    noise = rng.normal(0.0, RSSI_SIGMA_DB, len(a))
+    lists: dict[int, list[NeighbourEntry]] = {r: [] for r in range(1, len(pos) + 1)}
+    rows = zip(a.tolist(), b.tolist(), dist.tolist(), bearing.tolist(), noise.tolist(), strict=True)
+    for s, t, d, theta, db in rows:
+        if drop is not None and (s, t) == drop:
+            continue
+        rssi = max(SIM.rssi_at(d) + db, -120.0)
+        lists[s + 1].append(NeighbourEntry(t + 1, theta, rssi, d, 1.0))
     return lists
 
 
