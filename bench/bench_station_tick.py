@@ -34,8 +34,12 @@ one link addresses at most 250 rovers. Beyond that the bench runs ceil(N/250) li
 afresh every tick, so marginal edges come up one by one for some simulated seconds after the
 start (never down), and until they have, every tick at 250 rovers and more rebuilds the tree.
 
+`--repeat K` runs each size K times and says its % core at the best and the median run: on
+this machine one run's % core has moved by a quarter from one run to the next, with the same
+code and input (docs/benchmarks.md, eleventh round).
+
 Run: .venv/bin/python bench/bench_station_tick.py [--rovers 10,60,250,1000] [--ticks T]
-[--settle K]
+[--settle K] [--repeat K]
 """
 
 from __future__ import annotations
@@ -448,6 +452,23 @@ def run(
     return out, station.controller_feed.controller.tree_rebuilds
 
 
+def row(n: int, timings: list[Timing]) -> str:
+    """One run's row of the table."""
+    creep = [t for t in timings if t.phase == "creep"]
+    still = [t.ours_s for t in timings if t.phase == "still" and not t.rebuilt]
+    rebuild = [t.ours_s for t in timings if t.rebuilt]
+    ours = median_ms([t.ours_s for t in creep])
+    late = median_ms([t.ours_s for t in creep[len(creep) - len(creep) // 3 :]])
+    mean_ms = 1000.0 * statistics.mean(t.ours_s for t in timings)
+    bare_ms = median_ms([t.bare_s for t in creep])
+    edges = statistics.mean(t.edges for t in creep)
+    return (
+        f"{n:5d} {edges:5.0f} {sum(t.rebuilt for t in creep):3d}/{len(creep):<4d}  "
+        f"{ours:10.2f} {late:6.2f} {median_ms(still):10.2f} {median_ms(rebuild):12.2f} "
+        f"{mean_ms:6.2f} {bare_ms:7.2f} {ours / bare_ms:5.1f}x {mean_ms * RATE_HZ / 10.0:6.1f}%"
+    )
+
+
 def median_ms(values: list[float]) -> float:
     return 1000.0 * statistics.median(values) if values else math.nan
 
@@ -505,7 +526,18 @@ def main() -> None:
         help="also print, for each size, the median tick of every K measured ticks in turn "
         "(how the cost moves over the run)",
     )
+    parser.add_argument(
+        "--repeat",
+        type=int,
+        default=1,
+        metavar="K",
+        help="run each size K times, one row a run, and say each size's %% core at its best "
+        "and median run: on a machine shared with other work the same run's %% core has "
+        "moved by a quarter between runs (docs/benchmarks.md, eleventh round)",
+    )
     args = parser.parse_args()
+    if args.repeat < 1:
+        parser.error("--repeat must be at least 1")
     sizes = [int(s) for s in args.rovers.split(",")]
     print(
         f"one station tick; profile sim (R_m {SIM.sensing_range_m} m, ranges), mean degree "
@@ -527,20 +559,29 @@ def main() -> None:
     rows = []
     split_rows = []
     window_rows: list[str] = []
+    spreads: list[str] = []
     for n in sizes:
-        timings, _ = run(
-            n, args.ticks, args.creep, args.seed, not args.default_gc, args.settle, not args.no_lane
-        )
+        lane, station_gc = not args.no_lane, not args.default_gc
+        runs = [
+            run(n, args.ticks, args.creep, args.seed, station_gc, args.settle, lane)[0]
+            for _ in range(args.repeat)
+        ]
+        shares = [100.0 * statistics.mean(t.ours_s for t in r) * RATE_HZ for r in runs]
+        for timings in runs:
+            print(row(n, timings))
+        if args.repeat > 1:
+            each = ", ".join(f"{x:.1f}" for x in shares)
+            spreads.append(
+                f"{n:5d}  best {min(shares):5.1f}%  median {statistics.median(shares):5.1f}%  "
+                f"worst {max(shares):5.1f}%  (in turn: {each})"
+            )
+        # the run of the median share stands for the size below (the stages, the growth)
+        timings = runs[sorted(range(len(runs)), key=shares.__getitem__)[(len(runs) - 1) // 2]]
         window_rows += windows(n, timings, args.windows)
         creep = [t for t in timings if t.phase == "creep"]
-        still = [t.ours_s for t in timings if t.phase == "still" and not t.rebuilt]
-        rebuild = [t.ours_s for t in timings if t.rebuilt]
         ours = median_ms([t.ours_s for t in creep])
-        late = median_ms([t.ours_s for t in creep[len(creep) - len(creep) // 3 :]])
-        mean_ms = 1000.0 * statistics.mean(t.ours_s for t in timings)
-        bare_ms = median_ms([t.bare_s for t in creep])
-        edges = statistics.mean(t.edges for t in creep)
-        rows.append((n, edges, ours, median_ms(rebuild)))
+        rebuild = median_ms([t.ours_s for t in timings if t.rebuilt])
+        rows.append((n, statistics.mean(t.edges for t in creep), ours, rebuild))
         stages = [
             1000.0 * n_ms / n
             for n_ms in (median_ms([t.stages_s[i] for t in creep]) for i in range(4))
@@ -550,11 +591,13 @@ def main() -> None:
             f"{n:5d} " + " ".join(f"{us:9.1f}" for us in stages) + f" {1000.0 * ours / n:9.1f}"
             f" {sent:9.0f}"
         )
+    if spreads:
         print(
-            f"{n:5d} {edges:5.0f} {sum(t.rebuilt for t in creep):3d}/{len(creep):<4d}  "
-            f"{ours:10.2f} {late:6.2f} {median_ms(still):10.2f} {median_ms(rebuild):12.2f} "
-            f"{mean_ms:6.2f} {bare_ms:7.2f} {ours / bare_ms:5.1f}x {mean_ms * RATE_HZ / 10.0:6.1f}%"
+            f"% core over {args.repeat} runs of each size (the rows above; the stages and the "
+            "growth below are the median run's). The best run is what the machine gives the "
+            "tick when nothing else takes it (timeit's rule: noise only adds)"
         )
+        print("\n".join(spreads))
     print(
         "where a creeping tick goes, us per rover (medians), and the setpoints it sent (mean: "
         "every drive, a held rover's stop at 2 Hz once its first second is past)"
