@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import gc
 import math
 import os
 import platform
@@ -406,6 +407,9 @@ def run(
 ) -> tuple[list[Timing], int]:
     fleet = Fleet.random(n, seed)
     rng = np.random.default_rng(seed + 1)
+    # what an earlier run (another size, a --repeat) froze, back under the collector: the
+    # station it built is garbage now, and frozen it would never be freed
+    gc.unfreeze()
     station = StationTick(n, lane)
     if station_gc:  # as `gcs-rv run` does once the station is up
         tune_collector()
