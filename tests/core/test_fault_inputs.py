@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from gcs_rv.core.controller import EarlyDeparture, RendezvousController
 from gcs_rv.core.faults import SIGHTED, RoverInputs
-from gcs_rv.core.model import RoverId, RoverState
+from gcs_rv.core.model import Neighbour, NeighbourReport, RoverId, RoverState, Telemetry
 from gcs_rv.core.profile import SIM
 from tests.core.test_commands import feed
 
@@ -71,3 +71,36 @@ def test_the_fault_inputs_equal_the_plain_reading(n: int, seed: int, early: bool
             assert all(type(i) is RoverInputs for i in fast.values())
         pos += rng.normal(0.0, 0.05, pos.shape)
         t_s += 0.5
+
+
+def test_a_lost_rover_and_a_faulty_one_are_not_judged() -> None:
+    """Rover 4's companion falls silent at 2 s: it leaves G and is LOST. Rover 2 waits for
+    its child 3 but reports 0.5 m/s: the monitor finds it faulty. Neither is among what the
+    monitor is told afterwards (the fleets above never lose a rover or find a fault, so they
+    could not tell)."""
+    c = RendezvousController(1, dataclasses.replace(SIM.core_config(), detect_faults=True))
+    pos = {1: (0.0, 0.0), 2: (3.0, 0.0), 3: (6.0, 0.0), 4: (3.0, 3.0)}
+    t_s = 0.0
+    for k in range(150):
+        if k == 3:
+            c.start()
+        alive = [r for r in pos if t_s < 2.0 or r != 4]
+        for a in alive:
+            near = []
+            for b in alive:
+                d = math.dist(pos[a], pos[b])
+                if a != b and d <= SIM.sensing_range_m:
+                    bearing = math.atan2(pos[b][1] - pos[a][1], pos[b][0] - pos[a][0])
+                    near.append(Neighbour(b, bearing, SIM.rssi_at(d), d))
+            c.add_report(NeighbourReport(a, t_s, tuple(near), 0.0))
+            c.note_alive(a, t_s)
+            c.add_telemetry(Telemetry(a, t_s, 0.5 if a == 2 else 0.0, 0.0))
+        c.step(t_s)
+        t_s += 0.1
+    assert c.hierarchy is not None
+    states = {v.rover_id: v.state for v in c.hierarchy.views()}
+    assert states[4] is RoverState.LOST and states[2] is RoverState.FAULTY
+    told = c._fault_inputs(c.hierarchy, t_s)
+    assert 4 not in told and 2 not in told
+    assert set(told) == {1, 3}
+    assert told == plain_inputs(c, t_s)
