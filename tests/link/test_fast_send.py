@@ -258,6 +258,14 @@ route_ops = st.lists(
 
 @settings(max_examples=200, deadline=None)
 @given(ops=route_ops)
+@example(  # the peer rover 3's setpoints were kept for drops: they are not sent there
+    ops=[
+        ("speak", 3, 1, 1),
+        ("send", [(3, 0.5, 0.0)]),
+        ("gone", 1),
+        ("send", [(3, 0.5, 0.0)]),
+    ]
+)
 @example(  # rover 3's autopilot moves to the peer its companion is on, by a lane frame
     ops=[
         ("speak", 3, 191, 1),
@@ -308,6 +316,8 @@ def test_a_peer_gone_takes_every_route_to_it_even_one_the_operator_made() -> Non
     link, wire = _link([1.0])
     link.trust_source(1, 1, PEERS[2])  # rover 1's autopilot is behind PEERS[0]
     assert link.send_velocity(1, 0.5, 0.0) == 1 and wire.written[-1][0] == PEERS[2]
+    assert link.send_velocities([(1, 0.5, 0.0)]) == 1  # (the batch keeps PEERS[2] for it)
+    assert wire.written[-1][0] == PEERS[2]
     link.on_peer_gone(PEERS[2])
     wire.written.clear()
     assert link.send_velocity(1, 0.5, 0.0) == 2
