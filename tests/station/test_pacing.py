@@ -109,6 +109,25 @@ def test_a_nan_setpoint_is_not_taken_for_a_stop() -> None:
     assert all(pacer.due([bad], k * PERIOD_S) == [bad] for k in range(20))
 
 
+def test_the_bounds_of_a_resend_and_of_a_new_run_are_exact() -> None:
+    """At 4 Hz (times exact in binary) a stop is resent once 0.375 s (the resend less half a
+    tick) has passed since the last, at exactly 0.375 s too; a rover sent nothing for exactly
+    0.75 s (the resend and a tick) goes on where it was, and only a longer silence begins a
+    new burst."""
+    pacer = SetpointPacer(0.25)
+    ticks = [0.0, 0.25, 0.5, 0.75, 1.0, 1.125, 1.375, 1.875, 2.125, 3.0, 3.25]
+    got = sent_at(pacer, [(t_s, [stop(2)]) for t_s in ticks])  # (2: no extra phase at 4 Hz)
+    # the burst to 1.0; 1.125 is 0.375 after 0.75; 1.875 goes as a resend, not a new burst,
+    # so 2.125 waits; 3.0 comes 1.125 s after the last: a new burst, and 3.25 is in it
+    assert got == [0.0, 0.25, 0.5, 0.75, 1.125, 1.875, 3.0, 3.25]
+
+
+def test_a_pace_without_a_burst_resends_from_the_first_stop() -> None:
+    pacer = SetpointPacer(0.25, burst_s=0.0)
+    got = sent_at(pacer, [(k * 0.25, [stop(2)]) for k in range(9)])
+    assert got == [0.0, 0.5, 1.0, 1.5, 2.0]
+
+
 @pytest.mark.parametrize(
     ("period", "burst", "resend"),
     [(0.0, 1.0, 0.5), (0.1, -1.0, 0.5), (0.1, 1.0, 0.0), (math.nan, 1.0, 0.5)],
