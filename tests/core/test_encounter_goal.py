@@ -39,6 +39,30 @@ def test_encounter_by_rssi_when_no_range_and_by_the_other_end_when_one_is_silent
     assert enc.met(1, 3, sensed) is False
 
 
+@pytest.mark.parametrize(
+    ("release_range_m", "release_db", "ok"),
+    [(3.0, 6.0, True), (2.0, 0.0, True), (1.9, 6.0, False), (3.0, -0.1, False)],
+)
+def test_the_release_may_equal_the_encounter_but_not_be_tighter(
+    release_range_m: float, release_db: float, ok: bool
+) -> None:
+    """(The encounter range is 2 m.) A release as tight as the encounter is no hysteresis,
+    which is allowed; a tighter one would release a pair the moment it met."""
+    if ok:
+        EncounterConfig(release_range_m=release_range_m, release_db=release_db)
+    else:
+        with pytest.raises(ValueError, match="looser"):
+            EncounterConfig(release_range_m=release_range_m, release_db=release_db)
+
+
+def test_forgetting_a_rover_keeps_every_pair_without_it() -> None:
+    enc = Encounters()
+    for a, b in ((1, 2), (2, 3), (3, 4), (4, 1)):
+        assert enc.observe(a, b, 1.0, -30.0)
+    enc.forget(4)
+    assert enc._met == {(1, 2), (2, 3)}
+
+
 def test_goal_distance_comes_from_the_leaders_own_ground_speed() -> None:
     drive = GoalDrive(Goal(heading_rad=math.radians(90), distance_m=1.0, speed_m_s=0.25))
     drive.advance(0.0, 0.25)

@@ -47,3 +47,37 @@ def test_dead_sources_are_forgotten_and_time_never_runs_back() -> None:
     clock.observe(2.0, "late-joiner-3")
     wall.t = 6.01
     assert clock.now_s() >= 16.0
+
+
+def test_the_clock_is_read_once_a_millisecond_and_moves_a_millisecond_later() -> None:
+    wall = Wall()
+    clock = VehicleClock(speedup=100.0, wall=wall, max_ahead_s=1.0, forget_after_wall_s=5.0)
+    clock.observe(10.0, "a")
+    assert clock.now_s() == 10.0
+    wall.t = 0.0005  # within the millisecond: the same reading
+    assert clock.now_s() == 10.0
+    wall.t = 0.001  # a millisecond on, exactly: read again
+    assert clock.now_s() == pytest.approx(10.1)
+
+
+def test_a_source_repeating_its_time_does_not_restart_its_extrapolation() -> None:
+    """A second message with the same vehicle time (a resend, a stale stamp) is no news:
+    the source is still extrapolated from when that time was first heard."""
+    wall = Wall()
+    clock = VehicleClock(speedup=1.0, wall=wall, max_ahead_s=1.0, forget_after_wall_s=5.0)
+    clock.observe(10.0, "a")
+    wall.t = 0.5
+    clock.observe(10.0, "a")
+    wall.t = 0.75
+    assert clock.now_s() == pytest.approx(10.75)
+
+
+def test_a_source_counts_until_exactly_the_forget_time() -> None:
+    wall = Wall()
+    clock = VehicleClock(speedup=1.0, wall=wall, max_ahead_s=10.0, forget_after_wall_s=5.0)
+    clock.observe(10.0, "a")
+    wall.t = 5.0  # silent for exactly forget_after_wall_s: still heard
+    assert clock.now_s() == pytest.approx(15.0)
+    clock.observe(20.0, "b")  # (b far ahead, a forgotten at once: b alone sets the time)
+    wall.t = 5.25
+    assert clock.now_s() == pytest.approx(20.25)
