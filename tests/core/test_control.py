@@ -106,3 +106,71 @@ def test_boxed_in_it_heads_for_the_most_open_sector() -> None:
 def test_bad_config_is_refused() -> None:
     with pytest.raises(ValueError, match="min_speed"):
         ControlConfig(max_speed_m_s=0.1, min_speed_m_s=0.2)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "says"),
+    [
+        ({"min_speed_m_s": -0.01}, "min_speed"),
+        ({"rssi_near_dbm": -80.0}, "rssi_near"),  # as near as far: no map from RSSI to speed
+        ({"gamma2_m": 0.0}, "positive"),
+        ({"k_range_per_s": 0.0}, "positive"),
+    ],
+)
+def test_a_control_config_beyond_its_bounds_is_refused(kwargs: dict[str, float], says: str) -> None:
+    with pytest.raises(ValueError, match=says):
+        ControlConfig(**kwargs)
+
+
+def test_a_control_config_at_its_bounds_is_taken() -> None:
+    assert ControlConfig(min_speed_m_s=0.0).min_speed_m_s == 0.0
+    assert ControlConfig(min_speed_m_s=0.2, max_speed_m_s=0.2).min_speed_m_s == 0.2
+
+
+def test_no_usable_sector_leaves_the_way_clear() -> None:
+    """Sectors with a NaN or a negative distance, or a NaN bearing, are no reading."""
+    d = safe_direction([(0.0, math.nan), (0.1, -1.0), (math.nan, 0.5)], DEG(10), CFG)
+    assert d.safe and d.bearing_rad == DEG(10) and d.nearest_m == math.inf
+
+
+def test_an_obstacle_touching_the_sonar_ahead_blocks_the_way() -> None:
+    assert not safe_direction(sonar({0: 0.0}), 0.0, CFG).safe
+
+
+def test_the_cone_and_the_safe_distance_at_their_exact_bounds() -> None:
+    """An obstacle at exactly the cone's half-width from the target blocks it; one at exactly
+    the safe distance does not; a sector at exactly the safe distance is free."""
+    assert not safe_direction(sonar({30: 0.4}), 0.0, CFG).safe
+    assert safe_direction(sonar({0: CFG.safe_distance_m}), 0.0, CFG).safe
+    # ahead and right blocked, the left at exactly the safe distance: the left is the run
+    blocked = {a: 0.4 for a in range(-30, 91, 10)} | {a: 1.0 for a in range(-90, -39, 10)}
+    d = safe_direction(sonar(blocked), 0.0, CFG)
+    assert not d.safe and d.bearing_rad == pytest.approx(DEG(-65))
+
+
+def test_the_cone_is_round_the_targets_bearing_not_straight_ahead() -> None:
+    assert not safe_direction(sonar({60: 0.4}), DEG(60), CFG).safe
+
+
+def test_an_obstacle_just_short_of_the_target_is_the_target() -> None:
+    """What the sonar sees up to 0.2 m short of the target's range is taken for the target."""
+    assert safe_direction(sonar({0: 0.9 - 0.2}), 0.0, CFG, target_range_m=0.9).safe
+    assert not safe_direction(sonar({0: 0.9 - 0.21}), 0.0, CFG, target_range_m=0.9).safe
+
+
+def test_of_two_free_runs_the_one_nearer_the_target_is_taken() -> None:
+    blocked = {a: 0.4 for a in range(-30, 61, 10)}  # free: -90..-40 and 70..90
+    d = safe_direction(sonar(blocked), DEG(50), CFG)
+    assert not d.safe and d.bearing_rad == pytest.approx(DEG(80))
+
+
+def test_the_free_weights_are_eq8s_complement_at_any_gamma2() -> None:
+    """Eq. (8)'s 10^(-d/gamma2), complemented: with gamma2 = 2 m a sector 1.5 m open weighs
+    1 - 10^-0.75 against 1 - 10^-2 for one 4 m open, in the run's weighted centroid."""
+    cfg = ControlConfig(max_speed_m_s=0.5, min_speed_m_s=0.05, k_range_per_s=0.1, gamma2_m=2.0)
+    blocked = {a: 0.3 for a in range(-30, 91, 10)} | {-90: 1.5}  # free: -90..-40
+    run = [(DEG(a), 1.5 if a == -90 else 5.0) for a in range(-90, -39, 10)]
+    weights = [1.0 - 10.0 ** (-d / 2.0) for _, d in run]
+    centroid = sum(w * b for w, (b, _) in zip(weights, run, strict=True)) / sum(weights)
+    d = safe_direction(sonar(blocked), 0.0, cfg)
+    assert not d.safe and d.bearing_rad == pytest.approx(centroid, rel=1e-12)
