@@ -83,3 +83,18 @@ def test_near_names_windows_near_the_threshold_and_no_other() -> None:
         at = windows.add(0.1 * i, keys, [r[i] for r in rows])
         named.append(windows.near(at, 1.0).tolist())
     assert named == [[], [], [1, 3]]
+
+
+def test_the_rows_of_pairs_let_go_are_used_again() -> None:
+    """Pairs come and go all run long (children re-parent, rovers are lost): the rows stay as
+    many as the pairs watched at once, not as every pair ever watched."""
+    windows = BearingWindows(5.0)
+    rows = len(windows._start)
+    for k in range(50):  # 12 pairs a check, each for 3 checks, then 12 others
+        pairs = [(100 * (k // 3) + i, 1) for i in range(12)]
+        windows.add(0.1 * k, pairs, [0.0] * len(pairs))
+    assert len(windows._start) == rows == 16
+    for _ in range(3):  # past the first rows: grown once, then used again
+        windows.add(10.0, [(i, 2) for i in range(40)], [0.0] * 40)
+        windows.add(10.1, [(i, 3) for i in range(40)], [0.0] * 40)
+    assert len(windows._start) == 64
