@@ -57,7 +57,7 @@ import time
 from collections.abc import Hashable
 from dataclasses import dataclass, field
 from itertools import chain
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -217,10 +217,10 @@ class Fleet:
 def pairs_within(
     pos: np.ndarray[Any, np.dtype[np.float64]], range_m: float
 ) -> tuple[np.ndarray[Any, np.dtype[np.intp]], np.ndarray[Any, np.dtype[np.intp]]]:
-    """Each pair of rovers (i < j) within `range_m` of each other, by a k-d tree: O(E) memory,
-    where a matrix of all distances was O(N^2) (docs/benchmarks.md, eleventh round)."""
+    """Each pair of rovers (i < j, in no order) within `range_m` of each other, by a k-d tree:
+    O(E) memory, where a matrix of all distances was O(N^2) (docs/benchmarks.md, eleventh
+    round)."""
     pairs = cKDTree(pos).query_pairs(range_m, output_type="ndarray")
-    pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
     return pairs[:, 0].astype(np.intp), pairs[:, 1].astype(np.intp)
 
 
@@ -456,20 +456,45 @@ def run(
     return out, station.controller_feed.controller.tree_rebuilds
 
 
-def row(n: int, timings: list[Timing]) -> str:
-    """One run's row of the table."""
+class Summary(NamedTuple):
+    """One run's figures, as the table gives them (ms, medians unless named)."""
+
+    edges: float
+    rebuilt: int  # creeping ticks that rebuilt the tree
+    creeping: int
+    ours: float  # a creeping tick
+    late: float  # of the last third of the creeping ticks
+    still: float
+    rebuild: float
+    mean: float  # of every timed tick
+    bare: float
+
+    @property
+    def share(self) -> float:
+        """% of one core at RATE_HZ: the mean tick's."""
+        return self.mean * RATE_HZ / 10.0
+
+    def row(self, n: int) -> str:
+        return (
+            f"{n:5d} {self.edges:5.0f} {self.rebuilt:3d}/{self.creeping:<4d}  "
+            f"{self.ours:10.2f} {self.late:6.2f} {self.still:10.2f} {self.rebuild:12.2f} "
+            f"{self.mean:6.2f} {self.bare:7.2f} {self.ours / self.bare:5.1f}x "
+            f"{self.share:6.1f}%"
+        )
+
+
+def summary(timings: list[Timing]) -> Summary:
     creep = [t for t in timings if t.phase == "creep"]
-    still = [t.ours_s for t in timings if t.phase == "still" and not t.rebuilt]
-    rebuild = [t.ours_s for t in timings if t.rebuilt]
-    ours = median_ms([t.ours_s for t in creep])
-    late = median_ms([t.ours_s for t in creep[len(creep) - len(creep) // 3 :]])
-    mean_ms = 1000.0 * statistics.mean(t.ours_s for t in timings)
-    bare_ms = median_ms([t.bare_s for t in creep])
-    edges = statistics.mean(t.edges for t in creep)
-    return (
-        f"{n:5d} {edges:5.0f} {sum(t.rebuilt for t in creep):3d}/{len(creep):<4d}  "
-        f"{ours:10.2f} {late:6.2f} {median_ms(still):10.2f} {median_ms(rebuild):12.2f} "
-        f"{mean_ms:6.2f} {bare_ms:7.2f} {ours / bare_ms:5.1f}x {mean_ms * RATE_HZ / 10.0:6.1f}%"
+    return Summary(
+        edges=statistics.mean(t.edges for t in creep),
+        rebuilt=sum(t.rebuilt for t in creep),
+        creeping=len(creep),
+        ours=median_ms([t.ours_s for t in creep]),
+        late=median_ms([t.ours_s for t in creep[len(creep) - len(creep) // 3 :]]),
+        still=median_ms([t.ours_s for t in timings if t.phase == "still" and not t.rebuilt]),
+        rebuild=median_ms([t.ours_s for t in timings if t.rebuilt]),
+        mean=1000.0 * statistics.mean(t.ours_s for t in timings),
+        bare=median_ms([t.bare_s for t in creep]),
     )
 
 
@@ -564,15 +589,16 @@ def main() -> None:
     split_rows = []
     window_rows: list[str] = []
     spreads: list[str] = []
+    lane, station_gc = not args.no_lane, not args.default_gc
     for n in sizes:
-        lane, station_gc = not args.no_lane, not args.default_gc
         runs = [
             run(n, args.ticks, args.creep, args.seed, station_gc, args.settle, lane)[0]
             for _ in range(args.repeat)
         ]
-        shares = [100.0 * statistics.mean(t.ours_s for t in r) * RATE_HZ for r in runs]
-        for timings in runs:
-            print(row(n, timings))
+        sums = [summary(timings) for timings in runs]
+        for got in sums:
+            print(got.row(n))
+        shares = [got.share for got in sums]
         if args.repeat > 1:
             each = ", ".join(f"{x:.1f}" for x in shares)
             spreads.append(
@@ -580,19 +606,18 @@ def main() -> None:
                 f"worst {max(shares):5.1f}%  (in turn: {each})"
             )
         # the run of the median share stands for the size below (the stages, the growth)
-        timings = runs[sorted(range(len(runs)), key=shares.__getitem__)[(len(runs) - 1) // 2]]
+        k = sorted(range(len(runs)), key=shares.__getitem__)[(len(runs) - 1) // 2]
+        timings, got = runs[k], sums[k]
         window_rows += windows(n, timings, args.windows)
         creep = [t for t in timings if t.phase == "creep"]
-        ours = median_ms([t.ours_s for t in creep])
-        rebuild = median_ms([t.ours_s for t in timings if t.rebuilt])
-        rows.append((n, statistics.mean(t.edges for t in creep), ours, rebuild))
+        rows.append((n, got.edges, got.ours, got.rebuild))
         stages = [
             1000.0 * n_ms / n
             for n_ms in (median_ms([t.stages_s[i] for t in creep]) for i in range(4))
         ]
         sent = statistics.mean(t.setpoints for t in creep)
         split_rows.append(
-            f"{n:5d} " + " ".join(f"{us:9.1f}" for us in stages) + f" {1000.0 * ours / n:9.1f}"
+            f"{n:5d} " + " ".join(f"{us:9.1f}" for us in stages) + f" {1000.0 * got.ours / n:9.1f}"
             f" {sent:9.0f}"
         )
     if spreads:
