@@ -30,7 +30,7 @@ FULL = np.radians(np.arange(-180.0, 180.0, 10.0))  # a 360 deg sweep, 36 steps
 def dome(pans_rad: npt.NDArray[np.float64], top_deg: float) -> npt.NDArray[np.float64]:
     """RSSI a parabola in dB round `top_deg` (the angle to it wrapped): the peak's parabola
     through three steps round the top finds it exactly."""
-    off = np.degrees([wrap_rad(float(p) - math.radians(top_deg)) for p in pans_rad])
+    off = np.degrees([math.remainder(float(p) - math.radians(top_deg), math.tau) for p in pans_rad])
     return np.asarray(-60.0 - 0.01 * off**2, dtype=np.float64)
 
 

@@ -94,7 +94,7 @@ def test_the_rows_of_pairs_let_go_are_used_again() -> None:
         pairs = [(100 * (k // 3) + i, 1) for i in range(12)]
         windows.add(0.1 * k, pairs, [0.0] * len(pairs))
     assert len(windows._start) == rows == 16
-    for _ in range(3):  # past the first rows: grown once, then used again
+    for _ in range(3):  # 40 at once: grown to 64 rows, then those used again
         windows.add(10.0, [(i, 2) for i in range(40)], [0.0] * 40)
         windows.add(10.1, [(i, 3) for i in range(40)], [0.0] * 40)
     assert len(windows._start) == 64

@@ -103,14 +103,10 @@ def test_boxed_in_it_heads_for_the_most_open_sector() -> None:
     assert not d.safe and d.bearing_rad == pytest.approx(DEG(60))
 
 
-def test_bad_config_is_refused() -> None:
-    with pytest.raises(ValueError, match="min_speed"):
-        ControlConfig(max_speed_m_s=0.1, min_speed_m_s=0.2)
-
-
 @pytest.mark.parametrize(
     ("kwargs", "says"),
     [
+        ({"max_speed_m_s": 0.1, "min_speed_m_s": 0.2}, "min_speed"),
         ({"min_speed_m_s": -0.01}, "min_speed"),
         ({"rssi_near_dbm": -80.0}, "rssi_near"),  # as near as far: no map from RSSI to speed
         ({"gamma2_m": 0.0}, "positive"),

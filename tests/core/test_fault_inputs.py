@@ -101,6 +101,5 @@ def test_a_lost_rover_and_a_faulty_one_are_not_judged() -> None:
     states = {v.rover_id: v.state for v in c.hierarchy.views()}
     assert states[4] is RoverState.LOST and states[2] is RoverState.FAULTY
     told = c._fault_inputs(c.hierarchy, t_s)
-    assert 4 not in told and 2 not in told
-    assert set(told) == {1, 3}
+    assert set(told) == {1, 3}  # neither 2 (faulty) nor 4 (lost)
     assert told == plain_inputs(c, t_s)

@@ -78,6 +78,6 @@ def test_a_source_counts_until_exactly_the_forget_time() -> None:
     clock.observe(10.0, "a")
     wall.t = 5.0  # silent for exactly forget_after_wall_s: still heard
     assert clock.now_s() == pytest.approx(15.0)
-    clock.observe(20.0, "b")  # (b far ahead, a forgotten at once: b alone sets the time)
-    wall.t = 5.25
+    clock.observe(20.0, "b")
+    wall.t = 5.25  # a silent for longer: forgotten, b alone sets the time
     assert clock.now_s() == pytest.approx(20.25)
