@@ -203,3 +203,50 @@ def test_a_high_first_sample_does_not_raise_the_bar_for_a_slow_healthy_rover() -
         for t in range(15)
     ]
     assert [t for t, f in enumerate(stuck) if f] == [10]
+
+
+def test_a_speed_of_exactly_the_threshold_is_holding_still() -> None:
+    """`moving_speed_m_s` is the fastest a rover holding still may creep; a hair faster for
+    the settle and the window is a fault (at t=5, as in the test above)."""
+    for speed, faulty_at in ((CFG.moving_speed_m_s, []), (math.nextafter(0.1, 1.0), [5])):
+        mon = FaultMonitor(CFG)
+        found = [
+            t for t in range(12) if mon.check({2: RoverInputs(S.WAITING, 1, speed, None)}, float(t))
+        ]
+        assert found[:1] == faulty_at, speed
+
+
+def test_back_to_a_parent_left_exactly_a_window_ago_is_a_new_parent() -> None:
+    """Rover 3 makes no progress at all: toward 2 from t=0, toward 4 from t=4, then back to 2.
+    Back at t=13 (2 was left 9 s before, within the window) the time without progress runs on
+    from t=4, and it is faulty at t=14; back at exactly t=14 (left a whole window before) 2 is
+    a parent it has not had lately, and it gets a whole window toward it: faulty at t=24."""
+    for back_t, faulty_at in ((13, 14), (14, 24)):
+        mon = FaultMonitor(CFG)
+        found = []
+        for t in range(30):
+            target = 4 if 4 <= t < back_t else 2
+            inputs = {
+                3: RoverInputs(S.MOVING, target, 0.2, seen(target, range_m=15.0)),
+                2: RoverInputs(S.WAITING, 1, 0.0, None),
+                4: RoverInputs(S.WAITING, 1, 0.0, None),
+            }
+            if any(f.rover_id == 3 for f in mon.check(inputs, float(t))):
+                found.append(t)
+        assert found[:1] == [faulty_at], back_t
+
+
+def test_a_bearing_drift_of_exactly_the_threshold_is_no_fault() -> None:
+    """ "Drifts by more than `bearing_drift_rad`": the child watches from t=2 (both settled);
+    a turn of exactly 45 deg is none, a hair more is (math.remainder is exact here)."""
+    limit = CFG.bearing_drift_rad
+    for turn, faulty in ((limit, False), (math.nextafter(limit, 4.0), True)):
+        mon = FaultMonitor(CFG)
+        flagged = set()
+        for t in range(6):
+            inputs = {
+                4: RoverInputs(S.WAITING, 3, 0.0, seen(3, bearing_rad=0.0 if t < 3 else turn)),
+                3: RoverInputs(S.WAITING, 1, 0.0, None),
+            }
+            flagged |= {f.rover_id for f in mon.check(inputs, float(t))}
+        assert flagged == ({3} if faulty else set()), turn
