@@ -145,3 +145,25 @@ def test_ties_go_to_the_lowest_id_parent(n: int, seed: int, data: st.DataObject)
     for rover, parent in tree.parent.items():
         nearer = [u for u in g.adj[rover] if hops[u] == hops[rover] - 1]
         assert parent == min(nearer)
+
+
+@settings(max_examples=40, deadline=None)
+@given(g=graphs, data=st.data())
+def test_on_path_is_being_on_the_path_to_the_root(g: nx.Graph[int], data: st.DataObject) -> None:
+    """`on_path(rover, start)`: rover is on start's path to the root, start included. The
+    first questions climb from start, the later ones (once the climbs have taken as many steps
+    as the tree has members) read the spans of one walk: both must say what the path says."""
+    root = data.draw(st.sampled_from(sorted(g.nodes)))
+    tree = shortest_path_tree(g, root)
+    members = sorted(tree.members)
+    stranger = max(g.nodes) + 1
+    rng = random.Random(data.draw(st.integers(0, 2**32)))
+    starts = members * 2
+    rng.shuffle(starts)
+    for start in starts:
+        path = tree.path_to_root(start)
+        for rover in {root, start, tree.parent.get(start, root), rng.choice(members), stranger}:
+            assert tree.on_path(rover, start) == (rover in path), (rover, start)
+    assert tree.on_path(root, root) and not tree.on_path(stranger, root)
+    with pytest.raises(KeyError):
+        tree.on_path(root, stranger)  # (start not a member: as path_to_root)

@@ -10,6 +10,7 @@ import random
 
 import networkx as nx
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -187,3 +188,14 @@ def test_an_edge_to_a_rover_not_in_g_is_no_edge() -> None:
         1,
     )
     same(with_stray, tree_of_edges(nodes, a, b, w, 1))
+
+
+@pytest.mark.parametrize("root", [1, 17])
+def test_edges_given_either_way_round_make_the_same_tree(root: int) -> None:
+    """An edge is (a, b) or (b, a) alike: with every edge turned round (so that the lowest
+    id, index 0, is now a second end), the tree is the same."""
+    g = random_graph(40, 3, "range")
+    nodes, a, b, w = edge_arrays(g)
+    assert (a == 1).any() and not (b == 1).any()  # (as G gives them: 1 first)
+    same(tree_of_edges(nodes, b, a, w, root), tree_of_edges(nodes, a, b, w, root))
+    assert 1 in tree_of_edges(nodes, b, a, w, root).members
