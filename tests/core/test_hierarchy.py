@@ -361,3 +361,22 @@ def test_a_moving_rover_whose_target_left_its_path_takes_its_new_parent() -> Non
     assert (states(h)[4], h.target(4)) == (S.WAITING, 2)
     h.replan(tree_of([(1, 2), (1, 3), (3, 4), (4, 6)]), 2.0, sensing.senses)
     assert h.target(4) == 3
+
+
+def test_arrived_rovers_follow_a_driving_leader_and_only_they() -> None:
+    """While the leader drives to a goal the rovers that have arrived follow it, and arrive
+    again when it stops; a rover still on its way, or merged beside another, is left as it
+    is."""
+    sensing = Sensing()
+    h = started([(1, 2), (1, 3), (3, 4), (3, 5)], sensing)
+    sensing.met_pairs |= {(2, 1), (4, 3)}
+    h.step(1.0, sensing.met, sensing.senses)
+    before = states(h)
+    assert before == {1: S.ROOT, 2: S.ARRIVED, 3: S.WAITING, 4: S.MERGED, 5: S.MOVING}
+    events = h.follow_leader(True, 2.0)
+    assert states(h) == {**before, 2: S.FOLLOWING}
+    assert [(e.kind, e.rover_id) for e in events] == [(EventKind.STATE_CHANGED, 2)]
+    assert h.follow_leader(True, 2.5) == []  # (none arrived: nothing to change)
+    events = h.follow_leader(False, 3.0)
+    assert states(h) == before
+    assert [(e.kind, e.rover_id) for e in events] == [(EventKind.STATE_CHANGED, 2)]
