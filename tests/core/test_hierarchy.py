@@ -380,3 +380,15 @@ def test_arrived_rovers_follow_a_driving_leader_and_only_they() -> None:
     events = h.follow_leader(False, 3.0)
     assert states(h) == before
     assert [(e.kind, e.rover_id) for e in events] == [(EventKind.STATE_CHANGED, 2)]
+
+
+def test_a_gathered_fleet_following_its_leader_stays_gathered() -> None:
+    sensing = Sensing()
+    h = started([(1, 2), (1, 3)], sensing)
+    sensing.met_pairs |= {(2, 1), (3, 1)}
+    events = h.step(1.0, sensing.met, sensing.senses)
+    assert h.gathered and any(e.kind is EventKind.GATHERED for e in events)
+    h.follow_leader(True, 2.0)
+    events = h.step(2.0, sensing.met, sensing.senses)
+    assert states(h) == {1: S.ROOT, 2: S.FOLLOWING, 3: S.FOLLOWING}
+    assert h.gathered and not any(e.kind is EventKind.GATHERED for e in events)
