@@ -468,3 +468,29 @@ def test_an_unchanged_shape_means_unchanged_nodes_and_edges(
         after = (db.shape, db.origins, frozenset(db.edge_weights()))
         if after[0] == before[0]:
             assert after[1:] == before[1:]
+
+
+def test_the_id_and_age_bounds_are_inclusive() -> None:
+    """System ids 1 and 250 are rovers' (0 and 251 are refused above); an advert exactly
+    max_age_s old is still taken; refresh_s must be above 0 as well as below max_age_s."""
+    assert LinkStateDb(250, max_age_s=30.0, refresh_s=10.0).rover_id == 250
+    db = make_db(1)
+    assert db.receive(advert(250, 1, (1, 2.0)), 0.0)
+    assert db.receive(advert(2, 1, age_s=30.0), 0.0)  # exactly max_age_s
+    assert not db.receive(advert(3, 1, age_s=math.nextafter(30.0, 31.0)), 0.0)
+    assert db.origins == {250, 2}
+    for refresh_s in (0.0, -1.0):
+        with pytest.raises(ValueError, match="refresh_s"):
+            make_db(refresh_s=refresh_s)
+
+
+def test_a_held_advert_counts_until_exactly_its_expiry() -> None:
+    """Received at 0 s aged 4 s with max_age_s 30: it expires at 26 s. At 26 s it is still
+    held (sent on, and a neighbour's cover), a moment later it is not."""
+    for now_s, held in ((26.0, True), (math.nextafter(26.0, 27.0), False)):
+        db = make_db(1)
+        db.originate({2: 1.0}, 0.0)
+        db.receive(advert(2, 5, (1, 1.0), age_s=4.0), 0.0)
+        assert db.covers(2, now_s) is held, now_s  # 2 hears all of 1's neighbours: itself
+        assert not db.covers(7, now_s)  # (nothing held of 7: unsure)
+        assert [a.origin for a in db.take_outgoing(now_s)] == ([1, 2] if held else [1]), now_s
