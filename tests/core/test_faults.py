@@ -208,7 +208,10 @@ def test_a_high_first_sample_does_not_raise_the_bar_for_a_slow_healthy_rover() -
 def test_a_speed_of_exactly_the_threshold_is_holding_still() -> None:
     """`moving_speed_m_s` is the fastest a rover holding still may creep; a hair faster for
     the settle and the window is a fault (at t=5, as in the test above)."""
-    for speed, faulty_at in ((CFG.moving_speed_m_s, []), (math.nextafter(0.1, 1.0), [5])):
+    for speed, faulty_at in (
+        (CFG.moving_speed_m_s, []),
+        (math.nextafter(CFG.moving_speed_m_s, 1.0), [5]),
+    ):
         mon = FaultMonitor(CFG)
         found = [
             t for t in range(12) if mon.check({2: RoverInputs(S.WAITING, 1, speed, None)}, float(t))
@@ -237,8 +240,8 @@ def test_back_to_a_parent_left_exactly_a_window_ago_is_a_new_parent() -> None:
 
 
 def test_a_bearing_drift_of_exactly_the_threshold_is_no_fault() -> None:
-    """ "Drifts by more than `bearing_drift_rad`": the child watches from t=2 (both settled);
-    a turn of exactly 45 deg is none, a hair more is (math.remainder is exact here)."""
+    """A fault is a drift by more than `bearing_drift_rad`: the child watches from t=2 (both
+    settled); a turn of exactly 45 deg is none, a hair more is (math.remainder is exact here)."""
     limit = CFG.bearing_drift_rad
     for turn, faulty in ((limit, False), (math.nextafter(limit, 4.0), True)):
         mon = FaultMonitor(CFG)

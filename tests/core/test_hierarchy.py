@@ -345,18 +345,17 @@ def test_a_dropped_rover_nobody_senses_is_not_held_for_once_its_target_dropped()
 
 def test_a_moving_rover_whose_target_left_its_path_takes_its_new_parent() -> None:
     """4 was on its way to 2 (tree 1-2-4, 1-3); the new tree puts 4 under 3. It still senses
-    2, but 2 is neither its parent nor an ancestor now, so heading on for it could lead it
-    away from the root's side of the plan: it takes its tree parent 3. A merged rover is kept
-    beside such a target (test_replan_keeps_a_merged_rover_beside_its_target); a moving or a
-    waiting one is not."""
+    2, but 2 is neither its parent nor an ancestor in the new tree: it takes its tree parent
+    3. A merged rover is kept beside such a target (the replan test of a merged rover, above);
+    a moving or a waiting one is not."""
     sensing = Sensing()
     h = started([(1, 2), (2, 4), (1, 3)], sensing)
     assert (states(h)[4], h.target(4)) == (S.MOVING, 2)
     events = h.replan(tree_of([(1, 2), (1, 3), (3, 4)]), 2.0, sensing.senses)
     assert (h.state(4), h.target(4)) == (S.MOVING, 3)
     assert any(e.kind is EventKind.RETARGETED and e.rover_id == 4 for e in events)
-    # a waiting rover the same: 4 waits for 6 under 1-2-4-6, 1-3; the
-    # new tree 1-2, 1-3-4-6 leaves 2 off its path: its target is its parent 3 now
+    # a waiting rover the same: 4 waits for 6 under 1-2-4-6, 1-3; the new tree 1-2, 1-3-4-6
+    # leaves 2 off its path: its target is its parent 3 now
     h = started([(1, 2), (2, 4), (4, 6), (1, 3)], sensing)
     assert (states(h)[4], h.target(4)) == (S.WAITING, 2)
     h.replan(tree_of([(1, 2), (1, 3), (3, 4), (4, 6)]), 2.0, sensing.senses)

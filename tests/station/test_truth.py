@@ -86,7 +86,8 @@ def test_a_rover_and_its_name_are_read_from_the_latest_frame() -> None:
         ]
     }
     assert state.rover(2) == {"id": 2, "x_m": 3.0, "y_m": 4.0}
-    assert state.rover(1) is not None and state.rover(1)["name"] == "R0"  # type: ignore[index]
+    first = state.rover(1)
+    assert first is not None and first["name"] == "R0"
     assert state.rover(9) is None
     assert state.names() == {1: "R0", 2: "", 3: ""}
     assert state.positions() == {1: (1.5, -2.0), 2: (3.0, 4.0), 3: (0.0, 0.0)}
