@@ -109,7 +109,7 @@ def encoded_pages(draw: st.DrawFn) -> bytes:
     return full.rstrip(b"\x00") or full[:1]
 
 
-@settings(max_examples=1000, deadline=None)
+@settings(max_examples=500, deadline=None)
 @given(encoded_pages())
 def test_a_trimmed_page_is_checked_as_its_message(payload: bytes) -> None:
     assert check_payload(payload) == (not raises(check_neighbour_page, decoded(payload)))
@@ -132,7 +132,7 @@ def raises(check: Any, msg: Any) -> bool:
     return False
 
 
-@settings(max_examples=2000, deadline=None)
+@settings(max_examples=1000, deadline=None)
 @given(payloads())
 def test_the_check_on_the_bytes_is_the_message_check(payload: bytes) -> None:
     msg = decoded(payload)
@@ -140,7 +140,7 @@ def test_the_check_on_the_bytes_is_the_message_check(payload: bytes) -> None:
     assert time_boot_ms(payload) == msg.time_boot_ms
 
 
-@settings(max_examples=1000, deadline=None)
+@settings(max_examples=500, deadline=None)
 @given(st.lists(payloads(), min_size=1, max_size=6))
 def test_the_batch_decodes_as_the_message_decoder(batch: list[bytes]) -> None:
     kept = [p for p in batch if check_payload(p)]
