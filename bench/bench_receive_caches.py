@@ -80,8 +80,6 @@ def main() -> None:
     def receive() -> None:
         for k, peer, data in datagrams:
             links[k].on_data(peer, data)
-        for inbound in inbounds:  # (the lane's pages, kept for the drain: not drained here)
-            inbound._kept.clear()
 
     def checks() -> None:
         for _, _, data in datagrams:
@@ -89,27 +87,30 @@ def main() -> None:
             crc(data[1:body] + extra, 0xFFFF)
             check_payload(data[10:body])
 
-    def nothing() -> None:
-        pass
+    def settle(flush: bool) -> Callable[[], None]:
+        """What runs, untimed, before each pass: the last pass's pages let go (kept for a
+        drain that does not come here), then, if `flush`, the caches emptied."""
 
-    def flush() -> None:
-        junk[:] += 1.0
+        def before() -> None:
+            for inbound in inbounds:
+                inbound._kept.clear()
+            if flush:
+                junk[:] += 1.0
+
+        return before
+
+    def measure(label: str, flush: bool) -> tuple[str, list[float], list[float]]:
+        before = settle(flush)
+        return label, timed(receive, args.passes, before), timed(checks, 5, before)
 
     receive()  # the first pass sets up what every later one finds
-    rows: list[tuple[str, list[float], list[float]]] = []
-    rows.append(("alone, warm", timed(receive, args.passes, nothing), timed(checks, 5, nothing)))
-    rows.append(("alone, emptied", timed(receive, args.passes, flush), timed(checks, 5, flush)))
+    rows = [measure("alone, warm", False), measure("alone, emptied", True)]
     stop = mp.Event()
     neighbour = mp.Process(target=rewrite, args=(args.flush_mb, stop, args.neighbour_s))
     neighbour.start()
     try:
         time.sleep(1.0)  # under way
-        rows.append(
-            ("shared, warm", timed(receive, args.passes, nothing), timed(checks, 5, nothing))
-        )
-        rows.append(
-            ("shared, emptied", timed(receive, args.passes, flush), timed(checks, 5, flush))
-        )
+        rows += [measure("shared, warm", False), measure("shared, emptied", True)]
     finally:
         stop.set()
         neighbour.join()
